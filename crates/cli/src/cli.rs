@@ -1,0 +1,21 @@
+//! The clap types of `m2v`, one module per subcommand in `commands/`.
+
+use clap::{Parser, Subcommand};
+
+/// Motion2Vec for ROS 2: segmentation of surgical video into surgemes, offline and online.
+#[derive(Debug, Parser)]
+#[command(name = "m2v", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The main job: what the suite can run end to end today.
+    Demo(crate::commands::demo::Args),
+    /// The message types: list them, show their schema text.
+    Msgs(crate::commands::msgs::Args),
+}

@@ -1,0 +1,14 @@
+//! One module per subcommand, each with `run(args) -> Result`.
+
+pub mod demo;
+pub mod msgs;
+
+use crate::cli::{Cli, Command};
+
+/// Runs the chosen subcommand.
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Demo(args) => demo::run(&args),
+        Command::Msgs(args) => msgs::run(&args),
+    }
+}

@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Idempotent setup of everything the project needs on a fresh machine.
+#
+#   scripts/setup.sh            # all of it (apt packages, libtorch venv, Python venv, cargo config)
+#
+# Everything heavy lives in a cache outside the clone, so a fresh clone on a
+# machine that already has the cache does not rebuild from zero:
+#   $M2V_CACHE (default ~/.cache/motion2vec)
+#     venv-torch/   PyPI torch 2.13.0 (libtorch for tch, CPU; --no-deps minimal set)
+#     venv-py/      rosbags, mcap-ros2-support, cyclonedds, yourdfpy, hmmlearn, scikit-learn
+#     target/       the cargo target dir shared by every clone
+# It then writes .cargo/config.toml (git-ignored) in the clone so that every
+# cargo command sees the same LIBTORCH, target dir and rpath; a config.toml
+# that this script did not write is left alone and reported.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cache=${M2V_CACHE:-$HOME/.cache/motion2vec}
+torch_version=2.13.0
+py=${M2V_PYTHON:-python3}
+log() { printf '[setup] %s\n' "$*" >&2; }
+mkdir -p "$cache"
+
+# --- apt packages -----------------------------------------------------------
+need_apt=()
+command -v ffmpeg >/dev/null 2>&1 || need_apt+=(ffmpeg)
+if [ ${#need_apt[@]} -gt 0 ]; then
+  log "installing apt packages: ${need_apt[*]}"
+  if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_apt[@]}" >/dev/null
+fi
+
+# --- libtorch from PyPI -----------------------------------------------------
+tv="$cache/venv-torch"
+site_torch() { echo "$tv/lib/$("$tv/bin/python" -c 'import sys;print(f"python{sys.version_info[0]}.{sys.version_info[1]}")')/site-packages/torch"; }
+torch_ok() {
+  [ -x "$tv/bin/python" ] || return 1
+  local vf; vf="$(site_torch)/version.py"
+  [ -f "$vf" ] && grep -q "__version__ = '${torch_version}" "$vf" && [ -f "$(site_torch)/lib/libtorch_cpu.so" ]
+}
+if ! torch_ok; then
+  log "installing torch==${torch_version} (libtorch only, ~1.3 GB) into $tv"
+  rm -rf "$tv"
+  "$py" -m venv "$tv"
+  "$tv/bin/pip" install -q --disable-pip-version-check --no-deps \
+    "torch==${torch_version}" nvidia-cuda-runtime==13.0.96 nvidia-cuda-cupti==13.0.85
+  torch_ok || { log "torch ${torch_version} did not install as expected in $tv"; exit 1; }
+fi
+LIBTORCH=$(site_torch)
+
+# --- Python venv for the interop and golden tests -------------------------------
+pv="$cache/venv-py"
+req="$here/scripts/requirements-py.txt"
+stamp="$pv/.requirements.sha256"
+want=$(sha256sum "$req" | cut -d' ' -f1)
+if [ ! -x "$pv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+  log "installing the Python test tools into $pv"
+  [ -x "$pv/bin/python" ] || "$py" -m venv "$pv"
+  "$pv/bin/pip" install -q --disable-pip-version-check -r "$req"
+  echo "$want" > "$stamp"
+fi
+
+# --- cargo config -----------------------------------------------------------
+cfg="$here/.cargo/config.toml"
+marker="# written by scripts/setup.sh"
+content="$marker: every cargo command in this clone sees the same libtorch and target dir.
+[env]
+LIBTORCH = \"$LIBTORCH\"
+LIBTORCH_BYPASS_VERSION_CHECK = \"1\"
+M2V_PYTHON = \"$pv/bin/python\"
+
+[build]
+target-dir = \"$cache/target\"
+
+[target.x86_64-unknown-linux-gnu]
+rustflags = [\"-C\", \"link-arg=-Wl,-rpath,$LIBTORCH/lib\"]
+"
+mkdir -p "$here/.cargo"
+if [ -f "$cfg" ] && ! head -n1 "$cfg" | grep -q "^$marker"; then
+  log "$cfg exists and was not written by this script: leaving it alone."
+  log "make sure it sets LIBTORCH=$LIBTORCH and the rpath as scripts/setup.sh would."
+elif [ "$(cat "$cfg" 2>/dev/null)" != "$content" ]; then
+  printf '%s' "$content" > "$cfg"
+  log "wrote $cfg"
+fi
+log "ready: LIBTORCH=$LIBTORCH (torch ${torch_version}), python tools in $pv"
