@@ -2,6 +2,8 @@
 # Idempotent setup of everything the project needs on a fresh machine.
 #
 #   scripts/setup.sh            # all of it (apt packages, libtorch venv, Python venv, cargo config)
+#   M2V_CUDA=1 scripts/setup.sh # GPU machines: full torch wheel with the CUDA stack (4.7 GB), and
+#                               # torch_cuda linked with --no-as-needed so tch sees the GPU
 #
 # Everything heavy lives in a cache outside the clone, so a fresh clone on a
 # machine that already has the cache does not rebuild from zero:
@@ -31,7 +33,8 @@ if [ ${#need_apt[@]} -gt 0 ]; then
 fi
 
 # --- libtorch from PyPI -----------------------------------------------------
-tv="$cache/venv-torch"
+cuda=${M2V_CUDA:-0}
+if [ "$cuda" = 1 ]; then tv="$cache/venv-torch-cuda"; else tv="$cache/venv-torch"; fi
 site_torch() { echo "$tv/lib/$("$tv/bin/python" -c 'import sys;print(f"python{sys.version_info[0]}.{sys.version_info[1]}")')/site-packages/torch"; }
 torch_ok() {
   [ -x "$tv/bin/python" ] || return 1
@@ -39,11 +42,18 @@ torch_ok() {
   [ -f "$vf" ] && grep -q "__version__ = '${torch_version}" "$vf" && [ -f "$(site_torch)/lib/libtorch_cpu.so" ]
 }
 if ! torch_ok; then
-  log "installing torch==${torch_version} (libtorch only, ~1.3 GB) into $tv"
   rm -rf "$tv"
   "$py" -m venv "$tv"
-  "$tv/bin/pip" install -q --disable-pip-version-check --no-deps \
-    "torch==${torch_version}" nvidia-cuda-runtime==13.0.96 nvidia-cuda-cupti==13.0.85
+  if [ "$cuda" = 1 ]; then
+    log "installing torch==${torch_version} with its CUDA stack (~4.7 GB) into $tv"
+    "$tv/bin/pip" install -q --disable-pip-version-check "torch==${torch_version}"
+  else
+    # libtorch_cpu itself needs libcudart and libcupti (found through the wheel's
+    # $ORIGIN/../../nvidia rpath): those two and nothing else of the CUDA stack.
+    log "installing torch==${torch_version} (libtorch only, ~1.3 GB) into $tv"
+    "$tv/bin/pip" install -q --disable-pip-version-check --no-deps \
+      "torch==${torch_version}" nvidia-cuda-runtime==13.0.96 nvidia-cuda-cupti==13.0.85
+  fi
   torch_ok || { log "torch ${torch_version} did not install as expected in $tv"; exit 1; }
 fi
 LIBTORCH=$(site_torch)
@@ -61,6 +71,11 @@ if [ ! -x "$pv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
 fi
 
 # --- cargo config -----------------------------------------------------------
+# tch links only libtorch_cpu unless torch_cuda is forced in (a known tch pitfall)
+cuda_flags=""
+if [ "$cuda" = 1 ]; then
+  cuda_flags=", \"-C\", \"link-arg=-Wl,--no-as-needed\", \"-C\", \"link-arg=-L$LIBTORCH/lib\", \"-C\", \"link-arg=-ltorch_cuda\", \"-C\", \"link-arg=-Wl,--as-needed\""
+fi
 cfg="$here/.cargo/config.toml"
 marker="# written by scripts/setup.sh"
 content="$marker: every cargo command in this clone sees the same libtorch and target dir.
@@ -71,15 +86,17 @@ M2V_PYTHON = \"$pv/bin/python\"
 
 [build]
 target-dir = \"$cache/target\"
+# doctests link through rustdoc, which reads rustdocflags, not rustflags
+rustdocflags = [\"-C\", \"link-arg=-Wl,-rpath,$LIBTORCH/lib\"]
 
 [target.x86_64-unknown-linux-gnu]
-rustflags = [\"-C\", \"link-arg=-Wl,-rpath,$LIBTORCH/lib\"]
+rustflags = [\"-C\", \"link-arg=-Wl,-rpath,$LIBTORCH/lib\"$cuda_flags]
 "
 mkdir -p "$here/.cargo"
 if [ -f "$cfg" ] && ! head -n1 "$cfg" | grep -q "^$marker"; then
   log "$cfg exists and was not written by this script: leaving it alone."
   log "make sure it sets LIBTORCH=$LIBTORCH and the rpath as scripts/setup.sh would."
-elif [ "$(cat "$cfg" 2>/dev/null)" != "$content" ]; then
+elif [ "$(cat "$cfg" 2>/dev/null)" != "$(printf '%s' "$content")" ]; then
   printf '%s' "$content" > "$cfg"
   log "wrote $cfg"
 fi

@@ -36,6 +36,16 @@ pub fn run(_args: &Args) -> anyhow::Result<()> {
         motion2vec_msgs::motion2vec::Segment::TYPE_NAME,
         seg.encode_cdr()?.len()
     );
-    println!("  not yet  : kinematics, JIGSAWS reader and generator, bags, nodes, training");
+    let dv = m2v_kinematics::DaVinci::default_model()?;
+    let q = [0.2, -0.1, 0.12, 0.5, 0.3, -0.2];
+    let sol = dv.psm1.ik(&dv.psm1.fk(&q), 0.4, None, &m2v_kinematics::IkConfig::default())?;
+    println!(
+        "  da Vinci : {} actuated joints; PSM1 FK -> IK round trip {:.1e} m, {:.1e} rad ({:?})",
+        dv.robot.actuated_joints().count(),
+        sol.position_error_m,
+        sol.orientation_error_rad,
+        sol.method
+    );
+    println!("  not yet  : JIGSAWS reader and generator, bags, nodes, training");
     Ok(())
 }

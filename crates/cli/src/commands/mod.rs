@@ -1,6 +1,7 @@
 //! One module per subcommand, each with `run(args) -> Result`.
 
 pub mod demo;
+pub mod kin;
 pub mod msgs;
 
 use crate::cli::{Cli, Command};
@@ -9,6 +10,7 @@ use crate::cli::{Cli, Command};
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(args) => demo::run(&args),
+        Command::Kin(args) => kin::run(&args),
         Command::Msgs(args) => msgs::run(&args),
     }
 }
