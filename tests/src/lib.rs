@@ -1,1 +1,38 @@
-//! End-to-end tests live in tests/tests/.
+//! Helpers for the end-to-end tests in `tests/tests/`: the golden message values
+//! and the project's Python tools.
+
+use std::path::{Path, PathBuf};
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The Python of the project venv (`M2V_PYTHON`, set by scripts/setup.sh's cargo config).
+pub fn python() -> PathBuf {
+    std::env::var_os("M2V_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("python3"))
+}
+
+/// `msgs/tests/golden/values.json`: one case per message type.
+pub fn golden_values_path() -> PathBuf {
+    root().join("msgs/tests/golden/values.json")
+}
+
+/// Runs a Python script of the repo with arguments; returns stdout, failing with stderr.
+pub fn run_python(script: &str, args: &[&str]) -> Result<String, String> {
+    let out = std::process::Command::new(python())
+        .arg(root().join(script))
+        .args(args)
+        .output()
+        .map_err(|e| format!("running {}: {e}", python().display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "{script} {args:?} failed: {}\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}

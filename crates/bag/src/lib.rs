@@ -1,1 +1,121 @@
-//! placeholder
+//! MCAP bags in the rosbag2 layout that real ROS 2 tools read.
+//!
+//! Writing follows rosbag2's conventions exactly (see `../shared/DESIGN.md`,
+//! "Bags"): profile `ros2`; one schema per type named `pkg/msg/Type` with
+//! encoding `ros2msg` and the full definition text; message encoding `cdr`;
+//! channel metadata `offered_qos_profiles` (the version-9 YAML, string enums); a
+//! `rosbag2` metadata record whose `serialized_metadata` is the metadata.yaml
+//! body with `version: 9`; chunked output with chunk and message indexes and the
+//! summary. A bag is a bare `.mcap` file or a rosbag2 directory
+//! (`dir/metadata.yaml` + `dir/dir.mcap`).
+//!
+//! Reading is sans-io over a byte slice ([`Bag::parse`]): the file's records are
+//! walked once (chunks are not decompressed until their messages are needed),
+//! every error names the file and the byte offset, and messages come out in
+//! log-time order across channels.
+//!
+//! ```
+//! use m2v_bag::{Bag, BagWriter, Qos, WriteConfig};
+//! use motion2vec_msgs::std_msgs;
+//!
+//! let mut out = std::io::Cursor::new(Vec::new());
+//! let mut w = BagWriter::new(&mut out, "mem.mcap", WriteConfig::default())?;
+//! let ch = w.add_topic::<std_msgs::String>("/motion2vec/segment_name", &Qos::default())?;
+//! w.write(ch, 1_000, &std_msgs::String { data: "PUSH-N-T".into() })?;
+//! w.finish()?;
+//! let bytes = out.into_inner();
+//!
+//! let bag = Bag::parse(&bytes, "mem.mcap")?;
+//! let msgs: Vec<_> = bag.messages().collect::<Result<_, _>>()?;
+//! assert_eq!(msgs[0].decode::<std_msgs::String>()?.data, "PUSH-N-T");
+//! assert_eq!(bag.topics()[0].type_name, "std_msgs/msg/String");
+//! # Ok::<(), m2v_bag::BagError>(())
+//! ```
+
+mod metadata;
+mod qos;
+mod read;
+mod recover;
+mod write;
+
+pub use metadata::{BagMetadata, TopicMetadata};
+pub use qos::{Durability, History, Qos, QosDuration, Reliability};
+pub use read::{Bag, BagFile, ChannelInfo, RawMessage, TopicInfo};
+pub use recover::{RecoverReport, recover};
+pub use write::{BagSummary, BagWriter, ChannelId, Compression, WriteConfig};
+
+/// Everything that can go wrong with a bag.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BagError {
+    /// Opening, creating or reading a file.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not a valid MCAP at this offset.
+    #[error("{path}: at byte offset {offset}: {detail}")]
+    Format {
+        /// The file.
+        path: String,
+        /// Byte offset in the file where the problem was found.
+        offset: u64,
+        /// What is wrong.
+        detail: String,
+    },
+    /// The mcap crate refused a record or an operation.
+    #[error("{path}: at byte offset {offset}: {source}")]
+    Mcap {
+        /// The file.
+        path: String,
+        /// Byte offset of the record.
+        offset: u64,
+        /// The mcap error.
+        source: mcap::McapError,
+    },
+    /// A message could not be decoded as its type.
+    #[error("{path}: topic {topic} at log time {log_time_ns} ns: {source}")]
+    Decode {
+        /// The file.
+        path: String,
+        /// The topic.
+        topic: String,
+        /// The message's log time.
+        log_time_ns: u64,
+        /// What the CDR decoder said.
+        source: motion2vec_msgs::MsgError,
+    },
+    /// A message was asked for as a type other than its channel's.
+    #[error("topic {topic}: carries {actual}, not {requested}")]
+    TypeMismatch {
+        /// The topic.
+        topic: String,
+        /// Its schema name.
+        actual: String,
+        /// The type asked for.
+        requested: &'static str,
+    },
+    /// The rosbag2 metadata.yaml is invalid or disagrees with the MCAP file.
+    #[error("{path}: {detail}")]
+    Metadata {
+        /// metadata.yaml (or the MCAP record).
+        path: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// Writing to a topic that was not added, or adding one twice with different types.
+    #[error("{detail}")]
+    Usage {
+        /// What was wrong.
+        detail: String,
+    },
+    /// The output exists and would be overwritten.
+    #[error("{path} already exists: refusing to overwrite it")]
+    Exists {
+        /// The path.
+        path: String,
+    },
+}

@@ -38,7 +38,12 @@ pub fn run(_args: &Args) -> anyhow::Result<()> {
     );
     let dv = m2v_kinematics::DaVinci::default_model()?;
     let q = [0.2, -0.1, 0.12, 0.5, 0.3, -0.2];
-    let sol = dv.psm1.ik(&dv.psm1.fk(&q), 0.4, None, &m2v_kinematics::IkConfig::default())?;
+    let sol = dv.psm1.ik(
+        &dv.psm1.fk(&q),
+        0.4,
+        None,
+        &m2v_kinematics::IkConfig::default(),
+    )?;
     println!(
         "  da Vinci : {} actuated joints; PSM1 FK -> IK round trip {:.1e} m, {:.1e} rad ({:?})",
         dv.robot.actuated_joints().count(),

@@ -1,0 +1,138 @@
+//! rosbag2's `metadata.yaml` (version 9), also embedded in the MCAP as the
+//! `rosbag2` metadata record's `serialized_metadata`.
+
+use crate::Qos;
+use serde::{Deserialize, Serialize};
+
+/// The version we write: QoS enums as strings.
+pub const ROSBAG2_VERSION: u32 = 9;
+
+/// `{nanoseconds: N}`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Nanoseconds {
+    /// Nanoseconds.
+    pub nanoseconds: u64,
+}
+
+/// `{nanoseconds_since_epoch: N}`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SinceEpoch {
+    /// Nanoseconds since the epoch.
+    pub nanoseconds_since_epoch: u64,
+}
+
+/// One topic of the bag.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TopicMetadata {
+    /// Topic name.
+    pub name: String,
+    /// ROS type, `pkg/msg/Type`.
+    #[serde(rename = "type")]
+    pub type_name: String,
+    /// `cdr`.
+    pub serialization_format: String,
+    /// A YAML sequence (version 9) or a YAML string (version <= 8).
+    #[serde(default)]
+    pub offered_qos_profiles: serde_yaml::Value,
+    /// RIHS01 hash; empty when not computed.
+    #[serde(default)]
+    pub type_description_hash: String,
+}
+
+impl TopicMetadata {
+    /// The QoS profiles, whichever form they were written in.
+    pub fn qos(&self) -> Result<Vec<Qos>, String> {
+        match &self.offered_qos_profiles {
+            serde_yaml::Value::Null => Ok(Vec::new()),
+            serde_yaml::Value::String(s) => Qos::parse_yaml(s),
+            v => Qos::parse_yaml(&serde_yaml::to_string(v).map_err(|e| e.to_string())?),
+        }
+    }
+}
+
+/// A topic and how many messages it has.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TopicWithCount {
+    /// The topic.
+    pub topic_metadata: TopicMetadata,
+    /// Its message count.
+    pub message_count: u64,
+}
+
+/// One storage file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileInfo {
+    /// Path relative to the bag directory.
+    pub path: String,
+    /// First message.
+    pub starting_time: SinceEpoch,
+    /// Last minus first message time.
+    pub duration: Nanoseconds,
+    /// Messages in the file.
+    pub message_count: u64,
+}
+
+/// The body of `rosbag2_bagfile_information`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BagMetadata {
+    /// Format version (9).
+    pub version: u32,
+    /// `mcap`.
+    pub storage_identifier: String,
+    /// Storage files, relative.
+    #[serde(default)]
+    pub relative_file_paths: Vec<String>,
+    /// Last minus first message time.
+    pub duration: Nanoseconds,
+    /// First message.
+    pub starting_time: SinceEpoch,
+    /// All messages.
+    pub message_count: u64,
+    /// Topics.
+    #[serde(default)]
+    pub topics_with_message_count: Vec<TopicWithCount>,
+    /// Compression of whole files (we compress chunks inside the MCAP instead: empty).
+    #[serde(default)]
+    pub compression_format: String,
+    /// Compression mode (empty).
+    #[serde(default)]
+    pub compression_mode: String,
+    /// Per-file details.
+    #[serde(default)]
+    pub files: Vec<FileInfo>,
+    /// Free-form key/values.
+    #[serde(default)]
+    pub custom_data: Option<std::collections::BTreeMap<String, String>>,
+    /// The ROS distribution that wrote it.
+    #[serde(default)]
+    pub ros_distro: String,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct MetadataFile {
+    rosbag2_bagfile_information: BagMetadata,
+}
+
+impl BagMetadata {
+    /// The `metadata.yaml` file text.
+    pub fn to_file_yaml(&self) -> Result<String, serde_yaml::Error> {
+        serde_yaml::to_string(&MetadataFile {
+            rosbag2_bagfile_information: self.clone(),
+        })
+    }
+
+    /// The text of the `serialized_metadata` record (without the top-level key).
+    pub fn to_record_yaml(&self) -> Result<String, serde_yaml::Error> {
+        serde_yaml::to_string(self)
+    }
+
+    /// Parses a `metadata.yaml` file.
+    pub fn from_file_yaml(text: &str) -> Result<Self, serde_yaml::Error> {
+        serde_yaml::from_str::<MetadataFile>(text).map(|f| f.rosbag2_bagfile_information)
+    }
+
+    /// Parses a `serialized_metadata` record (with or without the top-level key).
+    pub fn from_record_yaml(text: &str) -> Result<Self, serde_yaml::Error> {
+        Self::from_file_yaml(text).or_else(|_| serde_yaml::from_str(text))
+    }
+}

@@ -1,0 +1,483 @@
+//! Writing bags: [`BagWriter`] over any `Write + Seek`, bare files and rosbag2 directories.
+
+use crate::metadata::{
+    BagMetadata, FileInfo, Nanoseconds, ROSBAG2_VERSION, SinceEpoch, TopicMetadata, TopicWithCount,
+};
+use crate::{BagError, Qos};
+use motion2vec_msgs::RosMessage;
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Compression {
+    /// zstd, single-threaded (faster than multi-threaded on 2 cores).
+    #[default]
+    Zstd,
+    /// lz4 frames.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
+impl std::str::FromStr for Compression {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "zstd" => Ok(Self::Zstd),
+            "lz4" => Ok(Self::Lz4),
+            "none" => Ok(Self::None),
+            _ => Err(format!(
+                "unknown compression {s:?} (expected zstd, lz4 or none)"
+            )),
+        }
+    }
+}
+
+/// How a bag is written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WriteConfig {
+    /// Chunk compression.
+    pub compression: Compression,
+    /// Target uncompressed chunk size in bytes.
+    pub chunk_size_bytes: u64,
+    /// Close the open chunk at least this often, so a crash loses at most this much.
+    pub flush_interval: Option<Duration>,
+}
+
+impl Default for WriteConfig {
+    fn default() -> Self {
+        Self {
+            compression: Compression::Zstd,
+            chunk_size_bytes: 4 * 1024 * 1024,
+            flush_interval: None,
+        }
+    }
+}
+
+/// A channel handle returned by [`BagWriter::add_topic`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ChannelId(pub u16);
+
+#[derive(Debug)]
+struct Topic {
+    name: String,
+    type_name: String,
+    qos: Vec<Qos>,
+    count: u64,
+    sequence: u32,
+}
+
+/// What a finished bag holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagSummary {
+    /// The MCAP file written.
+    pub mcap_path: Option<PathBuf>,
+    /// The rosbag2 metadata (also written as metadata.yaml for directory bags).
+    pub metadata: BagMetadata,
+}
+
+/// Writes a rosbag2-compatible MCAP.
+pub struct BagWriter<W: Write + Seek> {
+    inner: Option<mcap::Writer<W>>,
+    name: String,
+    topics: BTreeMap<u16, Topic>,
+    by_name: HashMap<String, u16>,
+    schemas: HashMap<String, u16>,
+    config: WriteConfig,
+    last_flush: Instant,
+    start_ns: Option<u64>,
+    end_ns: u64,
+    dir: Option<PathBuf>,
+    mcap_path: Option<PathBuf>,
+    scratch: Vec<u8>,
+}
+
+impl<W: Write + Seek> std::fmt::Debug for BagWriter<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BagWriter")
+            .field("name", &self.name)
+            .field("topics", &self.topics)
+            .finish_non_exhaustive()
+    }
+}
+
+fn create_new(path: &Path) -> Result<File, BagError> {
+    File::options()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| {
+            if e.kind() == std::io::ErrorKind::AlreadyExists {
+                BagError::Exists {
+                    path: path.display().to_string(),
+                }
+            } else {
+                BagError::Io {
+                    path: path.display().to_string(),
+                    source: e,
+                }
+            }
+        })
+}
+
+impl BagWriter<BufWriter<File>> {
+    /// Creates a bare `.mcap` file; never overwrites an existing one.
+    pub fn create_file(path: &Path, config: WriteConfig) -> Result<Self, BagError> {
+        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
+            return Err(BagError::Usage {
+                detail: format!("{}: a bare bag file must end in .mcap", path.display()),
+            });
+        }
+        let f = create_new(path)?;
+        let mut w = Self::new(
+            BufWriter::with_capacity(1 << 20, f),
+            &path.display().to_string(),
+            config,
+        )?;
+        w.mcap_path = Some(path.to_owned());
+        Ok(w)
+    }
+
+    /// Creates a rosbag2 directory bag `dir/` with `dir/<dir name>.mcap`; `metadata.yaml`
+    /// is written by [`finish`](Self::finish). The directory must not exist (or be empty).
+    pub fn create_dir(dir: &Path, config: WriteConfig) -> Result<Self, BagError> {
+        let pstr = dir.display().to_string();
+        if dir.exists() {
+            let empty = std::fs::read_dir(dir)
+                .map_err(|e| BagError::Io {
+                    path: pstr.clone(),
+                    source: e,
+                })?
+                .next()
+                .is_none();
+            if !empty {
+                return Err(BagError::Exists { path: pstr });
+            }
+        } else {
+            std::fs::create_dir_all(dir).map_err(|e| BagError::Io {
+                path: pstr.clone(),
+                source: e,
+            })?;
+        }
+        let stem = dir
+            .file_name()
+            .and_then(|n| n.to_str())
+            .ok_or_else(|| BagError::Usage {
+                detail: format!("{pstr}: not a usable directory name"),
+            })?;
+        let file = dir.join(format!("{stem}.mcap"));
+        let mut w = Self::create_file(&file, config)?;
+        w.dir = Some(dir.to_owned());
+        Ok(w)
+    }
+}
+
+impl<W: Write + Seek> BagWriter<W> {
+    /// A bag over any seekable writer; `name` is used in errors.
+    pub fn new(out: W, name: &str, config: WriteConfig) -> Result<Self, BagError> {
+        let compression = match config.compression {
+            Compression::Zstd => Some(mcap::Compression::Zstd),
+            Compression::Lz4 => Some(mcap::Compression::Lz4),
+            Compression::None => None,
+        };
+        let inner = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(concat!(
+                "motion2vec-ros2 m2v-bag ",
+                env!("CARGO_PKG_VERSION")
+            ))
+            .compression(compression)
+            .compression_threads(0)
+            .chunk_size(Some(config.chunk_size_bytes))
+            .create(out)
+            .map_err(|e| BagError::Mcap {
+                path: name.to_owned(),
+                offset: 0,
+                source: e,
+            })?;
+        Ok(Self {
+            inner: Some(inner),
+            name: name.to_owned(),
+            topics: BTreeMap::new(),
+            by_name: HashMap::new(),
+            schemas: HashMap::new(),
+            config,
+            last_flush: Instant::now(),
+            start_ns: None,
+            end_ns: 0,
+            dir: None,
+            mcap_path: None,
+            scratch: Vec::with_capacity(1024),
+        })
+    }
+
+    fn mcap_err(&self, e: mcap::McapError) -> BagError {
+        BagError::Mcap {
+            path: self.name.clone(),
+            offset: 0,
+            source: e,
+        }
+    }
+
+    fn writer(&mut self) -> Result<&mut mcap::Writer<W>, BagError> {
+        self.inner.as_mut().ok_or_else(|| BagError::Usage {
+            detail: "the bag is already finished".into(),
+        })
+    }
+
+    /// Adds a topic of a known message type.
+    pub fn add_topic<M: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: &Qos,
+    ) -> Result<ChannelId, BagError> {
+        self.add_topic_raw(
+            topic,
+            M::TYPE_NAME,
+            &M::schema_text(),
+            std::slice::from_ref(qos),
+        )
+    }
+
+    /// Adds a topic given its type name and full ros2msg schema text. Adding the
+    /// same topic again with the same type returns the existing channel.
+    pub fn add_topic_raw(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        schema_text: &str,
+        qos: &[Qos],
+    ) -> Result<ChannelId, BagError> {
+        if let Some(&id) = self.by_name.get(topic) {
+            let t = &self.topics[&id];
+            if t.type_name != type_name {
+                return Err(BagError::Usage {
+                    detail: format!(
+                        "topic {topic} already carries {}, not {type_name}",
+                        t.type_name
+                    ),
+                });
+            }
+            return Ok(ChannelId(id));
+        }
+        let schema_id = match self.schemas.get(type_name) {
+            Some(&id) => id,
+            None => {
+                let id = self
+                    .writer()?
+                    .add_schema(type_name, "ros2msg", schema_text.as_bytes())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.schemas.insert(type_name.to_owned(), id);
+                id
+            }
+        };
+        let mut meta = BTreeMap::new();
+        meta.insert("offered_qos_profiles".to_owned(), Qos::to_yaml(qos));
+        let id = self
+            .writer()?
+            .add_channel(schema_id, topic, "cdr", &meta)
+            .map_err(|e| self.mcap_err(e))?;
+        self.topics.insert(
+            id,
+            Topic {
+                name: topic.to_owned(),
+                type_name: type_name.to_owned(),
+                qos: qos.to_vec(),
+                count: 0,
+                sequence: 0,
+            },
+        );
+        self.by_name.insert(topic.to_owned(), id);
+        Ok(ChannelId(id))
+    }
+
+    /// Writes a typed message with `publish_time = log_time`.
+    pub fn write<M: RosMessage>(
+        &mut self,
+        channel: ChannelId,
+        log_time_ns: u64,
+        msg: &M,
+    ) -> Result<(), BagError> {
+        let mut buf = std::mem::take(&mut self.scratch);
+        let r = msg
+            .encode_cdr_into(&mut buf)
+            .map_err(|e| BagError::Usage {
+                detail: format!("{}: {e}", self.name),
+            })
+            .and_then(|()| self.write_raw(channel, log_time_ns, log_time_ns, &buf));
+        self.scratch = buf;
+        r
+    }
+
+    /// Writes a CDR payload as it is.
+    pub fn write_raw(
+        &mut self,
+        channel: ChannelId,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+        cdr: &[u8],
+    ) -> Result<(), BagError> {
+        let topic = self
+            .topics
+            .get_mut(&channel.0)
+            .ok_or_else(|| BagError::Usage {
+                detail: format!("channel {} was not added", channel.0),
+            })?;
+        topic.count += 1;
+        topic.sequence = topic.sequence.wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel.0,
+            sequence: topic.sequence,
+            log_time: log_time_ns,
+            publish_time: publish_time_ns,
+        };
+        self.start_ns = Some(self.start_ns.map_or(log_time_ns, |s| s.min(log_time_ns)));
+        self.end_ns = self.end_ns.max(log_time_ns);
+        let flush_due = self
+            .config
+            .flush_interval
+            .is_some_and(|i| self.last_flush.elapsed() >= i);
+        let name = self.name.clone();
+        let w = self.writer()?;
+        w.write_to_known_channel(&header, cdr)
+            .map_err(|e| BagError::Mcap {
+                path: name.clone(),
+                offset: 0,
+                source: e,
+            })?;
+        if flush_due {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Closes the open chunk and flushes it to the writer, so that a crash from
+    /// now on loses nothing written so far.
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        let name = self.name.clone();
+        self.writer()?.flush().map_err(|e| BagError::Mcap {
+            path: name,
+            offset: 0,
+            source: e,
+        })?;
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+
+    /// Messages written so far per topic.
+    pub fn counts(&self) -> Vec<(String, u64)> {
+        self.topics
+            .values()
+            .map(|t| (t.name.clone(), t.count))
+            .collect()
+    }
+
+    /// The rosbag2 metadata for what was written so far.
+    pub fn metadata(&self) -> BagMetadata {
+        let start = self.start_ns.unwrap_or(0);
+        let duration = self.end_ns.saturating_sub(start);
+        let total: u64 = self.topics.values().map(|t| t.count).sum();
+        let file = self
+            .mcap_path
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| self.name.clone());
+        BagMetadata {
+            version: ROSBAG2_VERSION,
+            storage_identifier: "mcap".into(),
+            relative_file_paths: vec![file.clone()],
+            duration: Nanoseconds {
+                nanoseconds: duration,
+            },
+            starting_time: SinceEpoch {
+                nanoseconds_since_epoch: start,
+            },
+            message_count: total,
+            topics_with_message_count: self
+                .topics
+                .values()
+                .map(|t| TopicWithCount {
+                    topic_metadata: TopicMetadata {
+                        name: t.name.clone(),
+                        type_name: t.type_name.clone(),
+                        serialization_format: "cdr".into(),
+                        offered_qos_profiles: serde_yaml::to_value(&t.qos)
+                            .unwrap_or(serde_yaml::Value::Null),
+                        type_description_hash: String::new(),
+                    },
+                    message_count: t.count,
+                })
+                .collect(),
+            compression_format: String::new(),
+            compression_mode: String::new(),
+            files: vec![FileInfo {
+                path: file,
+                starting_time: SinceEpoch {
+                    nanoseconds_since_epoch: start,
+                },
+                duration: Nanoseconds {
+                    nanoseconds: duration,
+                },
+                message_count: total,
+            }],
+            custom_data: None,
+            ros_distro: "motion2vec".into(),
+        }
+    }
+
+    /// Writes the `rosbag2` metadata record, the summary and the footer; for a
+    /// directory bag also `metadata.yaml`.
+    pub fn finish(mut self) -> Result<BagSummary, BagError> {
+        let metadata = self.metadata();
+        let record = metadata.to_record_yaml().map_err(|e| BagError::Metadata {
+            path: self.name.clone(),
+            detail: e.to_string(),
+        })?;
+        let name = self.name.clone();
+        let mut inner = self.inner.take().ok_or_else(|| BagError::Usage {
+            detail: "the bag is already finished".into(),
+        })?;
+        let mcap_err = |e| BagError::Mcap {
+            path: name.clone(),
+            offset: 0,
+            source: e,
+        };
+        let mut kv = BTreeMap::new();
+        kv.insert("serialized_metadata".to_owned(), record);
+        inner
+            .write_metadata(&mcap::records::Metadata {
+                name: "rosbag2".into(),
+                metadata: kv,
+            })
+            .map_err(mcap_err)?;
+        inner.finish().map_err(mcap_err)?;
+        let mut out = inner.into_inner();
+        out.flush().map_err(|e| BagError::Io {
+            path: name.clone(),
+            source: e,
+        })?;
+        drop(out);
+        if let Some(dir) = &self.dir {
+            let path = dir.join("metadata.yaml");
+            let text = metadata.to_file_yaml().map_err(|e| BagError::Metadata {
+                path: path.display().to_string(),
+                detail: e.to_string(),
+            })?;
+            let mut f = create_new(&path)?;
+            f.write_all(text.as_bytes()).map_err(|e| BagError::Io {
+                path: path.display().to_string(),
+                source: e,
+            })?;
+        }
+        Ok(BagSummary {
+            mcap_path: self.mcap_path.clone(),
+            metadata,
+        })
+    }
+}
