@@ -138,6 +138,7 @@ pub fn known_types() -> Vec<(&'static str, String)> {
         builtin_interfaces::Time,
         std_msgs::Header,
         std_msgs::String,
+        rosgraph_msgs::Clock,
         sensor_msgs::Image,
         sensor_msgs::JointState,
         geometry_msgs::Point,

@@ -105,6 +105,26 @@ pub mod std_msgs {
     );
 }
 
+/// `rosgraph_msgs`.
+pub mod rosgraph_msgs {
+    use super::*;
+    use serde::{Deserialize, Serialize};
+
+    /// `rosgraph_msgs/msg/Clock`: the simulated time `m2v bag play --clock` publishes on `/clock`.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+    pub struct Clock {
+        /// The current time.
+        pub clock: builtin_interfaces::Time,
+    }
+    ros_message!(
+        Clock,
+        "rosgraph_msgs",
+        "Clock",
+        include_str!("../defs/rosgraph_msgs/Clock.msg"),
+        [builtin_interfaces::Time]
+    );
+}
+
 /// `sensor_msgs`.
 pub mod sensor_msgs {
     use super::*;

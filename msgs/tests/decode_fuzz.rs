@@ -65,6 +65,7 @@ fn decode_all(bytes: &[u8]) -> usize {
     one::<Time>(bytes)
         + one::<std_msgs::Header>(bytes)
         + one::<std_msgs::String>(bytes)
+        + one::<motion2vec_msgs::rosgraph_msgs::Clock>(bytes)
         + one::<sensor_msgs::Image>(bytes)
         + one::<sensor_msgs::JointState>(bytes)
         + one::<geometry_msgs::Point>(bytes)

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use motion2vec_msgs::{
-    RosMessage, builtin_interfaces, geometry_msgs, motion2vec, sensor_msgs, std_msgs,
+    RosMessage, builtin_interfaces, geometry_msgs, motion2vec, rosgraph_msgs, sensor_msgs, std_msgs,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -37,6 +37,7 @@ fn cdr_matches_rosbags_for_every_type() {
             "builtin_interfaces/msg/Time" => check::<builtin_interfaces::Time>(case, f, &dir),
             "std_msgs/msg/Header" => check::<std_msgs::Header>(case, f, &dir),
             "std_msgs/msg/String" => check::<std_msgs::String>(case, f, &dir),
+            "rosgraph_msgs/msg/Clock" => check::<rosgraph_msgs::Clock>(case, f, &dir),
             "sensor_msgs/msg/Image" => check::<sensor_msgs::Image>(case, f, &dir),
             "sensor_msgs/msg/JointState" => check::<sensor_msgs::JointState>(case, f, &dir),
             "geometry_msgs/msg/Point" => check::<geometry_msgs::Point>(case, f, &dir),

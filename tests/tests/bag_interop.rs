@@ -5,7 +5,7 @@
 
 use m2v_bag::{BagFile, BagWriter, Compression, Qos, WriteConfig};
 use motion2vec_msgs::{
-    RosMessage, builtin_interfaces, geometry_msgs, motion2vec, sensor_msgs, std_msgs,
+    RosMessage, builtin_interfaces, geometry_msgs, motion2vec, rosgraph_msgs, sensor_msgs, std_msgs,
 };
 use serde_json::Value;
 use std::io::{Seek, Write};
@@ -38,6 +38,7 @@ fn write_all<W: Write + Seek>(w: &mut BagWriter<W>) -> u64 {
                 "builtin_interfaces/msg/Time" => put::<builtin_interfaces::Time, _>(w, &case, f, t),
                 "std_msgs/msg/Header" => put::<std_msgs::Header, _>(w, &case, f, t),
                 "std_msgs/msg/String" => put::<std_msgs::String, _>(w, &case, f, t),
+                "rosgraph_msgs/msg/Clock" => put::<rosgraph_msgs::Clock, _>(w, &case, f, t),
                 "sensor_msgs/msg/Image" => put::<sensor_msgs::Image, _>(w, &case, f, t),
                 "sensor_msgs/msg/JointState" => put::<sensor_msgs::JointState, _>(w, &case, f, t),
                 "geometry_msgs/msg/Point" => put::<geometry_msgs::Point, _>(w, &case, f, t),
@@ -118,6 +119,9 @@ fn we_read_bags_written_by_rosbags() {
             }
             "std_msgs/msg/Header" => serde_json::to_value(m.decode::<std_msgs::Header>().unwrap()),
             "std_msgs/msg/String" => serde_json::to_value(m.decode::<std_msgs::String>().unwrap()),
+            "rosgraph_msgs/msg/Clock" => {
+                serde_json::to_value(m.decode::<rosgraph_msgs::Clock>().unwrap())
+            }
             "sensor_msgs/msg/Image" => {
                 serde_json::to_value(m.decode::<sensor_msgs::Image>().unwrap())
             }

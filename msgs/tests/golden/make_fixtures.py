@@ -49,6 +49,7 @@ CASES = [
     ("header_edge", "std_msgs/msg/Header", h(0, 0, "")),
     ("string_basic", "std_msgs/msg/String", {"data": "PUSH-N-T"}),
     ("string_edge", "std_msgs/msg/String", {"data": "nadel \u00fcberf\u00fchrt \u2192 G4"}),
+    ("clock_basic", "rosgraph_msgs/msg/Clock", {"clock": t(1_700_000_123, 5)}),
     ("image_basic", "sensor_msgs/msg/Image", {
         "header": h(3, 33_333_333, "left"), "height": 2, "width": 3, "encoding": "rgb8",
         "is_bigendian": 0, "step": 9, "data": list(range(0, 18 * 13, 13))}),
