@@ -16,6 +16,8 @@ pub struct Cli {
 pub enum Command {
     /// The main job: what the suite can run end to end today.
     Demo(crate::commands::demo::Args),
+    /// Bags: info, play, record, recover.
+    Bag(crate::commands::bag::Args),
     /// The da Vinci model: forward and inverse kinematics (JSON on stdin and stdout).
     Kin(crate::commands::kin::Args),
     /// The message types: list them, show their schema text.

@@ -8,7 +8,7 @@ use clap::Parser;
 fn main() -> std::process::ExitCode {
     let args = cli::Cli::parse();
     env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=warn"),
+        env_logger::Env::default().default_filter_or("info,rustdds=off,ros2_client=error"),
     )
     .format_timestamp_millis()
     .init();

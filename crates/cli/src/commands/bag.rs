@@ -1,0 +1,84 @@
+//! `m2v bag ...`: info, play, record, recover (and from-jigsaws once the data reader lands).
+
+mod info;
+mod play;
+mod record;
+mod recover;
+
+/// Arguments of `m2v bag`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Cmd {
+    /// Topics, types, counts, duration, compression (like `ros2 bag info`).
+    Info(info::Args),
+    /// Publish a bag on DDS with the timing of its log times.
+    Play(play::Args),
+    /// Subscribe to topics on DDS and write them to a bag.
+    Record(record::Args),
+    /// Restore every complete chunk of a truncated or damaged bag into a new one.
+    Recover(recover::Args),
+}
+
+/// Runs `m2v bag`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    match &args.cmd {
+        Cmd::Info(a) => info::run(a),
+        Cmd::Play(a) => play::run(a),
+        Cmd::Record(a) => record::run(a),
+        Cmd::Recover(a) => recover::run(a),
+    }
+}
+
+/// DDS options shared by play and record.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DdsArgs {
+    /// ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or 0).
+    #[arg(long)]
+    domain_id: Option<u16>,
+    /// Network interfaces: `lo` (loopback only, the default) or `all`.
+    #[arg(long, default_value = "lo", value_parser = ["lo", "all"])]
+    dds_network: String,
+}
+
+impl DdsArgs {
+    fn config(&self) -> m2v_nodes::DdsConfig {
+        let mut c = m2v_nodes::DdsConfig::default();
+        if let Some(d) = self.domain_id {
+            c.domain_id = d;
+        }
+        c.loopback_only = self.dds_network == "lo";
+        c
+    }
+}
+
+/// A tokio runtime for the DDS commands.
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()?)
+}
+
+/// Resolves on SIGINT or SIGTERM.
+async fn shutdown_signal() {
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(e) => {
+                log::warn!("cannot watch SIGTERM: {e}");
+                std::future::pending::<()>().await;
+            }
+        }
+    };
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => {}
+        _ = term => {}
+    }
+}

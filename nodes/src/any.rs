@@ -1,0 +1,172 @@
+//! Publishers and subscriptions for any message type of the suite, chosen at
+//! run time by ROS type name (what a bag's schema or `--topics` gives).
+
+use crate::transport::{NodeError, topic_name};
+use futures::StreamExt as _;
+use motion2vec_msgs::{
+    RosMessage, builtin_interfaces, geometry_msgs, motion2vec, rosgraph_msgs, sensor_msgs, std_msgs,
+};
+use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, Subscription};
+
+/// A received message, re-encoded as a CDR payload (header included).
+#[derive(Debug, Clone)]
+pub struct Received {
+    /// Index of the subscription that got it.
+    pub index: usize,
+    /// The payload.
+    pub cdr: Vec<u8>,
+    /// Receive time (ns since the epoch).
+    pub received_ns: u64,
+    /// The publisher's source timestamp (ns), if the middleware gave one.
+    pub source_ns: Option<u64>,
+}
+
+macro_rules! any_types {
+    ($($variant:ident => $t:ty),* $(,)?) => {
+        /// A publisher of one of the suite's message types.
+        pub enum AnyPublisher {
+            $(
+                #[doc = concat!("`", stringify!($t), "`")]
+                $variant(Publisher<$t>),
+            )*
+        }
+
+        impl std::fmt::Debug for AnyPublisher {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.type_name())
+            }
+        }
+
+        impl AnyPublisher {
+            /// A publisher on `topic` for `type_name`; `Ok(None)` for a type the suite does not know.
+            pub fn new(node: &mut Node, topic: &str, type_name: &str, qos: QosProfile) -> Result<Option<Self>, NodeError> {
+                $(
+                    if type_name == <$t>::TYPE_NAME {
+                        let t = create_topic::<$t>(node, topic, &qos)?;
+                        let p = node.create_publisher::<$t>(&t, Some(qos)).map_err(|e| create_err(topic, e))?;
+                        return Ok(Some(AnyPublisher::$variant(p)));
+                    }
+                )*
+                Ok(None)
+            }
+
+            /// The ROS type it publishes.
+            pub fn type_name(&self) -> &'static str {
+                match self { $(AnyPublisher::$variant(_) => <$t>::TYPE_NAME,)* }
+            }
+
+            /// Decodes a CDR payload as this publisher's type and publishes it.
+            pub async fn publish_cdr(&self, topic: &str, cdr: &[u8]) -> Result<(), NodeError> {
+                let err = |detail: String| NodeError::Publish { topic: topic.to_owned(), detail };
+                match self {
+                    $(AnyPublisher::$variant(p) => {
+                        let m = <$t>::decode_cdr(cdr).map_err(|e| err(e.to_string()))?;
+                        p.async_publish(m).await.map_err(|e| err(format!("{e:?}")))
+                    })*
+                }
+            }
+
+            /// Number of matched subscriptions.
+            pub fn subscription_count(&self, node: &Node) -> usize {
+                match self { $(AnyPublisher::$variant(p) => p.get_subscription_count(node),)* }
+            }
+        }
+
+        /// Subscribes to `topic` as `type_name` and forwards every message, re-encoded
+        /// as CDR, to `tx` until the channel closes. A message that cannot be
+        /// re-encoded is logged, counted in the log, and skipped.
+        pub fn spawn_forwarder(
+            node: &mut Node,
+            index: usize,
+            topic: &str,
+            type_name: &str,
+            qos: QosProfile,
+            tx: tokio::sync::mpsc::Sender<Received>,
+        ) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+            $(
+                if type_name == <$t>::TYPE_NAME {
+                    let t = create_topic::<$t>(node, topic, &qos)?;
+                    let sub: Subscription<$t> = node.create_subscription(&t, Some(qos)).map_err(|e| create_err(topic, e))?;
+                    let topic = topic.to_owned();
+                    return Ok(tokio::spawn(async move { forward(sub, index, topic, tx).await }));
+                }
+            )*
+            Err(NodeError::UnknownType { topic: topic.to_owned(), type_name: type_name.to_owned() })
+        }
+    };
+}
+
+any_types! {
+    Time => builtin_interfaces::Time,
+    Header => std_msgs::Header,
+    String => std_msgs::String,
+    Clock => rosgraph_msgs::Clock,
+    Image => sensor_msgs::Image,
+    JointState => sensor_msgs::JointState,
+    Point => geometry_msgs::Point,
+    Quaternion => geometry_msgs::Quaternion,
+    Pose => geometry_msgs::Pose,
+    PoseStamped => geometry_msgs::PoseStamped,
+    Embedding => motion2vec::Embedding,
+    Segment => motion2vec::Segment,
+}
+
+fn create_err(topic: &str, e: impl std::fmt::Debug) -> NodeError {
+    NodeError::Create {
+        what: format!("endpoint on {topic}"),
+        detail: format!("{e:?}"),
+    }
+}
+
+fn create_topic<M: RosMessage>(
+    node: &Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+    node.create_topic(
+        &topic_name(topic)?,
+        MessageTypeName::new(M::PACKAGE, M::NAME),
+        qos,
+    )
+    .map_err(|e| create_err(topic, e))
+}
+
+async fn forward<M: RosMessage + 'static>(
+    sub: Subscription<M>,
+    index: usize,
+    topic: String,
+    tx: tokio::sync::mpsc::Sender<Received>,
+) {
+    let mut stream = std::pin::pin!(sub.async_stream());
+    let mut bad = 0u64;
+    while let Some(item) = stream.next().await {
+        match item {
+            Ok((msg, info)) => {
+                let cdr = match msg.encode_cdr() {
+                    Ok(c) => c,
+                    Err(e) => {
+                        bad += 1;
+                        log::warn!("{topic}: message {bad} skipped: {e}");
+                        continue;
+                    }
+                };
+                let source_ns = info
+                    .source_timestamp()
+                    .and_then(|t| u64::try_from(t.to_nanos()).ok());
+                let r = Received {
+                    index,
+                    cdr,
+                    received_ns: crate::transport::now_ns(),
+                    source_ns,
+                };
+                if tx.send(r).await.is_err() {
+                    return;
+                }
+            }
+            Err(e) => {
+                bad += 1;
+                log::warn!("{topic}: malformed sample {bad} skipped: {e:?}");
+            }
+        }
+    }
+}

@@ -1,0 +1,206 @@
+//! `m2v bag play`: publish a bag's messages on DDS with the timing of their log times.
+
+use crate::any::AnyPublisher;
+use crate::transport::{self, DdsConfig, NodeError};
+use m2v_bag::BagFile;
+use motion2vec_msgs::{RosMessage, builtin_interfaces::Time, rosgraph_msgs::Clock};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// How to play.
+#[derive(Debug, Clone)]
+pub struct PlayConfig {
+    /// The bag (`.mcap` or rosbag2 directory).
+    pub bag: PathBuf,
+    /// Playback speed factor (2.0 = twice as fast).
+    pub rate: f64,
+    /// Start again at the end, until stopped.
+    pub loop_playback: bool,
+    /// Skip this many seconds from the start of the bag.
+    pub start_offset_s: f64,
+    /// Only these topics (all when empty).
+    pub topics: Vec<String>,
+    /// Also publish `/clock` (rosgraph_msgs/Clock) with the bag time.
+    pub clock: bool,
+    /// `/clock` rate (Hz).
+    pub clock_hz: f64,
+    /// Wait this long after creating the publishers before the first message.
+    pub delay_s: f64,
+    /// Before playing, wait (up to this long) until every publisher has a subscriber.
+    pub wait_for_subscribers_s: Option<f64>,
+    /// DDS domain and interfaces.
+    pub dds: DdsConfig,
+}
+
+impl Default for PlayConfig {
+    fn default() -> Self {
+        Self {
+            bag: PathBuf::new(),
+            rate: 1.0,
+            loop_playback: false,
+            start_offset_s: 0.0,
+            topics: Vec::new(),
+            clock: false,
+            clock_hz: 100.0,
+            delay_s: 0.5,
+            wait_for_subscribers_s: None,
+            dds: DdsConfig::default(),
+        }
+    }
+}
+
+/// What was played.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlayReport {
+    /// Messages published per topic.
+    pub published: BTreeMap<String, u64>,
+    /// Topics skipped because their type is unknown to the suite: topic -> type.
+    pub skipped_topics: BTreeMap<String, String>,
+    /// Messages that failed to decode or publish (logged, then skipped).
+    pub failed: u64,
+    /// `/clock` messages published.
+    pub clock_messages: u64,
+    /// Wall time of the playback (s).
+    pub wall_s: f64,
+}
+
+/// Plays the bag until its end (or forever with `loop_playback`), or until `stop` resolves.
+pub async fn play(
+    cfg: &PlayConfig,
+    stop: impl std::future::Future<Output = ()>,
+) -> Result<PlayReport, NodeError> {
+    if !(cfg.rate > 0.0 && cfg.rate.is_finite()) {
+        return Err(NodeError::BadTopic {
+            topic: "--rate".into(),
+            detail: format!("must be > 0, got {}", cfg.rate),
+        });
+    }
+    let file = BagFile::open(&cfg.bag)?;
+    let bag = file.bag()?;
+    let ctx = transport::context(&cfg.dds)?;
+    let mut node = transport::node(&ctx, "bag_player")?;
+    let spinner = node.spinner().map_err(|e| NodeError::Create {
+        what: "spinner".into(),
+        detail: format!("{e:?}"),
+    })?;
+    let spin = tokio::spawn(spinner.spin());
+
+    let mut report = PlayReport::default();
+    let mut pubs: BTreeMap<u16, (String, AnyPublisher)> = BTreeMap::new();
+    for ch in bag.channels() {
+        if !cfg.topics.is_empty() && !cfg.topics.contains(&ch.topic) {
+            continue;
+        }
+        let qos = ch
+            .qos
+            .first()
+            .map(transport::ros_qos)
+            .unwrap_or_else(transport::stream_qos);
+        match AnyPublisher::new(&mut node, &ch.topic, &ch.type_name, qos)? {
+            Some(p) => {
+                report.published.insert(ch.topic.clone(), 0);
+                pubs.insert(ch.id, (ch.topic.clone(), p));
+            }
+            None => {
+                log::warn!(
+                    "{}: topic {} has type {:?}, unknown to the suite: skipped",
+                    bag.name(),
+                    ch.topic,
+                    ch.type_name
+                );
+                report
+                    .skipped_topics
+                    .insert(ch.topic.clone(), ch.type_name.clone());
+            }
+        }
+    }
+    for t in &cfg.topics {
+        if !report.published.contains_key(t) && !report.skipped_topics.contains_key(t) {
+            log::warn!(
+                "{}: --topics names {t}, which the bag does not have",
+                bag.name()
+            );
+        }
+    }
+    let clock_pub = if cfg.clock {
+        AnyPublisher::new(
+            &mut node,
+            "/clock",
+            Clock::TYPE_NAME,
+            transport::stream_qos(),
+        )?
+    } else {
+        None
+    };
+
+    if let Some(limit) = cfg.wait_for_subscribers_s {
+        let t0 = Instant::now();
+        while pubs.values().any(|(_, p)| p.subscription_count(&node) == 0) {
+            if t0.elapsed().as_secs_f64() > limit {
+                log::warn!("not every topic has a subscriber after {limit} s: playing anyway");
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+    tokio::time::sleep(Duration::from_secs_f64(cfg.delay_s.max(0.0))).await;
+
+    let Some((bag_start, _)) = bag.time_range_ns() else {
+        log::warn!("{}: the bag has no messages", bag.name());
+        return Ok(report);
+    };
+    let from_ns = bag_start + (cfg.start_offset_s.max(0.0) * 1e9) as u64;
+    let wall_start = Instant::now();
+    let mut stop = std::pin::pin!(stop);
+    let mut last_clock: Option<Instant> = None;
+    'outer: loop {
+        let pass_start = Instant::now();
+        for m in bag.messages() {
+            let m = m?;
+            if m.log_time_ns < from_ns {
+                continue;
+            }
+            let Some((topic, publisher)) = pubs.get(&m.channel.id) else {
+                continue;
+            };
+            let due = pass_start
+                + Duration::from_secs_f64((m.log_time_ns - from_ns) as f64 / 1e9 / cfg.rate);
+            tokio::select! {
+                _ = tokio::time::sleep_until(due.into()) => {}
+                _ = &mut stop => break 'outer,
+            }
+            if let Some(cp) = &clock_pub
+                && last_clock.is_none_or(|t| t.elapsed().as_secs_f64() >= 1.0 / cfg.clock_hz)
+            {
+                let c = Clock {
+                    clock: Time::from_nanos(m.log_time_ns),
+                };
+                if let Ok(cdr) = c.encode_cdr()
+                    && cp.publish_cdr("/clock", &cdr).await.is_ok()
+                {
+                    report.clock_messages += 1;
+                }
+                last_clock = Some(Instant::now());
+            }
+            match publisher.publish_cdr(topic, &m.data).await {
+                Ok(()) => *report.published.entry(topic.clone()).or_default() += 1,
+                Err(e) => {
+                    report.failed += 1;
+                    log::warn!("{e} (message at log time {} ns skipped)", m.log_time_ns);
+                }
+            }
+        }
+        if !cfg.loop_playback {
+            break;
+        }
+    }
+    report.wall_s = wall_start.elapsed().as_secs_f64();
+    // let the last samples reach reliable readers before the writers go away
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    drop(pubs);
+    drop(clock_pub);
+    spin.abort();
+    drop(node);
+    Ok(report)
+}

@@ -1,0 +1,151 @@
+//! DDS contexts and nodes, topic names, QoS.
+
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, QosProfile};
+use std::net::{IpAddr, Ipv4Addr};
+
+/// Errors of the transport layer, naming the topic or node.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NodeError {
+    /// A DDS entity could not be created.
+    #[error("{what}: {detail}")]
+    Create {
+        /// The participant, node, topic or endpoint.
+        what: String,
+        /// The middleware's message.
+        detail: String,
+    },
+    /// A topic name is not a valid ROS 2 name.
+    #[error("topic {topic:?}: {detail}")]
+    BadTopic {
+        /// The name given.
+        topic: String,
+        /// Why.
+        detail: String,
+    },
+    /// A message type is not one the suite knows.
+    #[error(
+        "topic {topic}: type {type_name:?} is not a message type of the suite (see `m2v msgs list`)"
+    )]
+    UnknownType {
+        /// The topic.
+        topic: String,
+        /// The type.
+        type_name: String,
+    },
+    /// A bag could not be read or written.
+    #[error(transparent)]
+    Bag(#[from] m2v_bag::BagError),
+    /// Publishing failed.
+    #[error("topic {topic}: {detail}")]
+    Publish {
+        /// The topic.
+        topic: String,
+        /// Why.
+        detail: String,
+    },
+}
+
+/// How to join the DDS domain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DdsConfig {
+    /// ROS_DOMAIN_ID.
+    pub domain_id: u16,
+    /// Use only the loopback interface (the default: traffic never leaves the host).
+    pub loopback_only: bool,
+}
+
+impl Default for DdsConfig {
+    fn default() -> Self {
+        let domain_id = std::env::var("ROS_DOMAIN_ID")
+            .ok()
+            .and_then(|d| d.parse().ok())
+            .unwrap_or(0);
+        Self {
+            domain_id,
+            loopback_only: true,
+        }
+    }
+}
+
+/// A ros2-client context for the configured domain and interfaces.
+pub fn context(cfg: &DdsConfig) -> Result<Context, NodeError> {
+    let create = |e: &dyn std::fmt::Display| NodeError::Create {
+        what: format!("DDS participant (domain {})", cfg.domain_id),
+        detail: e.to_string(),
+    };
+    let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(cfg.domain_id);
+    if cfg.loopback_only {
+        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    let dp = builder.build().map_err(|e| create(&e))?;
+    Context::from_domain_participant(dp).map_err(|e| create(&e))
+}
+
+/// A node named `{base}_{pid}` in namespace `/motion2vec` (unique per process).
+pub fn node(ctx: &Context, base: &str) -> Result<Node, NodeError> {
+    let name = format!("{base}_{}", std::process::id());
+    let node_name = NodeName::new("/motion2vec", &name).map_err(|e| NodeError::Create {
+        what: format!("node {name}"),
+        detail: format!("{e:?}"),
+    })?;
+    ctx.new_node(node_name, NodeOptions::new().enable_rosout(true))
+        .map_err(|e| NodeError::Create {
+            what: format!("node {name}"),
+            detail: e.to_string(),
+        })
+}
+
+/// Splits `/stereo/left/image_raw` into namespace `/stereo/left` and name `image_raw`.
+pub fn topic_name(topic: &str) -> Result<Name, NodeError> {
+    let bad = |detail: &str| NodeError::BadTopic {
+        topic: topic.to_owned(),
+        detail: detail.to_owned(),
+    };
+    let t = topic
+        .strip_prefix('/')
+        .ok_or_else(|| bad("must be absolute (start with /)"))?;
+    let (ns, base) = match t.rsplit_once('/') {
+        Some((ns, base)) => (format!("/{ns}"), base),
+        None => ("/".to_owned(), t),
+    };
+    Name::new(&ns, base).map_err(|e| bad(&format!("{e:?}")))
+}
+
+/// The ros2-client QoS for a bag's offered profile.
+pub fn ros_qos(q: &m2v_bag::Qos) -> QosProfile {
+    use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+    let reliability = match q.reliability {
+        m2v_bag::Reliability::BestEffort => Reliability::BestEffort,
+        _ => Reliability::Reliable {
+            when_full: WhenFull::Block,
+        },
+    };
+    let durability = match q.durability {
+        m2v_bag::Durability::TransientLocal => Durability::TransientLocal,
+        _ => Durability::Volatile,
+    };
+    let history = match q.history {
+        m2v_bag::History::KeepAll => History::KeepAll,
+        _ => History::KeepLast {
+            depth: q.depth.max(1) as usize,
+        },
+    };
+    QosProfile::publisher_default()
+        .reliability(reliability)
+        .durability(durability)
+        .history(history)
+}
+
+/// The suite's stream profile: reliable, volatile, keep last 10.
+pub fn stream_qos() -> QosProfile {
+    ros_qos(&m2v_bag::Qos::default())
+}
+
+/// Nanoseconds since the epoch, now.
+pub fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
+}
