@@ -183,7 +183,7 @@ pub async fn play(
                 }
                 last_clock = Some(Instant::now());
             }
-            match publisher.publish_cdr(topic, &m.data).await {
+            match publisher.publish_cdr(topic, m.data()).await {
                 Ok(()) => *report.published.entry(topic.clone()).or_default() += 1,
                 Err(e) => {
                     report.failed += 1;

@@ -34,9 +34,17 @@ pub struct ChannelInfo {
     pub metadata: BTreeMap<String, String>,
 }
 
-/// One message, its payload owned (decompressed from its chunk).
+/// Where a message's bytes live: in the file itself (uncompressed chunks and
+/// loose messages), or in its decompressed chunk, shared by the chunk's messages.
 #[derive(Debug, Clone)]
-pub struct RawMessage {
+enum Payload<'a> {
+    File(&'a [u8]),
+    Chunk(Arc<Vec<u8>>, std::ops::Range<usize>),
+}
+
+/// One message. Its payload is not copied out of the file or the decompressed chunk.
+#[derive(Debug, Clone)]
+pub struct RawMessage<'a> {
     /// Its channel.
     pub channel: Arc<ChannelInfo>,
     /// Per-channel sequence number.
@@ -45,12 +53,19 @@ pub struct RawMessage {
     pub log_time_ns: u64,
     /// When it was published (ns).
     pub publish_time_ns: u64,
-    /// The CDR payload.
-    pub data: Vec<u8>,
+    payload: Payload<'a>,
     bag_name: Arc<str>,
 }
 
-impl RawMessage {
+impl RawMessage<'_> {
+    /// The CDR payload.
+    pub fn data(&self) -> &[u8] {
+        match &self.payload {
+            Payload::File(d) => d,
+            Payload::Chunk(buf, r) => &buf[r.clone()],
+        }
+    }
+
     /// Decodes as `M`, checking the channel's type first.
     pub fn decode<M: RosMessage>(&self) -> Result<M, BagError> {
         if self.channel.type_name != M::TYPE_NAME {
@@ -60,7 +75,7 @@ impl RawMessage {
                 requested: M::TYPE_NAME,
             });
         }
-        M::decode_cdr(&self.data).map_err(|source| BagError::Decode {
+        M::decode_cdr(self.data()).map_err(|source| BagError::Decode {
             path: self.bag_name.to_string(),
             topic: self.channel.topic.clone(),
             log_time_ns: self.log_time_ns,
@@ -198,15 +213,16 @@ pub(crate) fn check_chunk(
 }
 
 /// Decompresses a chunk's records (checking sizes and the CRC first and after).
-pub(crate) fn decompress_chunk(
+pub(crate) fn decompress_chunk<'d>(
     header: &mcap::records::ChunkHeader,
-    data: &[u8],
-) -> Result<Vec<u8>, String> {
+    data: &'d [u8],
+) -> Result<std::borrow::Cow<'d, [u8]>, String> {
+    use std::borrow::Cow;
     check_chunk(header, data.len())?;
     let size = header.uncompressed_size as usize;
-    let out = match header.compression.as_str() {
-        "" => data.to_vec(),
-        "zstd" => zstd::bulk::decompress(data, size).map_err(|e| format!("zstd: {e}"))?,
+    let out: Cow<'d, [u8]> = match header.compression.as_str() {
+        "" => Cow::Borrowed(data),
+        "zstd" => Cow::Owned(zstd::bulk::decompress(data, size).map_err(|e| format!("zstd: {e}"))?),
         "lz4" => {
             use std::io::Read as _;
             let mut dec = lz4::Decoder::new(data).map_err(|e| format!("lz4: {e}"))?;
@@ -216,7 +232,7 @@ pub(crate) fn decompress_chunk(
                 .take(size as u64 + 1)
                 .read_to_end(&mut out)
                 .map_err(|e| format!("lz4: {e}"))?;
-            out
+            Cow::Owned(out)
         }
         other => return Err(format!("unsupported chunk compression {other:?}")),
     };
@@ -498,9 +514,9 @@ impl<'a> Bag<'a> {
     fn message_from(
         &self,
         header: &mcap::records::MessageHeader,
-        data: Vec<u8>,
+        payload: Payload<'a>,
         offset: u64,
-    ) -> Result<RawMessage, BagError> {
+    ) -> Result<RawMessage<'a>, BagError> {
         let channel = self
             .channels
             .borrow()
@@ -519,67 +535,120 @@ impl<'a> Bag<'a> {
             sequence: header.sequence,
             log_time_ns: header.log_time,
             publish_time_ns: header.publish_time,
-            data,
+            payload,
             bag_name: self.name.clone(),
         })
     }
 
     /// Decompresses one chunk (checking its CRC) and returns its messages.
-    fn load_chunk(&self, c: &ChunkLoc) -> Result<Vec<RawMessage>, BagError> {
+    fn load_chunk(&self, c: &ChunkLoc) -> Result<Vec<RawMessage<'a>>, BagError> {
         let bad = |detail| BagError::Format {
             path: self.name.to_string(),
             offset: c.offset,
             detail,
         };
-        let buf = decompress_chunk(&c.header, &self.data[c.data.clone()]).map_err(bad)?;
+        let file: &'a [u8] = self.data;
+        let buf = decompress_chunk(&c.header, &file[c.data.clone()]).map_err(bad)?;
+        // messages point into the file (uncompressed) or share the decompressed buffer
+        let (shared, base): (Option<Arc<Vec<u8>>>, usize) = match buf {
+            std::borrow::Cow::Borrowed(_) => (None, c.data.start),
+            std::borrow::Cow::Owned(v) => (Some(Arc::new(v)), 0),
+        };
+        let bytes: &[u8] = match &shared {
+            Some(v) => v,
+            None => &file[c.data.clone()],
+        };
+        let mut recs = Records {
+            data: bytes,
+            pos: 0,
+        };
         let mut out = Vec::new();
-        for rec in chunk_records(&buf).map_err(bad)? {
-            match rec {
+        loop {
+            let r = match recs.next_record("chunk") {
+                Ok(Some(r)) => r,
+                Ok(None) => break,
+                Err(e) => return Err(bad(format!("inside the chunk: {e}"))),
+            };
+            let body = &bytes[r.body.clone()];
+            if r.opcode == op::MESSAGE {
+                // header: channel u16, sequence u32, log_time u64, publish_time u64 = 22 bytes
+                if body.len() < 22 {
+                    return Err(bad(format!(
+                        "message record at chunk offset {} is too short",
+                        r.offset
+                    )));
+                }
+                let le16 = |b: &[u8]| u16::from_le_bytes([b[0], b[1]]);
+                let le32 = |b: &[u8]| u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+                let le64 = |b: &[u8]| {
+                    let mut a = [0u8; 8];
+                    a.copy_from_slice(&b[..8]);
+                    u64::from_le_bytes(a)
+                };
+                let header = mcap::records::MessageHeader {
+                    channel_id: le16(&body[0..2]),
+                    sequence: le32(&body[2..6]),
+                    log_time: le64(&body[6..14]),
+                    publish_time: le64(&body[14..22]),
+                };
+                let range = r.body.start + 22..r.body.end;
+                let payload = match &shared {
+                    Some(v) => Payload::Chunk(v.clone(), range),
+                    None => Payload::File(&file[base + range.start..base + range.end]),
+                };
+                out.push(self.message_from(&header, payload, c.offset)?);
+                continue;
+            }
+            match mcap::parse_record(r.opcode, body)
+                .map_err(|e| bad(format!("record at chunk offset {}: {e}", r.offset)))?
+            {
                 Record::Schema { header, data } => {
                     self.add_schema(header.id, header.name, header.encoding, &data)
                 }
                 Record::Channel(ch) => self.add_channel(&ch),
-                Record::Message { header, data } => {
-                    out.push(self.message_from(&header, data.into_owned(), c.offset)?)
-                }
                 _ => {}
             }
         }
         Ok(out)
     }
 
-    fn load_loose(&self) -> Result<Vec<RawMessage>, BagError> {
+    fn load_loose(&self) -> Result<Vec<RawMessage<'a>>, BagError> {
+        let file: &'a [u8] = self.data;
         let mut out = Vec::with_capacity(self.loose.len());
         for (offset, body) in &self.loose {
-            let rec =
-                mcap::parse_record(op::MESSAGE, &self.data[body.clone()]).map_err(|source| {
-                    BagError::Mcap {
-                        path: self.name.to_string(),
-                        offset: *offset,
-                        source,
-                    }
-                })?;
+            let rec = mcap::parse_record(op::MESSAGE, &file[body.clone()]).map_err(|source| {
+                BagError::Mcap {
+                    path: self.name.to_string(),
+                    offset: *offset,
+                    source,
+                }
+            })?;
             if let Record::Message { header, data } = rec {
-                out.push(self.message_from(&header, data.into_owned(), *offset)?);
+                let start = body.end - data.len();
+                out.push(self.message_from(
+                    &header,
+                    Payload::File(&file[start..body.end]),
+                    *offset,
+                )?);
             }
         }
         Ok(out)
     }
 }
 
-struct Pending(u64, u64, RawMessage);
-impl PartialEq for Pending {
+struct Pending<'a>(u64, u64, RawMessage<'a>);
+impl PartialEq for Pending<'_> {
     fn eq(&self, o: &Self) -> bool {
         (self.0, self.1) == (o.0, o.1)
     }
 }
-impl Eq for Pending {}
-impl PartialOrd for Pending {
+impl Eq for Pending<'_> {}
+impl PartialOrd for Pending<'_> {
     fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
         Some(self.cmp(o))
     }
 }
-impl Ord for Pending {
+impl Ord for Pending<'_> {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         // reversed: BinaryHeap is a max-heap, we want the earliest first
         (o.0, o.1).cmp(&(self.0, self.1))
@@ -592,7 +661,7 @@ pub struct Messages<'b, 'a> {
     bag: &'b Bag<'a>,
     order: Vec<usize>,
     next: usize,
-    heap: BinaryHeap<Pending>,
+    heap: BinaryHeap<Pending<'a>>,
     counter: u64,
     loose_done: bool,
     failed: bool,
@@ -607,8 +676,8 @@ impl std::fmt::Debug for Messages<'_, '_> {
     }
 }
 
-impl Messages<'_, '_> {
-    fn push_all(&mut self, msgs: Vec<RawMessage>) {
+impl<'a> Messages<'_, 'a> {
+    fn push_all(&mut self, msgs: Vec<RawMessage<'a>>) {
         for m in msgs {
             self.counter += 1;
             self.heap.push(Pending(m.log_time_ns, self.counter, m));
@@ -616,8 +685,8 @@ impl Messages<'_, '_> {
     }
 }
 
-impl Iterator for Messages<'_, '_> {
-    type Item = Result<RawMessage, BagError>;
+impl<'a> Iterator for Messages<'_, 'a> {
+    type Item = Result<RawMessage<'a>, BagError>;
 
     fn next(&mut self) -> Option<Self::Item> {
         if self.failed {
@@ -660,7 +729,24 @@ pub struct BagFile {
     pub mcap_path: PathBuf,
     /// The directory's metadata.yaml, for a directory bag.
     pub metadata_yaml: Option<BagMetadata>,
-    bytes: Vec<u8>,
+    bytes: memmap2::Mmap,
+}
+
+/// Maps a file read-only. Bags are mapped rather than read so that large bags
+/// cost no copy; a file truncated by another process while mapped would fault,
+/// which is why a bag being recorded should be read only after it is finished.
+#[allow(unsafe_code)]
+fn map(path: &Path) -> Result<memmap2::Mmap, BagError> {
+    let f = std::fs::File::open(path).map_err(|e| BagError::Io {
+        path: path.display().to_string(),
+        source: e,
+    })?;
+    // SAFETY: the map is read-only and private to this process; see the comment above
+    // for the one hazard (concurrent truncation), which readers of finished bags avoid.
+    unsafe { memmap2::Mmap::map(&f) }.map_err(|e| BagError::Io {
+        path: path.display().to_string(),
+        source: e,
+    })
 }
 
 impl BagFile {
@@ -701,14 +787,14 @@ impl BagFile {
                 );
             }
             let mcap_path = path.join(rel);
-            let bytes = std::fs::read(&mcap_path).map_err(|e| io(&mcap_path, e))?;
+            let bytes = map(&mcap_path)?;
             Ok(Self {
                 mcap_path,
                 metadata_yaml: Some(md),
                 bytes,
             })
         } else {
-            let bytes = std::fs::read(path).map_err(|e| io(path, e))?;
+            let bytes = map(path)?;
             Ok(Self {
                 mcap_path: path.to_owned(),
                 metadata_yaml: None,

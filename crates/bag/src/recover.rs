@@ -109,7 +109,10 @@ pub fn recover<W: Write + Seek>(
                 };
                 // check sizes, decompress and check the CRC before copying anything out of it
                 let buf = decompress_chunk(&header, &cdata);
-                let recs_in = buf.as_deref().map_err(Clone::clone).and_then(chunk_records);
+                let recs_in = buf
+                    .as_deref()
+                    .map_err(Clone::clone)
+                    .and_then(|b| chunk_records(b));
                 match recs_in {
                     Ok(list) => {
                         for rec in list {

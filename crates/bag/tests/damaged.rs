@@ -97,7 +97,7 @@ fn recover_restores_every_complete_chunk_of_a_truncated_file() {
         // the recovered messages are a prefix of the original stream, byte for byte
         for g in &got {
             assert!(all.iter().any(|a| a.log_time_ns == g.log_time_ns
-                && a.data == g.data
+                && a.data() == g.data()
                 && a.channel.topic == g.channel.topic));
         }
     }

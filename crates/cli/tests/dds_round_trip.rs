@@ -58,7 +58,7 @@ fn content(bag: &Bag<'_>) -> BTreeMap<String, Vec<u64>> {
     for m in bag.messages() {
         let m = m.unwrap();
         let mut h = DefaultHasher::new();
-        m.data.hash(&mut h);
+        m.data().hash(&mut h);
         out.entry(m.channel.topic.clone())
             .or_default()
             .push(h.finish());

@@ -442,22 +442,25 @@ impl Psm {
             let cand: [f64; 6] =
                 std::array::from_fn(|i| (q[i] + dq[i]).clamp(self.lower[i], self.upper[i]));
             let ce = err(&cand);
-            if ce.norm() < e.norm() {
+            let (old, new) = (e.norm(), ce.norm());
+            if new < old {
                 q = cand;
                 e = ce;
                 lambda = (lambda * 0.5).max(1e-6);
-                if e.norm() < best.0 {
-                    best = (e.norm(), q);
+                best = (new, q);
+                // converged onto the target, or stalled against the limits
+                let pos = (e.x * e.x + e.y * e.y + e.z * e.z).sqrt() / w;
+                let rot = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt();
+                let on_target = pos <= cfg.position_tolerance_m * 0.01
+                    && rot <= cfg.orientation_tolerance_rad * 0.01;
+                if on_target || old - new < 1e-9 * old {
+                    break;
                 }
             } else {
                 lambda *= 4.0;
                 if lambda > 1e3 {
                     break;
                 }
-            }
-            let (pe, oe) = pose_error(&self.fk(&q), target);
-            if pe <= cfg.position_tolerance_m * 0.01 && oe <= cfg.orientation_tolerance_rad * 0.01 {
-                break;
             }
         }
         best.1

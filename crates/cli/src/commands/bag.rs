@@ -1,5 +1,6 @@
 //! `m2v bag ...`: info, play, record, recover (and from-jigsaws once the data reader lands).
 
+mod bench;
 mod info;
 mod play;
 mod record;
@@ -20,6 +21,8 @@ enum Cmd {
     Play(play::Args),
     /// Subscribe to topics on DDS and write them to a bag.
     Record(record::Args),
+    /// Write/read throughput against rosbags, side by side in one run.
+    Bench(bench::Args),
     /// Restore every complete chunk of a truncated or damaged bag into a new one.
     Recover(recover::Args),
 }
@@ -27,6 +30,7 @@ enum Cmd {
 /// Runs `m2v bag`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.cmd {
+        Cmd::Bench(a) => bench::run(a),
         Cmd::Info(a) => info::run(a),
         Cmd::Play(a) => play::run(a),
         Cmd::Record(a) => record::run(a),
