@@ -14,6 +14,10 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// JIGSAWS data: info, frame caches, calibration.
+    Data(crate::commands::data::Args),
+    /// Write a synthetic JIGSAWS Suturing set.
+    Synth(crate::commands::synth::Args),
     /// The main job: what the suite can run end to end today.
     Demo(crate::commands::demo::Args),
     /// Bags: info, play, record, recover.

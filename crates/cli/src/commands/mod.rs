@@ -1,9 +1,12 @@
 //! One module per subcommand, each with `run(args) -> Result`.
 
 pub mod bag;
+pub mod calibrate;
+pub mod data;
 pub mod demo;
 pub mod kin;
 pub mod msgs;
+pub mod synth;
 
 use crate::cli::{Cli, Command};
 
@@ -11,8 +14,23 @@ use crate::cli::{Cli, Command};
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Bag(args) => bag::run(&args),
+        Command::Data(args) => data::run(&args),
         Command::Demo(args) => demo::run(&args),
+        Command::Synth(args) => synth::run(&args),
         Command::Kin(args) => kin::run(&args),
         Command::Msgs(args) => msgs::run(&args),
     }
+}
+
+/// Parses `WxH`, e.g. `320x240`.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| format!("{s:?}: expected WxH, e.g. 320x240"))?;
+    let w: u32 = w.parse().map_err(|_| format!("{s:?}: bad width"))?;
+    let h: u32 = h.parse().map_err(|_| format!("{s:?}: bad height"))?;
+    if w == 0 || h == 0 || w % 2 == 1 || h % 2 == 1 {
+        return Err(format!("{s:?}: width and height must be even and non-zero"));
+    }
+    Ok((w, h))
 }

@@ -1,0 +1,205 @@
+//! `m2v data info|cache|calibrate`: the JIGSAWS layout (real or synthetic).
+
+use anyhow::{Context as _, bail};
+use m2v_data::classes::{ClassMap, Gesture};
+use m2v_data::layout::Dataset;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Arguments of `m2v data`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Cmd {
+    /// Per-trial frames, labels, durations and a class histogram.
+    Info {
+        /// Dataset root (containing Suturing/).
+        #[arg(long)]
+        root: PathBuf,
+        /// Task directory name.
+        #[arg(long, default_value = "Suturing")]
+        task: String,
+        /// JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write memory-mapped frame caches (resampled, resized, with labels and pose targets).
+    Cache {
+        /// Dataset root.
+        #[arg(long)]
+        root: PathBuf,
+        /// Task.
+        #[arg(long, default_value = "Suturing")]
+        task: String,
+        /// `train`, `test` (the paper's split) or `all`.
+        #[arg(long, default_value = "all")]
+        split: String,
+        /// Frame rate of the cache (the paper: 3).
+        #[arg(long, default_value_t = 3.0)]
+        fps: f64,
+        /// Frame size WxH.
+        #[arg(long, default_value = "160x120", value_parser = crate::commands::parse_size)]
+        size: (u32, u32),
+        /// Output directory (files `<trial>_capture{1,2}.m2vc`; existing files are kept).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// The generator's calibration: 1-NN on raw pixels vs a simple sequence model on kinematics.
+    Calibrate(crate::commands::calibrate::Args),
+}
+
+/// Runs `m2v data`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    match &args.cmd {
+        Cmd::Info { root, task, json } => info(root, task, *json),
+        Cmd::Cache {
+            root,
+            task,
+            split,
+            fps,
+            size,
+            out,
+        } => cache(root, task, split, *fps, *size, out),
+        Cmd::Calibrate(a) => crate::commands::calibrate::run(a),
+    }
+}
+
+fn info(root: &std::path::Path, task: &str, json: bool) -> anyhow::Result<()> {
+    let ds = Dataset::open(root, task)?;
+    let mut hist: BTreeMap<Gesture, usize> = BTreeMap::new();
+    let mut rows = Vec::new();
+    for t in &ds.trials {
+        let d = ds.load(t)?;
+        let mut th: BTreeMap<Gesture, usize> = BTreeMap::new();
+        for l in &d.labels {
+            *th.entry(*l).or_default() += 1;
+            *hist.entry(*l).or_default() += 1;
+        }
+        let videos: Vec<String> = t
+            .video
+            .iter()
+            .map(|v| match m2v_data::video::probe(v) {
+                Ok(i) => format!("{}x{} {} frames", i.width, i.height, i.frames),
+                Err(_) => "missing".into(),
+            })
+            .collect();
+        rows.push((
+            t.name.clone(),
+            d.kinematics.len(),
+            d.intervals.len(),
+            th,
+            videos,
+        ));
+    }
+    let (train, test) = ds.paper_split();
+    let total: usize = hist.values().sum();
+    if json {
+        let v = serde_json::json!({
+            "root": root.display().to_string(), "task": task,
+            "trials": rows.iter().map(|(n, f, g, th, v)| serde_json::json!({
+                "trial": n, "frames": f, "duration_s": *f as f64 / 30.0, "gestures": g,
+                "labels": th.iter().map(|(k, c)| (k.code().to_owned(), *c)).collect::<BTreeMap<_, _>>(),
+                "video": v,
+            })).collect::<Vec<_>>(),
+            "histogram": hist.iter().map(|(k, c)| (k.code().to_owned(), *c)).collect::<BTreeMap<_, _>>(),
+            "missing_trials": ds.missing, "paper_split": {"train": train, "test": test},
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!(
+        "{} trials in {} ({} frames, {:.1} min at 30 fps)",
+        rows.len(),
+        ds.task_dir().display(),
+        total,
+        total as f64 / 1800.0
+    );
+    println!(
+        "{:<16} {:>7} {:>8} {:>9}  video (capture1 | capture2)",
+        "trial", "frames", "dur (s)", "gestures"
+    );
+    for (n, f, g, _, v) in &rows {
+        println!(
+            "{n:<16} {f:>7} {:>8.1} {g:>9}  {}",
+            *f as f64 / 30.0,
+            v.join(" | ")
+        );
+    }
+    if !ds.missing.is_empty() {
+        println!(
+            "missing (in the meta file, no kinematics): {}",
+            ds.missing.join(", ")
+        );
+    }
+    println!("class histogram (frames):");
+    let classes = ClassMap::all();
+    for g in &classes.gestures {
+        if let Some(c) = hist.get(g) {
+            println!(
+                "  {:<5} {:<10} {:>8}  {:>5.1} %",
+                g.code(),
+                g.surgeme(),
+                c,
+                100.0 * *c as f64 / total.max(1) as f64
+            );
+        }
+    }
+    println!(
+        "paper split: {} train trials ({} videos), {} test trials ({} videos)",
+        train.len(),
+        2 * train.len(),
+        test.len(),
+        2 * test.len()
+    );
+    Ok(())
+}
+
+fn cache(
+    root: &std::path::Path,
+    task: &str,
+    split: &str,
+    fps: f64,
+    size: (u32, u32),
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let ds = Dataset::open(root, task)?;
+    let (train, test) = ds.paper_split();
+    let names: Vec<String> = match split {
+        "train" => train,
+        "test" => test,
+        "all" => ds.trials.iter().map(|t| t.name.clone()).collect(),
+        other => bail!("--split {other}: expected train, test or all"),
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let bar = indicatif::ProgressBar::new((names.len() * 2) as u64);
+    let mut written = 0;
+    for n in &names {
+        let t = ds.trial(n)?;
+        for cam in 0..2 {
+            let path = out.join(format!("{n}_capture{}.m2vc", cam + 1));
+            bar.inc(1);
+            if path.exists() {
+                log::info!("{} exists: kept", path.display());
+                continue;
+            }
+            let h = m2v_data::cache::build(&ds, t, cam, fps, size, &path)?;
+            written += 1;
+            log::debug!("{}: {} frames", path.display(), h.labels.len());
+        }
+    }
+    bar.finish_and_clear();
+    std::fs::write(
+        out.join("mapping.txt"),
+        ClassMap::suturing().to_mapping_txt(),
+    )?;
+    println!(
+        "wrote {written} cache files for {} trials to {}",
+        names.len(),
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,67 @@
+//! `m2v synth --out DIR`: a synthetic JIGSAWS Suturing set (see m2v_data::synth).
+
+use anyhow::Context as _;
+use indicatif::{ProgressBar, ProgressStyle};
+use m2v_data::synth::{self, SynthConfig};
+use std::path::PathBuf;
+
+/// Arguments of `m2v synth`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output root: `OUT/Suturing/...` and `OUT/Experimental_setup/...` are written (never overwritten).
+    #[arg(long)]
+    out: PathBuf,
+    /// Surgeons (letters B, C, ...).
+    #[arg(long, default_value_t = 8)]
+    surgeons: usize,
+    /// Trials per surgeon.
+    #[arg(long, default_value_t = 5)]
+    trials: usize,
+    /// Stitches per trial (~15 s each).
+    #[arg(long, default_value_t = 2)]
+    stitches: usize,
+    /// Video size WxH (JIGSAWS: 640x480).
+    #[arg(long, default_value = "320x240", value_parser = crate::commands::parse_size)]
+    size: (u32, u32),
+    /// Seed: the same seed writes the same set.
+    #[arg(long, default_value_t = 2020)]
+    seed: u64,
+    /// Leave out one trial, as JIGSAWS lacks one (e.g. Suturing_I003).
+    #[arg(long)]
+    drop_trial: Option<String>,
+}
+
+/// Runs `m2v synth`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let cfg = SynthConfig {
+        surgeons: args.surgeons,
+        trials: args.trials,
+        stitches: args.stitches,
+        width: args.size.0,
+        height: args.size.1,
+        fps: 30.0,
+        seed: args.seed,
+        drop_trial: args.drop_trial.clone(),
+    };
+    let bar = ProgressBar::new(1);
+    bar.set_style(ProgressStyle::with_template(
+        "{spinner} synth [{elapsed_precise}] {bar:40} {pos}/{len} frames ({eta})",
+    )?);
+    let t0 = std::time::Instant::now();
+    let report = synth::generate(&cfg, &args.out, |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })
+    .with_context(|| format!("writing the synthetic set to {}", args.out.display()))?;
+    bar.finish_and_clear();
+    let frames: usize = report.frames.iter().sum();
+    println!(
+        "wrote {} trials ({} stereo frames, {:.1} min of video at 30 fps) to {} in {:.1} s",
+        report.trials.len(),
+        frames,
+        frames as f64 / 30.0 / 60.0,
+        args.out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,217 @@
+//! Frame caches for training: the resampled frames of one trial and camera at a
+//! model input size, with labels and pose targets, in one memory-mapped file
+//! that gives random access by frame (`m2v data cache`).
+//!
+//! File layout: `M2VCACHE`, `u32` version (1), `u32` header length, the JSON
+//! [`CacheHeader`], zero padding to a multiple of 64, then `frames` rgb24 frames
+//! of `width * height * 3` bytes each.
+
+use crate::classes::Gesture;
+use crate::formats::{Arm, ArmState};
+use crate::layout::{Dataset, TrialFiles};
+use crate::resample::{aligned_len, source_indices};
+use crate::video::{FrameReader, probe};
+use crate::{DataError, io_err};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+const MAGIC: &[u8; 8] = b"M2VCACHE";
+
+/// A pose target per arm as the paper uses it: position (3), quaternion x y z w (4), jaw (1).
+pub type PoseTarget = [f64; 8];
+
+/// The header of a cache file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CacheHeader {
+    /// Trial name.
+    pub trial: String,
+    /// `capture1` (left) or `capture2` (right).
+    pub camera: String,
+    /// Frame width.
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// Rate of the cached frames.
+    pub fps: f64,
+    /// Rate of the source video.
+    pub source_fps: f64,
+    /// Source frame (0-based) of every cached frame.
+    pub source_indices: Vec<usize>,
+    /// Label of every cached frame.
+    pub labels: Vec<Gesture>,
+    /// PSM1 and PSM2 pose targets of every cached frame.
+    pub poses: Vec<[PoseTarget; 2]>,
+}
+
+/// A pose target from an arm's kinematics (rotation matrix -> nearest unit quaternion).
+pub fn pose_target(s: &ArmState) -> PoseTarget {
+    let q = m2v_kinematics::quaternion_from_matrix(&s.rotation);
+    let c = q.coords;
+    [
+        s.position_m[0],
+        s.position_m[1],
+        s.position_m[2],
+        c[0],
+        c[1],
+        c[2],
+        c[3],
+        s.gripper_angle,
+    ]
+}
+
+/// An open cache file.
+#[derive(Debug)]
+pub struct CacheFile {
+    /// The header.
+    pub header: CacheHeader,
+    map: memmap2::Mmap,
+    data_start: usize,
+    path: PathBuf,
+}
+
+#[allow(unsafe_code)]
+fn map(path: &Path) -> Result<memmap2::Mmap, DataError> {
+    let f = std::fs::File::open(path).map_err(io_err(path))?;
+    // SAFETY: read-only private map of a finished cache file, which is written to a
+    // temporary name and renamed into place, so it is never truncated while mapped.
+    unsafe { memmap2::Mmap::map(&f) }.map_err(io_err(path))
+}
+
+impl CacheFile {
+    /// Opens and checks a cache file.
+    pub fn open(path: &Path) -> Result<Self, DataError> {
+        let map = map(path)?;
+        let bad = |detail: String| DataError::Layout {
+            path: path.display().to_string(),
+            detail,
+        };
+        if map.len() < 16 || &map[..8] != MAGIC {
+            return Err(bad("not a frame cache (bad magic)".into()));
+        }
+        let version = u32::from_le_bytes([map[8], map[9], map[10], map[11]]);
+        if version != 1 {
+            return Err(bad(format!("cache version {version}, expected 1")));
+        }
+        let hlen = u32::from_le_bytes([map[12], map[13], map[14], map[15]]) as usize;
+        let hjson = map
+            .get(16..16 + hlen)
+            .ok_or_else(|| bad("header cut short".into()))?;
+        let header: CacheHeader =
+            serde_json::from_slice(hjson).map_err(|e| bad(format!("header: {e}")))?;
+        let data_start = (16 + hlen).div_ceil(64) * 64;
+        let n = header.source_indices.len();
+        let need = data_start + n * header.width as usize * header.height as usize * 3;
+        if map.len() != need || header.labels.len() != n || header.poses.len() != n {
+            return Err(bad(format!(
+                "file is {} bytes, header describes {need}",
+                map.len()
+            )));
+        }
+        Ok(Self {
+            header,
+            map,
+            data_start,
+            path: path.to_owned(),
+        })
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.header.source_indices.len()
+    }
+
+    /// Whether it holds no frame.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Frame `i` as rgb24 bytes.
+    pub fn frame(&self, i: usize) -> Result<&[u8], DataError> {
+        let size = self.header.width as usize * self.header.height as usize * 3;
+        if i >= self.len() {
+            return Err(DataError::Layout {
+                path: self.path.display().to_string(),
+                detail: format!("frame {i} out of range (0..{})", self.len()),
+            });
+        }
+        let start = self.data_start + i * size;
+        Ok(&self.map[start..start + size])
+    }
+}
+
+/// Writes the cache of one trial and camera (0 = capture1, 1 = capture2) to `out`.
+pub fn build(
+    ds: &Dataset,
+    t: &TrialFiles,
+    camera: usize,
+    fps: f64,
+    size: (u32, u32),
+    out: &Path,
+) -> Result<CacheHeader, DataError> {
+    if out.exists() {
+        return Err(DataError::Exists {
+            path: out.display().to_string(),
+        });
+    }
+    let data = ds.load(t)?;
+    let video = &t.video[camera];
+    let info = probe(video)?;
+    let n = aligned_len(&t.name, info.frames, data.kinematics.len());
+    let keep = source_indices(n, info.fps, fps);
+    let header = CacheHeader {
+        trial: t.name.clone(),
+        camera: format!("capture{}", camera + 1),
+        width: size.0,
+        height: size.1,
+        fps,
+        source_fps: info.fps,
+        labels: keep.iter().map(|&s| data.labels[s]).collect(),
+        poses: keep
+            .iter()
+            .map(|&s| {
+                let row = &data.kinematics[s];
+                [
+                    pose_target(&ArmState::from_row(row, Arm::PsmL)),
+                    pose_target(&ArmState::from_row(row, Arm::PsmR)),
+                ]
+            })
+            .collect(),
+        source_indices: keep.clone(),
+    };
+    let tmp = out.with_extension("partial");
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io_err(&tmp))?);
+    let hjson = serde_json::to_vec(&header).map_err(|e| DataError::Layout {
+        path: out.display().to_string(),
+        detail: e.to_string(),
+    })?;
+    let mut head = Vec::with_capacity(16 + hjson.len() + 64);
+    head.extend_from_slice(MAGIC);
+    head.extend_from_slice(&1u32.to_le_bytes());
+    head.extend_from_slice(&(hjson.len() as u32).to_le_bytes());
+    head.extend_from_slice(&hjson);
+    head.resize(head.len().div_ceil(64) * 64, 0);
+    f.write_all(&head).map_err(io_err(&tmp))?;
+    let mut reader = FrameReader::open(video, Some(size))?;
+    let mut buf = Vec::new();
+    let mut next = keep.iter().peekable();
+    let mut src = 0usize;
+    while let Some(&&want) = next.peek() {
+        if !reader.next_frame(&mut buf)? {
+            return Err(DataError::Video {
+                file: video.display().to_string(),
+                detail: format!("ended at frame {src}, expected at least {}", want + 1),
+            });
+        }
+        if src == want {
+            f.write_all(&buf).map_err(io_err(&tmp))?;
+            next.next();
+        }
+        src += 1;
+    }
+    f.flush().map_err(io_err(&tmp))?;
+    drop(f);
+    std::fs::rename(&tmp, out).map_err(io_err(out))?;
+    Ok(header)
+}

@@ -1,0 +1,81 @@
+//! JIGSAWS (Gao et al., 2014) read exactly as distributed, and a synthetic
+//! generator that writes the same layout.
+//!
+//! The parsers are sans-io: they take the text of a file and its name (for
+//! errors), so every malformed line is an error naming the file and the line.
+//! [`layout`] finds the trials of a dataset root, [`resample`] fixes the exact
+//! mapping between video frames, kinematics rows and labels at any rate (the
+//! paper uses 3 fps, Sec. IV), [`video`] streams frames through ffmpeg, and
+//! [`cache`] writes memory-mapped per-trial frame caches for training.
+//!
+//! ```
+//! use m2v_data::{formats, classes::Gesture};
+//!
+//! let t = formats::parse_transcription("1 40 G1 \r\n41 90 G3\n", "Suturing_B001.txt")?;
+//! let labels = formats::frame_labels(&t, 100);
+//! assert_eq!((labels[0], labels[40], labels[95]), (Gesture::G1, Gesture::G3, Gesture::Idle));
+//! let err = formats::parse_transcription("5 2 G1\n", "x.txt").unwrap_err();
+//! assert_eq!(err.to_string(), "x.txt:1: start 5 is after end 2");
+//! # Ok::<(), m2v_data::DataError>(())
+//! ```
+
+pub mod cache;
+pub mod classes;
+pub mod formats;
+pub mod layout;
+pub mod resample;
+pub mod synth;
+pub mod video;
+
+/// Everything that can go wrong reading or writing data.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DataError {
+    /// A line of a text file is malformed.
+    #[error("{file}:{line}: {detail}")]
+    Line {
+        /// The file.
+        file: String,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        detail: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A video is missing, undecodable, or ffmpeg failed.
+    #[error("{file}: {detail}")]
+    Video {
+        /// The video file.
+        file: String,
+        /// What happened.
+        detail: String,
+    },
+    /// Something the layout needs is not there.
+    #[error("{path}: {detail}")]
+    Layout {
+        /// The path.
+        path: String,
+        /// What is missing or wrong.
+        detail: String,
+    },
+    /// An output exists and would be overwritten.
+    #[error("{path} already exists: refusing to overwrite it")]
+    Exists {
+        /// The path.
+        path: String,
+    },
+}
+
+pub(crate) fn io_err(path: &std::path::Path) -> impl Fn(std::io::Error) -> DataError + '_ {
+    move |source| DataError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
