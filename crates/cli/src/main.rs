@@ -8,7 +8,8 @@ use clap::Parser;
 fn main() -> std::process::ExitCode {
     let args = cli::Cli::parse();
     env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("info,rustdds=off,ros2_client=error"),
+        env_logger::Env::default()
+            .default_filter_or("info,rustdds=off,ros2_client=error,ros2_client::node=off"),
     )
     .format_timestamp_millis()
     .init();

@@ -1,6 +1,7 @@
-//! `m2v bag ...`: info, play, record, recover (and from-jigsaws once the data reader lands).
+//! `m2v bag ...`: from-jigsaws, info, play, record, recover, bench.
 
 mod bench;
+mod from_jigsaws;
 mod info;
 mod play;
 mod record;
@@ -15,6 +16,8 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 enum Cmd {
+    /// Convert a JIGSAWS trial (stereo video, kinematics, gestures) to a bag.
+    FromJigsaws(from_jigsaws::Args),
     /// Topics, types, counts, duration, compression (like `ros2 bag info`).
     Info(info::Args),
     /// Publish a bag on DDS with the timing of its log times.
@@ -31,6 +34,7 @@ enum Cmd {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.cmd {
         Cmd::Bench(a) => bench::run(a),
+        Cmd::FromJigsaws(a) => from_jigsaws::run(a),
         Cmd::Info(a) => info::run(a),
         Cmd::Play(a) => play::run(a),
         Cmd::Record(a) => record::run(a),

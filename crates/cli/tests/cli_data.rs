@@ -1,0 +1,145 @@
+//! The data commands at the process boundary: synth -> data info -> data calibrate ->
+//! bag from-jigsaws -> bag info -> bag recover, and their errors.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::Command;
+
+const M2V: &str = env!("CARGO_BIN_EXE_m2v");
+
+fn m2v(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(M2V).args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn synth_info_calibrate_and_bags() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    let r = root.to_str().unwrap();
+    let (ok, out, err) = m2v(&[
+        "synth",
+        "--out",
+        r,
+        "--surgeons",
+        "2",
+        "--trials",
+        "2",
+        "--stitches",
+        "1",
+        "--size",
+        "64x48",
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.starts_with("wrote 4 trials"), "{out}");
+    // a second run refuses to overwrite
+    let (ok, _, err) = m2v(&["synth", "--out", r]);
+    assert!(!ok && err.contains("already exists"), "{err}");
+
+    let (ok, out, err) = m2v(&["data", "info", "--root", r]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("Suturing_C002")
+            && out.contains("class histogram")
+            && out.contains("PUSH-N-T"),
+        "{out}"
+    );
+    assert!(
+        out.contains("paper split: 2 train trials (4 videos), 2 test trials (4 videos)"),
+        "{out}"
+    );
+
+    let json = tmp.path().join("cal.json");
+    let (ok, out, err) = m2v(&[
+        "data",
+        "calibrate",
+        "--root",
+        r,
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("(a) 1-NN on raw"), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let (a, b) = (
+        v["pixel_1nn_accuracy"].as_f64().unwrap(),
+        v["kinematics_sequence_accuracy"].as_f64().unwrap(),
+    );
+    assert!((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b));
+
+    let cache = tmp.path().join("cache");
+    let (ok, out, err) = m2v(&[
+        "data",
+        "cache",
+        "--root",
+        r,
+        "--size",
+        "32x24",
+        "--out",
+        cache.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("wrote 8 cache files"), "{out}");
+
+    let bag = tmp.path().join("b001.mcap");
+    let (ok, out, err) = m2v(&[
+        "bag",
+        "from-jigsaws",
+        "--root",
+        r,
+        "--trial",
+        "Suturing_B001",
+        "--out",
+        bag.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("Suturing_B001:"), "{out}");
+    let (ok, out, _) = m2v(&["bag", "info", bag.to_str().unwrap(), "--json"]);
+    assert!(ok);
+    let info: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let topics = info["topics"].as_array().unwrap();
+    assert_eq!(topics.len(), 11);
+    let n = topics[0]["count"].as_u64().unwrap();
+    assert!(
+        topics.iter().all(|t| t["count"].as_u64() == Some(n)),
+        "every topic has one message per frame"
+    );
+
+    // a truncated copy: info names the file and offset, recover restores the complete chunks
+    let bytes = std::fs::read(&bag).unwrap();
+    let cut = tmp.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let (ok, _, err) = m2v(&["bag", "info", cut.to_str().unwrap()]);
+    assert!(!ok && err.contains("cut.mcap: at byte offset"), "{err}");
+    let fixed = tmp.path().join("fixed.mcap");
+    let (ok, out, err) = m2v(&[
+        "bag",
+        "recover",
+        cut.to_str().unwrap(),
+        fixed.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.starts_with("recovered "), "{out}");
+    let (ok, _, err) = m2v(&["bag", "info", fixed.to_str().unwrap()]);
+    assert!(ok, "{err}");
+
+    // unknown trial and a bad size are clear errors
+    let (ok, _, err) = m2v(&[
+        "bag",
+        "from-jigsaws",
+        "--root",
+        r,
+        "--trial",
+        "Suturing_Z009",
+        "--out",
+        "x.mcap",
+    ]);
+    assert!(!ok && err.contains("no trial Suturing_Z009"), "{err}");
+    let (ok, _, err) = m2v(&["synth", "--out", "y", "--size", "63x48"]);
+    assert!(!ok && err.contains("even"), "{err}");
+}

@@ -1,0 +1,39 @@
+"""The shipped test bags (bags/) decode message by message with rosbags' AnyReader and
+mcap-ros2-support, and agree with `m2v bag info --json`."""
+import json
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+
+from conftest import ROOT
+
+BAGS = [ROOT / "bags/suturing_B001_3fps.mcap", ROOT / "bags/suturing_C001_3fps"]
+
+
+@pytest.mark.parametrize("bag", BAGS, ids=lambda p: p.name)
+def test_shipped_bag_decodes_everywhere(bag, m2v):
+    info = json.loads(m2v("bag", "info", str(bag), "--json"))
+    want = {t["topic"]: t["count"] for t in info["topics"]}
+    assert want["/stereo/left/image_raw"] == want["/stereo/right/image_raw"] == want["/jigsaws/gesture"] > 0
+
+    seen = Counter()
+    stamps = {}
+    with AnyReader([bag]) as reader:
+        for conn, t, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            seen[conn.topic] += 1
+            if conn.msgtype == "sensor_msgs/msg/Image":
+                assert len(msg.data) == msg.step * msg.height and msg.encoding == "rgb8"
+                stamps.setdefault(conn.topic, []).append((msg.header.stamp.sec, msg.header.stamp.nanosec))
+            if conn.topic == "/jigsaws/gesture":
+                assert msg.confidence == 1.0 and msg.gesture.startswith(("G", "IDLE"))
+    assert dict(seen) == want
+    # one stamp shared by the stereo pair
+    assert stamps["/stereo/left/image_raw"] == stamps["/stereo/right/image_raw"]
+
+    mcap_file = bag if bag.suffix == ".mcap" else next(bag.glob("*.mcap"))
+    seen2 = Counter(m.channel.topic for m in read_ros2_messages(str(mcap_file)))
+    assert dict(seen2) == want
