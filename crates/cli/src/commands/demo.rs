@@ -96,8 +96,8 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
     let mut player_done: Option<Instant> = None;
     let mut last_msg = Instant::now();
     println!(
-        "{:>7}  {:<20} {:<6} {:<10} {}",
-        "t (s)", "topic", "code", "surgeme", "stereo pairs so far"
+        "{:>7}  {:<20} {:<6} {:<10} stereo pairs so far",
+        "t (s)", "topic", "code", "surgeme"
     );
     loop {
         if player_done.is_some_and(|t| t.elapsed() > Duration::from_secs(2)) {
