@@ -47,3 +47,8 @@ def test_every_schema_text_parses_and_matches_the_ros2_definition(m2v):
             ours = parsed[typename][1]
             theirs = reference.fielddefs[typename][1]
             assert [f[0] for f in ours] == [f[0] for f in theirs], typename
+
+
+def test_launch_file_compiles():
+    import py_compile
+    py_compile.compile(str(ROOT / "launch_scripts/motion2vec_replay.launch.py"), doraise=True)

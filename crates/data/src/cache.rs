@@ -193,7 +193,14 @@ pub fn build(
     head.extend_from_slice(&hjson);
     head.resize(head.len().div_ceil(64) * 64, 0);
     f.write_all(&head).map_err(io_err(&tmp))?;
-    let mut reader = FrameReader::open(video, Some(size))?;
+    // for an integer step (30 -> 3 fps) ffmpeg drops the other frames itself
+    let ratio = info.fps / fps;
+    let step = if (ratio - ratio.round()).abs() < 1e-9 && ratio >= 1.0 {
+        ratio.round() as usize
+    } else {
+        1
+    };
+    let mut reader = FrameReader::open_every(video, Some(size), step)?;
     let mut buf = Vec::new();
     let mut next = keep.iter().peekable();
     let mut src = 0usize;
@@ -208,7 +215,7 @@ pub fn build(
             f.write_all(&buf).map_err(io_err(&tmp))?;
             next.next();
         }
-        src += 1;
+        src += step;
     }
     f.flush().map_err(io_err(&tmp))?;
     drop(f);

@@ -90,12 +90,33 @@ pub struct FrameReader {
 impl FrameReader {
     /// Starts decoding `path`; frames come out at `size` (w, h) or the native size.
     pub fn open(path: &Path, size: Option<(u32, u32)>) -> Result<Self, DataError> {
+        Self::open_every(path, size, 1)
+    }
+
+    /// Like [`open`](Self::open) but only every `step`-th frame (0, step, 2 step, ...)
+    /// comes out: ffmpeg drops the others before converting and piping them, which is
+    /// what resampling 30 to 3 fps needs (`step` 10).
+    pub fn open_every(
+        path: &Path,
+        size: Option<(u32, u32)>,
+        step: usize,
+    ) -> Result<Self, DataError> {
         let info = probe(path)?;
         let (width, height) = size.unwrap_or((info.width, info.height));
         let mut cmd = Command::new("ffmpeg");
         cmd.args(["-v", "error", "-nostdin", "-i"]).arg(path);
+        let mut filters = Vec::new();
+        if step > 1 {
+            filters.push(format!("select=not(mod(n\\,{step}))"));
+        }
         if (width, height) != (info.width, info.height) {
-            cmd.args(["-vf", &format!("scale={width}:{height}:flags=area")]);
+            filters.push(format!("scale={width}:{height}:flags=area"));
+        }
+        if !filters.is_empty() {
+            cmd.args(["-vf", &filters.join(",")]);
+        }
+        if step > 1 {
+            cmd.args(["-fps_mode", "passthrough"]);
         }
         cmd.args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
             .stdout(Stdio::piped())

@@ -48,6 +48,18 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Reader throughput (frames/s decoded and resampled) against ffmpeg alone on one video.
+    Bench {
+        /// A video file, e.g. Suturing/video/Suturing_B001_capture1.avi.
+        #[arg(long)]
+        video: PathBuf,
+        /// Resampling rate.
+        #[arg(long, default_value_t = 3.0)]
+        fps: f64,
+        /// Output size WxH.
+        #[arg(long, default_value = "160x120", value_parser = crate::commands::parse_size)]
+        size: (u32, u32),
+    },
     /// The generator's calibration: 1-NN on raw pixels vs a simple sequence model on kinematics.
     Calibrate(crate::commands::calibrate::Args),
 }
@@ -65,6 +77,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             out,
         } => cache(root, task, split, *fps, *size, out),
         Cmd::Calibrate(a) => crate::commands::calibrate::run(a),
+        Cmd::Bench { video, fps, size } => bench::run(video, *fps, *size),
     }
 }
 
@@ -202,4 +215,90 @@ fn cache(
         out.display()
     );
     Ok(())
+}
+
+/// `m2v data bench`: reader throughput against ffmpeg alone on the same video.
+pub mod bench {
+    use anyhow::Context as _;
+    use m2v_data::resample::source_indices;
+    use m2v_data::video::{FrameReader, probe};
+    use std::path::Path;
+    use std::time::Instant;
+
+    /// Prints frames/s of: ffmpeg alone decoding to null; our reader at the native size;
+    /// our reader scaled and resampled to `fps` (what `data cache` and `bag from-jigsaws` do).
+    pub fn run(video: &Path, fps: f64, size: (u32, u32)) -> anyhow::Result<()> {
+        let info = probe(video)?;
+        let t0 = Instant::now();
+        let st = std::process::Command::new("ffmpeg")
+            .args(["-v", "error", "-nostdin", "-threads", "1", "-i"])
+            .arg(video)
+            .args(["-f", "null", "-"])
+            .status()
+            .context("running ffmpeg")?;
+        anyhow::ensure!(st.success(), "ffmpeg failed on {}", video.display());
+        let ffmpeg_s = t0.elapsed().as_secs_f64();
+        let mut buf = Vec::new();
+        let t0 = Instant::now();
+        let mut r = FrameReader::open(video, None)?;
+        let mut n = 0usize;
+        while r.next_frame(&mut buf)? {
+            n += 1;
+        }
+        let native_s = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let keep = source_indices(info.frames, info.fps, fps);
+        let mut r = FrameReader::open(video, Some(size))?;
+        let (mut src, mut kept, mut next) = (0usize, 0usize, 0usize);
+        while r.next_frame(&mut buf)? {
+            if next < keep.len() && keep[next] == src {
+                kept += 1;
+                next += 1;
+            }
+            src += 1;
+        }
+        let resampled_s = t0.elapsed().as_secs_f64();
+        // the same with ffmpeg dropping the frames not kept (integer steps: 30 -> 3 fps)
+        let step = (info.fps / fps).round() as usize;
+        let t0 = Instant::now();
+        let mut r = FrameReader::open_every(video, Some(size), step)?;
+        let mut got = 0usize;
+        while r.next_frame(&mut buf)? {
+            got += 1;
+        }
+        let every_s = t0.elapsed().as_secs_f64();
+        anyhow::ensure!(got == kept, "select kept {got} frames, the mapping {kept}");
+        println!(
+            "{}: {}x{} {} frames at {} fps",
+            video.display(),
+            info.width,
+            info.height,
+            info.frames,
+            info.fps
+        );
+        println!("| reader | source frames/s | ratio to ffmpeg alone |");
+        println!("|---|---|---|");
+        println!(
+            "| ffmpeg alone, decode to null | {:.0} | 1.00 |",
+            n as f64 / ffmpeg_s
+        );
+        println!(
+            "| m2v FrameReader, native rgb24 | {:.0} | {:.2} |",
+            n as f64 / native_s,
+            ffmpeg_s / native_s
+        );
+        println!(
+            "| m2v FrameReader, {}x{} and {fps} fps ({kept} frames kept) | {:.0} | {:.2} |",
+            size.0,
+            size.1,
+            src as f64 / resampled_s,
+            ffmpeg_s / resampled_s
+        );
+        println!(
+            "| m2v FrameReader::open_every (ffmpeg drops the others) | {:.0} | {:.2} |",
+            src as f64 / every_s,
+            ffmpeg_s / every_s
+        );
+        Ok(())
+    }
 }
