@@ -222,3 +222,100 @@ pub fn build(
     std::fs::rename(&tmp, out).map_err(io_err(out))?;
     Ok(header)
 }
+
+/// The resampled frames of a trial and camera, from its cache file when one matches
+/// (same rate and size), otherwise decoded from the video now (only the kept frames
+/// are held in memory). What training code uses, so a cache is transparent.
+#[derive(Debug)]
+pub enum Frames {
+    /// From a cache file.
+    Cached(CacheFile),
+    /// Decoded now.
+    Decoded {
+        /// What a cache file's header would say.
+        header: CacheHeader,
+        /// The frames, rgb24.
+        frames: Vec<Vec<u8>>,
+    },
+}
+
+impl Frames {
+    /// Opens the frames of `t`'s `camera` at `fps` and `size`, preferring
+    /// `cache_dir/<trial>_capture<camera+1>.m2vc`.
+    pub fn open(
+        ds: &Dataset,
+        t: &TrialFiles,
+        camera: usize,
+        fps: f64,
+        size: (u32, u32),
+        cache_dir: Option<&Path>,
+    ) -> Result<Self, DataError> {
+        if let Some(dir) = cache_dir {
+            let p = dir.join(format!("{}_capture{}.m2vc", t.name, camera + 1));
+            if p.is_file() {
+                let c = CacheFile::open(&p)?;
+                if (c.header.width, c.header.height) == size && (c.header.fps - fps).abs() < 1e-9 {
+                    return Ok(Frames::Cached(c));
+                }
+                log::warn!(
+                    "{}: cached at {} fps {}x{}, wanted {fps} fps {}x{}: decoding instead",
+                    p.display(),
+                    c.header.fps,
+                    c.header.width,
+                    c.header.height,
+                    size.0,
+                    size.1
+                );
+            }
+        }
+        let tmp = std::env::temp_dir().join(format!(
+            "m2v-frames-{}-{}-{}.m2vc",
+            std::process::id(),
+            t.name,
+            camera
+        ));
+        let _ = std::fs::remove_file(&tmp);
+        let header = build(ds, t, camera, fps, size, &tmp)?;
+        let c = CacheFile::open(&tmp)?;
+        let frames = (0..c.len())
+            .map(|i| c.frame(i).map(<[u8]>::to_vec))
+            .collect::<Result<_, _>>()?;
+        drop(c);
+        let _ = std::fs::remove_file(&tmp);
+        Ok(Frames::Decoded { header, frames })
+    }
+
+    /// The header (labels, poses, source frames).
+    pub fn header(&self) -> &CacheHeader {
+        match self {
+            Frames::Cached(c) => &c.header,
+            Frames::Decoded { header, .. } => header,
+        }
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.header().labels.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Frame `i`, rgb24.
+    pub fn frame(&self, i: usize) -> Result<&[u8], DataError> {
+        match self {
+            Frames::Cached(c) => c.frame(i),
+            Frames::Decoded { frames, header } => {
+                frames
+                    .get(i)
+                    .map(Vec::as_slice)
+                    .ok_or_else(|| DataError::Layout {
+                        path: header.trial.clone(),
+                        detail: format!("frame {i} out of range (0..{})", frames.len()),
+                    })
+            }
+        }
+    }
+}

@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use m2v_data::cache::{CacheFile, build};
+use m2v_data::cache::{CacheFile, Frames, build};
 use m2v_data::classes::Gesture;
 use m2v_data::formats::{Arm, ArmState, Skill};
 use m2v_data::layout::Dataset;
