@@ -140,6 +140,15 @@ fn reads_the_real_format_with_its_quirks() {
         build(&ds, &ds.trials[0], 0, 3.0, (32, 24), &out),
         Err(m2v_data::DataError::Exists { .. })
     ));
+    // the cache is used transparently when it matches, decoding otherwise, same frames
+    std::fs::rename(&out, tmp.path().join("Suturing_B001_capture1.m2vc")).unwrap();
+    let cached = Frames::open(&ds, &ds.trials[0], 0, 3.0, (32, 24), Some(tmp.path())).unwrap();
+    assert!(matches!(cached, Frames::Cached(_)));
+    let decoded = Frames::open(&ds, &ds.trials[0], 0, 3.0, (32, 24), None).unwrap();
+    assert!(matches!(decoded, Frames::Decoded { .. }));
+    assert_eq!(cached.len(), decoded.len());
+    assert_eq!(cached.frame(2).unwrap(), decoded.frame(2).unwrap());
+    assert_eq!(cached.header(), decoded.header());
 }
 
 #[test]
