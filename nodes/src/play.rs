@@ -80,11 +80,7 @@ pub async fn play(
     let bag = file.bag()?;
     let ctx = transport::context(&cfg.dds)?;
     let mut node = transport::node(&ctx, "bag_player")?;
-    let spinner = node.spinner().map_err(|e| NodeError::Create {
-        what: "spinner".into(),
-        detail: format!("{e:?}"),
-    })?;
-    let spin = tokio::spawn(spinner.spin());
+    let spin = transport::spawn_spinner(&mut node)?;
 
     let mut report = PlayReport::default();
     let mut pubs: BTreeMap<u16, (String, AnyPublisher)> = BTreeMap::new();

@@ -71,11 +71,7 @@ pub async fn record(
     };
     let ctx = transport::context(&cfg.dds)?;
     let mut node = transport::node(&ctx, "bag_recorder")?;
-    let spinner = node.spinner().map_err(|e| NodeError::Create {
-        what: "spinner".into(),
-        detail: format!("{e:?}"),
-    })?;
-    let spin = tokio::spawn(spinner.spin());
+    let spin = transport::spawn_spinner(&mut node)?;
 
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Received>(4096);
     let mut channels: Vec<(String, ChannelId)> = Vec::new();

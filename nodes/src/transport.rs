@@ -149,3 +149,16 @@ pub fn now_ns() -> u64 {
         .map(|d| d.as_nanos() as u64)
         .unwrap_or(0)
 }
+
+/// Runs the node's spinner (discovery, graph and status events) on the tokio runtime.
+pub fn spawn_spinner(node: &mut Node) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+    let spinner = node.spinner().map_err(|e| NodeError::Create {
+        what: "spinner".into(),
+        detail: format!("{e:?}"),
+    })?;
+    Ok(tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            log::warn!("spinner stopped: {e:?}");
+        }
+    }))
+}

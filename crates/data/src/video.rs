@@ -73,6 +73,22 @@ pub fn probe(path: &Path) -> Result<VideoInfo, DataError> {
     })
 }
 
+/// Waits for an ffmpeg child; a failure is an error naming the file, with ffmpeg's message.
+fn wait_ffmpeg(child: &mut Child, path: &Path, what: &str) -> Result<(), DataError> {
+    let mut err = String::new();
+    if let Some(mut s) = child.stderr.take() {
+        let _ = s.read_to_string(&mut err);
+    }
+    let status = child.wait().map_err(|e| vid_err(path, e.to_string()))?;
+    if !status.success() {
+        return Err(vid_err(
+            path,
+            format!("{what}ffmpeg {status}: {}", err.trim()),
+        ));
+    }
+    Ok(())
+}
+
 /// Reads rgb24 frames from a video, optionally scaled, one at a time.
 #[derive(Debug)]
 pub struct FrameReader {
@@ -157,20 +173,7 @@ impl FrameReader {
             }
         }
         if got == 0 {
-            let mut err = String::new();
-            if let Some(mut s) = self.child.stderr.take() {
-                let _ = s.read_to_string(&mut err);
-            }
-            let status = self
-                .child
-                .wait()
-                .map_err(|e| vid_err(&self.path, e.to_string()))?;
-            if !status.success() {
-                return Err(vid_err(
-                    &self.path,
-                    format!("undecodable: ffmpeg {status}: {}", err.trim()),
-                ));
-            }
+            wait_ffmpeg(&mut self.child, &self.path, "undecodable: ")?;
             return Ok(false);
         }
         if got < buf.len() {
@@ -266,20 +269,7 @@ impl FrameWriter {
     /// Closes the stream and waits for ffmpeg.
     pub fn finish(mut self) -> Result<(), DataError> {
         drop(self.stdin.take());
-        let mut err = String::new();
-        if let Some(mut s) = self.child.stderr.take() {
-            let _ = s.read_to_string(&mut err);
-        }
-        let status = self
-            .child
-            .wait()
-            .map_err(|e| vid_err(&self.path, e.to_string()))?;
-        if !status.success() {
-            return Err(vid_err(
-                &self.path,
-                format!("ffmpeg {status}: {}", err.trim()),
-            ));
-        }
+        wait_ffmpeg(&mut self.child, &self.path, "")?;
         Ok(())
     }
 }

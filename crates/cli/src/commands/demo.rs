@@ -47,10 +47,7 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
     };
     let ctx = transport::context(&dds)?;
     let mut node = transport::node(&ctx, "demo_monitor")?;
-    let spinner = node
-        .spinner()
-        .map_err(|e| anyhow::anyhow!("spinner: {e:?}"))?;
-    let spin = tokio::spawn(spinner.spin());
+    let spin = transport::spawn_spinner(&mut node)?;
     let topics = [
         ("/stereo/left/image_raw", Image::TYPE_NAME),
         ("/stereo/right/image_raw", Image::TYPE_NAME),
