@@ -68,3 +68,98 @@ fn an_unknown_schema_is_reported_and_skipped() {
         "{text}"
     );
 }
+
+#[test]
+fn play_with_clock_publishes_bag_time_on_clock() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bag = tmp.path().join("strings.mcap");
+    let mut w = BagWriter::create_file(&bag, WriteConfig::default()).unwrap();
+    let ch = w
+        .add_topic::<std_msgs::String>("/motion2vec/segment_name", &Qos::default())
+        .unwrap();
+    for i in 0..20u64 {
+        w.write(
+            ch,
+            5_000_000_000 + i * 50_000_000,
+            &std_msgs::String {
+                data: format!("s{i}"),
+            },
+        )
+        .unwrap();
+    }
+    w.finish().unwrap();
+    let out = tmp.path().join("clock.mcap");
+    let domain = (std::process::id() % 50 + 210).to_string();
+    let rec = Command::new(M2V)
+        .args([
+            "bag",
+            "record",
+            "-o",
+            out.to_str().unwrap(),
+            "/clock",
+            "/motion2vec/segment_name",
+            "--domain-id",
+            &domain,
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let play = Command::new(M2V)
+        .args([
+            "bag",
+            "play",
+            bag.to_str().unwrap(),
+            "--clock",
+            "--wait-for-subscribers",
+            "20",
+            "--domain-id",
+            &domain,
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        play.status.success(),
+        "{}",
+        String::from_utf8_lossy(&play.stderr)
+    );
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &rec.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let rec_out = rec.wait_with_output().unwrap();
+    assert!(
+        rec_out.status.success(),
+        "SIGTERM finishes the recording cleanly"
+    );
+    let file = m2v_bag::BagFile::open(&out).unwrap();
+    let bag = file.bag().unwrap();
+    let msgs: Vec<_> = bag.messages().map(|m| m.unwrap()).collect();
+    let clocks: Vec<u64> = msgs
+        .iter()
+        .filter(|m| m.channel.topic == "/clock")
+        .map(|m| {
+            m.decode::<motion2vec_msgs::rosgraph_msgs::Clock>()
+                .unwrap()
+                .clock
+                .to_nanos()
+        })
+        .collect();
+    assert_eq!(
+        msgs.iter()
+            .filter(|m| m.channel.topic == "/motion2vec/segment_name")
+            .count(),
+        20
+    );
+    assert!(!clocks.is_empty(), "no /clock received");
+    assert!(
+        clocks
+            .iter()
+            .all(|t| (5_000_000_000..=6_000_000_000).contains(t)),
+        "{clocks:?}"
+    );
+    assert!(clocks.windows(2).all(|w| w[0] <= w[1]));
+}
