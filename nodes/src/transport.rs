@@ -74,6 +74,13 @@ pub fn context(cfg: &DdsConfig) -> Result<Context, NodeError> {
         what: format!("DDS participant (domain {})", cfg.domain_id),
         detail: e.to_string(),
     };
+    // RTPS ports are 7400 + 250 * domain + ...: beyond 232 they overflow u16 (and RustDDS panics)
+    if cfg.domain_id > 232 {
+        return Err(create(&format!(
+            "domain id {} is out of range 0..=232",
+            cfg.domain_id
+        )));
+    }
     let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(cfg.domain_id);
     if cfg.loopback_only {
         builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);

@@ -89,7 +89,7 @@ fn play_with_clock_publishes_bag_time_on_clock() {
     }
     w.finish().unwrap();
     let out = tmp.path().join("clock.mcap");
-    let domain = (std::process::id() % 50 + 210).to_string();
+    let domain = (std::process::id() % 20 + 211).to_string();
     let rec = Command::new(M2V)
         .args([
             "bag",

@@ -45,8 +45,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// DDS options shared by play and record.
 #[derive(Debug, Clone, clap::Args)]
 pub struct DdsArgs {
-    /// ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or 0).
-    #[arg(long)]
+    /// ROS_DOMAIN_ID, 0..=232 (default: $ROS_DOMAIN_ID or 0).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: Option<u16>,
     /// Network interfaces: `lo` (loopback only, the default) or `all`.
     #[arg(long, default_value = "lo", value_parser = ["lo", "all"])]

@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(long, default_value_t = 3.0)]
     rate: f64,
     /// ROS_DOMAIN_ID for the demo (loopback only).
-    #[arg(long, default_value_t = 57)]
+    #[arg(long, default_value_t = 57, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: u16,
 }
 
