@@ -106,9 +106,16 @@ pub fn convert(
         data.kinematics.len(),
     );
     let keep = source_indices(n, info[0].fps, fps);
+    // for an integer step (30 -> 3 fps) ffmpeg drops the frames that are not kept
+    let ratio = info[0].fps / fps;
+    let step = if (ratio - ratio.round()).abs() < 1e-9 && ratio >= 1.0 {
+        ratio.round() as usize
+    } else {
+        1
+    };
     let mut readers = [
-        FrameReader::open(&t.video[0], size)?,
-        FrameReader::open(&t.video[1], size)?,
+        FrameReader::open_every(&t.video[0], size, step)?,
+        FrameReader::open_every(&t.video[1], size, step)?,
     ];
     let (w, h) = (readers[0].width, readers[0].height);
     let cfg = WriteConfig {
@@ -174,7 +181,7 @@ pub fn convert(
                     );
                 }
             }
-            src += 1;
+            src += step;
         }
         let stamp = (s as f64 * 1e9 / info[0].fps).round() as u64;
         for (i, ch) in cams.iter().enumerate() {
