@@ -205,10 +205,20 @@ fn cache(
         }
     }
     bar.finish_and_clear();
-    std::fs::write(
-        out.join("mapping.txt"),
-        ClassMap::suturing().to_mapping_txt(),
-    )?;
+    // mapping.txt: written once; a different one already there is left alone
+    let mapping = out.join("mapping.txt");
+    let text = ClassMap::suturing().to_mapping_txt();
+    match std::fs::read_to_string(&mapping) {
+        Ok(existing) if existing != text => {
+            log::warn!(
+                "{} differs from the suturing class map: left as it is",
+                mapping.display()
+            )
+        }
+        Ok(_) => {}
+        Err(_) => std::fs::write(&mapping, text)
+            .with_context(|| format!("writing {}", mapping.display()))?,
+    }
     println!(
         "wrote {written} cache files for {} trials to {}",
         names.len(),
