@@ -66,6 +66,16 @@ fn synth_info_calibrate_and_bags() {
     assert!(out.contains("(a) 1-NN on raw"), "{out}");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // the JSON is never overwritten
+    let (ok, _, err) = m2v(&[
+        "data",
+        "calibrate",
+        "--root",
+        r,
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("refusing to overwrite"), "{err}");
     let (a, b) = (
         v["pixel_1nn_accuracy"].as_f64().unwrap(),
         v["kinematics_sequence_accuracy"].as_f64().unwrap(),

@@ -222,8 +222,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(p) = &args.json {
         let v = serde_json::json!({"fps": args.fps, "train_trials": train, "test_trials": test,
             "pixel_1nn_accuracy": acc_a, "kinematics_sequence_accuracy": acc_b, "test_frames": n_a});
-        std::fs::write(p, serde_json::to_string_pretty(&v)?)
-            .with_context(|| format!("writing {}", p.display()))?;
+        crate::commands::write_new(p, &serde_json::to_string_pretty(&v)?)?;
     }
     Ok(())
 }

@@ -34,3 +34,20 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     }
     Ok((w, h))
 }
+
+/// Writes a new file; an existing one is never overwritten (an error says so).
+pub fn write_new(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut f = std::fs::File::options()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "{}: {e} (refusing to overwrite an existing file)",
+                path.display()
+            )
+        })?;
+    f.write_all(text.as_bytes())
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+}

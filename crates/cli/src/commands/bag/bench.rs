@@ -171,13 +171,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }));
     }
     if let Some(p) = &args.json {
-        std::fs::write(
+        crate::commands::write_new(
             p,
-            serde_json::to_string_pretty(
+            &serde_json::to_string_pretty(
                 &serde_json::json!({"frames": args.frames, "rows": rows}),
             )?,
-        )
-        .with_context(|| format!("writing {}", p.display()))?;
+        )?;
     }
     Ok(())
 }
