@@ -3,8 +3,8 @@
 
     bench_rosbags.py WORKDIR SOURCE_NONE.mcap FILE_zstd.mcap FILE_lz4.mcap FILE_none.mcap
 
-Takes the frames from the uncompressed bag m2v wrote, writes them with rosbags'
-Writer (MCAP, zstd chunks and none: rosbags cannot write lz4), and reads the three
+Takes the frames from the uncompressed bag m2v wrote, serialises and writes them with
+rosbags' Writer (MCAP, zstd chunks and none: rosbags cannot write lz4), and reads the three
 bags m2v wrote with AnyReader, deserialising every Image. Prints JSON of seconds.
 """
 import json
@@ -18,10 +18,11 @@ from rosbags.typesys import Stores, get_typestore
 
 
 def frames(src):
+    """The Image messages (deserialised, outside the timing: both sides time serialise + write)."""
     out = []
     with AnyReader([Path(src)]) as r:
         for conn, t, raw in r.messages():
-            out.append((t, bytes(raw)))
+            out.append((t, r.deserialize(raw, conn.msgtype)))
     return out
 
 
@@ -33,8 +34,8 @@ def write(path, msgs, compress):
         w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     with w:
         conn = w.add_connection("/stereo/left/image_raw", "sensor_msgs/msg/Image", typestore=ts)
-        for t, raw in msgs:
-            w.write(conn, t, raw)
+        for t, msg in msgs:
+            w.write(conn, t, ts.serialize_cdr(msg, "sensor_msgs/msg/Image"))
     return time.perf_counter() - t0
 
 
