@@ -20,6 +20,15 @@ sys.path.insert(0, str(ROOT / "msgs/tests/golden"))
 import make_fixtures  # noqa: E402  (the golden typestore and message builder)
 
 
+def ros2_messages(path):
+    """Every message of an MCAP decoded by mcap-ros2-support (its DecoderFactory)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        yield from make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+
+
 def plain(obj):
     if isinstance(obj, np.ndarray):
         return obj.tolist()
@@ -45,7 +54,6 @@ def same(a, b):
 
 
 def check(bag, values):
-    from mcap_ros2.reader import read_ros2_messages
     from rosbags.highlevel import AnyReader
 
     counts = {"rosbags": 0, "mcap_ros2": 0}
@@ -61,11 +69,11 @@ def check(bag, values):
     mcap_file = Path(bag)
     if mcap_file.is_dir():
         mcap_file = next(mcap_file.glob("*.mcap"))
-    for m in read_ros2_messages(str(mcap_file)):
+    for m in ros2_messages(mcap_file):
         case = m.channel.topic.removeprefix("/golden/")
         if case not in values:
             continue
-        got = plain(m.ros_msg)
+        got = plain(m.decoded_message)
         if not same(got, values[case]["fields"]):
             sys.exit(f"mcap-ros2-support: {m.channel.topic}: {got} != {values[case]['fields']}")
         counts["mcap_ros2"] += 1

@@ -5,10 +5,18 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 
 from conftest import ROOT
+
+
+def ros2_messages(path):
+    """Every message of an MCAP decoded by mcap-ros2-support (its DecoderFactory)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        yield from make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
 
 BAGS = [ROOT / "bags/suturing_B001_3fps.mcap", ROOT / "bags/suturing_C001_3fps"]
 
@@ -35,5 +43,5 @@ def test_shipped_bag_decodes_everywhere(bag, m2v):
     assert stamps["/stereo/left/image_raw"] == stamps["/stereo/right/image_raw"]
 
     mcap_file = bag if bag.suffix == ".mcap" else next(bag.glob("*.mcap"))
-    seen2 = Counter(m.channel.topic for m in read_ros2_messages(str(mcap_file)))
+    seen2 = Counter(m.channel.topic for m in ros2_messages(mcap_file))
     assert dict(seen2) == want
