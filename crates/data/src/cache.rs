@@ -9,7 +9,7 @@
 use crate::classes::Gesture;
 use crate::formats::{Arm, ArmState};
 use crate::layout::{Dataset, TrialFiles};
-use crate::resample::{aligned_len, source_indices};
+use crate::resample::{aligned_len, integer_step, source_indices};
 use crate::video::{FrameReader, probe};
 use crate::{DataError, io_err};
 use serde::{Deserialize, Serialize};
@@ -194,12 +194,7 @@ pub fn build(
     head.resize(head.len().div_ceil(64) * 64, 0);
     f.write_all(&head).map_err(io_err(&tmp))?;
     // for an integer step (30 -> 3 fps) ffmpeg drops the other frames itself
-    let ratio = info.fps / fps;
-    let step = if (ratio - ratio.round()).abs() < 1e-9 && ratio >= 1.0 {
-        ratio.round() as usize
-    } else {
-        1
-    };
+    let step = integer_step(info.fps, fps);
     let mut reader = FrameReader::open_every(video, Some(size), step)?;
     let mut buf = Vec::new();
     let mut next = keep.iter().peekable();

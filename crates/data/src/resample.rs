@@ -23,6 +23,18 @@ pub fn source_indices(n_source: usize, source_fps: f64, target_fps: f64) -> Vec<
         .collect()
 }
 
+/// The step `source_fps / target_fps` when it is a whole number (30 -> 3 fps: 10), else 1.
+/// For a whole step, [`source_indices`] is `0, step, 2 step, ...`, which is what
+/// `FrameReader::open_every` yields, so ffmpeg can drop the other frames itself.
+pub fn integer_step(source_fps: f64, target_fps: f64) -> usize {
+    let ratio = source_fps / target_fps;
+    if (ratio - ratio.round()).abs() < 1e-9 && ratio >= 1.0 {
+        ratio.round() as usize
+    } else {
+        1
+    }
+}
+
 /// Frames a trial has under the length policy; warns when video and kinematics differ.
 pub fn aligned_len(trial: &str, video_frames: usize, kinematics_rows: usize) -> usize {
     if video_frames != kinematics_rows {
@@ -44,5 +56,13 @@ mod tests {
         assert_eq!(source_indices(5, 30.0, 30.0), vec![0, 1, 2, 3, 4]);
         assert_eq!(source_indices(10, 30.0, 7.0), vec![0, 4, 8]);
         assert!(source_indices(10, 30.0, 0.0).is_empty());
+        assert_eq!(
+            (
+                integer_step(30.0, 3.0),
+                integer_step(30.0, 7.0),
+                integer_step(30.0, 60.0)
+            ),
+            (10, 1, 1)
+        );
     }
 }

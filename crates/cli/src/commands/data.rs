@@ -269,7 +269,7 @@ pub mod bench {
         }
         let resampled_s = t0.elapsed().as_secs_f64();
         // the same with ffmpeg dropping the frames not kept (integer steps: 30 -> 3 fps)
-        let step = (info.fps / fps).round() as usize;
+        let step = m2v_data::resample::integer_step(info.fps, fps);
         let t0 = Instant::now();
         let mut r = FrameReader::open_every(video, Some(size), step)?;
         let mut got = 0usize;

@@ -107,12 +107,7 @@ pub fn convert(
     );
     let keep = source_indices(n, info[0].fps, fps);
     // for an integer step (30 -> 3 fps) ffmpeg drops the frames that are not kept
-    let ratio = info[0].fps / fps;
-    let step = if (ratio - ratio.round()).abs() < 1e-9 && ratio >= 1.0 {
-        ratio.round() as usize
-    } else {
-        1
-    };
+    let step = m2v_data::resample::integer_step(info[0].fps, fps);
     let mut readers = [
         FrameReader::open_every(&t.video[0], size, step)?,
         FrameReader::open_every(&t.video[1], size, step)?,
