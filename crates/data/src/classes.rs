@@ -173,11 +173,7 @@ impl ClassMap {
             if line.is_empty() {
                 continue;
             }
-            let err = |detail: String| crate::DataError::Line {
-                file: file.to_owned(),
-                line: i + 1,
-                detail,
-            };
+            let err = crate::formats::line_error(file, i + 1);
             let mut f = line.split_whitespace();
             let idx: usize = f
                 .next()

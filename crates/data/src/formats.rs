@@ -90,6 +90,15 @@ fn lines(text: &str) -> Vec<(usize, &str)> {
     v
 }
 
+/// The error for line `line` of `file`.
+pub(crate) fn line_error(file: &str, line: usize) -> impl Fn(String) -> DataError + '_ {
+    move |detail| DataError::Line {
+        file: file.to_owned(),
+        line,
+        detail,
+    }
+}
+
 /// Parses `kinematics/AllGestures/<trial>.txt`: 76 numbers per line, one line per video frame.
 pub fn parse_kinematics(
     text: &str,
@@ -97,11 +106,7 @@ pub fn parse_kinematics(
 ) -> Result<Vec<[f64; KINEMATICS_COLUMNS]>, DataError> {
     let mut rows = Vec::new();
     for (n, line) in lines(text) {
-        let err = |detail: String| DataError::Line {
-            file: file.to_owned(),
-            line: n,
-            detail,
-        };
+        let err = line_error(file, n);
         let mut row = [0.0; KINEMATICS_COLUMNS];
         let mut count = 0;
         for tok in line.split_whitespace() {
@@ -159,11 +164,7 @@ pub struct Interval {
 pub fn parse_transcription(text: &str, file: &str) -> Result<Vec<Interval>, DataError> {
     let mut out: Vec<(usize, Interval)> = Vec::new();
     for (n, line) in lines(text) {
-        let err = |detail: String| DataError::Line {
-            file: file.to_owned(),
-            line: n,
-            detail,
-        };
+        let err = line_error(file, n);
         let f: Vec<&str> = line.split_whitespace().collect();
         if f.len() != 3 {
             return Err(err(format!("{} fields, expected `start end Gxx`", f.len())));
@@ -253,11 +254,7 @@ pub struct MetaEntry {
 pub fn parse_meta(text: &str, file: &str) -> Result<Vec<MetaEntry>, DataError> {
     let mut out = Vec::new();
     for (n, line) in lines(text) {
-        let err = |detail: String| DataError::Line {
-            file: file.to_owned(),
-            line: n,
-            detail,
-        };
+        let err = line_error(file, n);
         let fields: Vec<&str> = line
             .split('\t')
             .map(str::trim)
@@ -312,11 +309,7 @@ pub struct SplitEntry {
 pub fn parse_split(text: &str, file: &str) -> Result<Vec<SplitEntry>, DataError> {
     let mut out = Vec::new();
     for (n, line) in lines(text) {
-        let err = |detail: String| DataError::Line {
-            file: file.to_owned(),
-            line: n,
-            detail,
-        };
+        let err = line_error(file, n);
         let f: Vec<&str> = line.split_whitespace().collect();
         if f.len() != 2 {
             return Err(err(format!(
