@@ -165,6 +165,18 @@ struct Canvas<'a> {
 }
 
 impl Canvas<'_> {
+    /// A capsule between two projected points (u, v, depth), radius in px.
+    fn segment(
+        &mut self,
+        a: (f64, f64, f64),
+        b: (f64, f64, f64),
+        r: f64,
+        rgb: [f64; 3],
+        shade: bool,
+    ) {
+        self.capsule((a.0, a.1), (b.0, b.1), r, rgb, shade);
+    }
+
     /// A shaded capsule between two image points with radius `r` px.
     fn capsule(&mut self, a: (f64, f64), b: (f64, f64), r: f64, rgb: [f64; 3], shade: bool) {
         let (x0, x1) = (a.0.min(b.0) - r - 1.0, a.0.max(b.0) + r + 1.0);
@@ -217,6 +229,7 @@ pub fn render(
     let scale = cam.f_px; // pixels per metre at 1 m depth
     let pr = |p: &Vector3<f64>| cam.project(p);
     let thread_rgb = [95.0, 60.0, 150.0];
+    let thread_px = |a: &(f64, f64, f64)| (0.00035 * scale / a.2).max(0.6);
     // stitches: punctures and the thread over the top
     let knot = Vector3::new(-0.034, 0.007, 0.0);
     let mut last = knot;
@@ -234,13 +247,7 @@ pub fn render(
             }
         }
         if let (Some(a), Some(b)) = (pr(&last), pr(&e)) {
-            cv.capsule(
-                (a.0, a.1),
-                (b.0, b.1),
-                (0.00035 * scale / a.2).max(0.6),
-                thread_rgb,
-                false,
-            );
+            cv.segment(a, b, thread_px(&a), thread_rgb, false);
         }
         last = x;
     }
@@ -255,13 +262,7 @@ pub fn render(
         let p = Vector3::new(p.x, p.y, p.z.max(0.0003));
         let cur = pr(&p);
         if let (Some(a), Some(b)) = (prev, cur) {
-            cv.capsule(
-                (a.0, a.1),
-                (b.0, b.1),
-                (0.00035 * scale / a.2).max(0.6),
-                thread_rgb,
-                false,
-            );
+            cv.segment(a, b, thread_px(&a), thread_rgb, false);
         }
         prev = cur;
     }
@@ -278,9 +279,9 @@ pub fn render(
         let p = n * Point3::from(local);
         let cur = if p.z >= -0.0002 { pr(&p.coords) } else { None };
         if let (Some(a), Some(b)) = (prev, cur) {
-            cv.capsule(
-                (a.0, a.1),
-                (b.0, b.1),
+            cv.segment(
+                a,
+                b,
                 (0.0004 * scale / a.2).max(0.7),
                 [205.0, 205.0, 215.0],
                 true,
@@ -302,21 +303,9 @@ pub fn render(
         // shaft: from far up the shaft line down to the wrist
         let far = wrist + (rcm - wrist).normalize() * 0.12;
         if let (Some(f), Some(wp)) = (pr(&far), pr(&wrist)) {
-            cv.capsule(
-                (f.0, f.1),
-                (wp.0, wp.1),
-                0.0042 * scale / wp.2,
-                [150.0, 152.0, 160.0],
-                true,
-            );
+            cv.segment(f, wp, 0.0042 * scale / wp.2, [150.0, 152.0, 160.0], true);
             if let Some(t) = pr(&tip.translation.vector) {
-                cv.capsule(
-                    (wp.0, wp.1),
-                    (t.0, t.1),
-                    0.0022 * scale / t.2,
-                    [45.0, 45.0, 48.0],
-                    true,
-                );
+                cv.segment(wp, t, 0.0022 * scale / t.2, [45.0, 45.0, 48.0], true);
             }
         }
         // jaws: two short bars opening by the jaw angle about the tip's y axis
@@ -325,13 +314,7 @@ pub fn render(
             let dir = tip.rotation * Vector3::new((sgn * half).sin(), 0.0, (sgn * half).cos());
             let end = tip.translation.vector + dir * 0.009;
             if let (Some(p0), Some(p1)) = (pr(&tip.translation.vector), pr(&end)) {
-                cv.capsule(
-                    (p0.0, p0.1),
-                    (p1.0, p1.1),
-                    0.0009 * scale / p0.2,
-                    [70.0, 70.0, 75.0],
-                    true,
-                );
+                cv.segment(p0, p1, 0.0009 * scale / p0.2, [70.0, 70.0, 75.0], true);
             }
         }
     }
