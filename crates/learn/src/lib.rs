@@ -1,13 +1,50 @@
-//! The Motion2Vec learning core on tch (libtorch).
+//! The Motion2Vec learning core on tch (libtorch): Tanwani et al., "Motion2Vec:
+//! Semi-Supervised Representation Learning from Surgical Videos", ICRA 2020.
 //!
-//! For now this crate proves that libtorch from PyPI's `torch` wheel links and
-//! runs (see `scripts/setup.sh`); the embedding network, metric losses and
-//! sequence models of the paper (Tanwani et al., ICRA 2020, Sec. III) land here.
+//! One file per building block:
+//! - [`nets`]: the Siamese embedding network (Sec. III-A, IV-B): a backbone (the
+//!   paper's Inception-v3 to Mixed_5d, or a small CNN for CPUs), two 3x3 conv, a
+//!   spatial softmax, FC, a 32-D unit-norm embedding;
+//! - [`losses`]: triplet (the paper's), N-pairs, svTCN, TCC, and M2V-T (Table I);
+//! - [`sampling`] and [`augment`]: what a batch holds; [`data`]: frames streamed from
+//!   memory-mapped caches;
+//! - [`train`]: the loop, [`optim`]: AdamW whose state is checkpointed,
+//!   [`checkpoint`]: model directories (`model.toml` + safetensors);
+//! - [`embed`]: `m2v embed`'s per-trial `.npy` files, [`knn`]: nearest neighbours.
 //!
 //! ```
-//! let info = m2v_learn::runtime_info();
-//! assert!(info.threads >= 1);
+//! use m2v_learn::{config::ModelConfig, nets::{EmbeddingNet, NetSpec, images_from_rgb8}};
+//!
+//! let mut cfg = ModelConfig::default();
+//! (cfg.head_channels, cfg.head_fc, cfg.small_channels) = (8, 16, [4, 4, 4, 8, 8]);
+//! cfg.size = "32x24".parse()?;
+//! let net = EmbeddingNet::new(&NetSpec::from_config(&cfg), tch::Device::Cpu)?;
+//! let images = images_from_rgb8(&vec![128u8; 2 * 32 * 24 * 3], 2, 32, 24)?;
+//! let e = net.embed_images(&images)?;
+//! assert_eq!(e.size(), [2, 32]);
+//! let norm = e.norm_scalaropt_dim(2.0, [1i64].as_slice(), false);
+//! assert!((norm.double_value(&[0]) - 1.0).abs() < 1e-5);
+//! // an image of the wrong size is an error, not a libtorch panic
+//! let wrong = images_from_rgb8(&vec![0u8; 16 * 16 * 3], 1, 16, 16)?;
+//! assert!(net.embed_images(&wrong).unwrap_err().to_string().contains("(N, 24, 32, 3) u8"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+
+pub mod augment;
+pub mod checkpoint;
+pub mod config;
+pub mod data;
+pub mod embed;
+pub mod error;
+pub mod knn;
+pub mod losses;
+pub mod nets;
+pub mod npy;
+pub mod optim;
+pub mod sampling;
+pub mod train;
+
+pub use error::{LearnError, Result};
 
 /// What the linked libtorch offers on this machine.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -1,0 +1,613 @@
+//! The training configuration: one TOML file (`m2v train --config FILE`), every key
+//! optional, unknown keys refused. [`DEFAULT_CONFIG_TOML`] is the commented default
+//! that `m2v train --show-default-config` prints; a test checks it parses to
+//! [`EmbedConfig::default`].
+
+use crate::error::{LearnError, Result};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// An image size `WxH` (written as the string `"160x120"` in TOML).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Size {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl Size {
+    /// A size.
+    pub const fn new(width: u32, height: u32) -> Self {
+        Self { width, height }
+    }
+}
+
+impl std::str::FromStr for Size {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (w, h) = s
+            .split_once('x')
+            .ok_or_else(|| format!("{s:?}: expected WxH, e.g. 160x120"))?;
+        let w: u32 = w.parse().map_err(|_| format!("{s:?}: bad width"))?;
+        let h: u32 = h.parse().map_err(|_| format!("{s:?}: bad height"))?;
+        if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) || w % 2 == 1 || h % 2 == 1 {
+            return Err(format!("{s:?}: width and height must be even, 16..4096"));
+        }
+        Ok(Self::new(w, h))
+    }
+}
+
+impl std::fmt::Display for Size {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.width, self.height)
+    }
+}
+
+impl Serialize for Size {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.to_string())
+    }
+}
+
+impl<'de> Deserialize<'de> for Size {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// The backbone under the paper's head.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backbone {
+    /// A five-block CNN to stride 8, sized for 2-core CPUs.
+    Small,
+    /// torchvision's Inception-v3 up to Mixed_5d (the paper's).
+    InceptionV3,
+}
+
+impl Backbone {
+    /// The name used on the command line and in `model.toml`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backbone::Small => "small",
+            Backbone::InceptionV3 => "inception-v3",
+        }
+    }
+}
+
+impl std::str::FromStr for Backbone {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "small" => Ok(Backbone::Small),
+            "inception-v3" => Ok(Backbone::InceptionV3),
+            _ => Err(format!("{s:?}: expected small or inception-v3")),
+        }
+    }
+}
+
+/// The metric-learning loss (paper Sec. III-A and Table I's rows).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LossKind {
+    /// Triplet loss on surgeme labels (Motion2Vec).
+    Triplet,
+    /// N-pairs loss on surgeme labels.
+    Npairs,
+    /// Single-view time-contrastive loss (no labels).
+    Svtcn,
+    /// Temporal cycle consistency, regression variant (no labels).
+    Tcc,
+    /// Triplet + weighted svTCN (M2V-T).
+    M2vT,
+}
+
+impl LossKind {
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            LossKind::Triplet => "triplet",
+            LossKind::Npairs => "npairs",
+            LossKind::Svtcn => "svtcn",
+            LossKind::Tcc => "tcc",
+            LossKind::M2vT => "m2v-t",
+        }
+    }
+
+    /// Whether the loss reads surgeme labels.
+    pub fn needs_labels(self) -> bool {
+        matches!(self, LossKind::Triplet | LossKind::Npairs | LossKind::M2vT)
+    }
+}
+
+impl std::str::FromStr for LossKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        [
+            LossKind::Triplet,
+            LossKind::Npairs,
+            LossKind::Svtcn,
+            LossKind::Tcc,
+            LossKind::M2vT,
+        ]
+        .into_iter()
+        .find(|k| k.name() == s)
+        .ok_or_else(|| format!("{s:?}: expected triplet, npairs, svtcn, tcc or m2v-t"))
+    }
+}
+
+/// How triplet negatives are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mining {
+    /// A random negative (the paper's).
+    Random,
+    /// The closest negative farther than the positive (FaceNet's semi-hard), else the farthest.
+    SemiHard,
+}
+
+/// Which training trials carry labels: all of them, a count, or a fraction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Labelled {
+    /// Every training trial.
+    All,
+    /// This many trials.
+    Count(usize),
+    /// This fraction of the trials (0 < f < 1), rounded, at least one.
+    Fraction(f64),
+}
+
+impl Labelled {
+    /// How many of `n` trials are labelled.
+    pub fn count(self, n: usize) -> usize {
+        match self {
+            Labelled::All => n,
+            Labelled::Count(k) => k.min(n),
+            Labelled::Fraction(f) => ((f * n as f64).round() as usize).clamp(1, n),
+        }
+    }
+}
+
+impl std::str::FromStr for Labelled {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "all" {
+            return Ok(Labelled::All);
+        }
+        if let Ok(k) = s.parse::<usize>() {
+            return if k == 0 {
+                Err("0 labelled trials: at least one trial must carry labels".into())
+            } else {
+                Ok(Labelled::Count(k))
+            };
+        }
+        match s.parse::<f64>() {
+            Ok(f) if f > 0.0 && f < 1.0 => Ok(Labelled::Fraction(f)),
+            Ok(1.0) => Ok(Labelled::All),
+            _ => Err(format!(
+                "{s:?}: expected all, a trial count >= 1, or a fraction in (0, 1]"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Labelled {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Labelled::All => write!(f, "all"),
+            Labelled::Count(k) => write!(f, "{k}"),
+            Labelled::Fraction(x) => write!(f, "{x}"),
+        }
+    }
+}
+
+impl Serialize for Labelled {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.to_string())
+    }
+}
+
+impl<'de> Deserialize<'de> for Labelled {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// The whole configuration of `m2v train --stage embed`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct EmbedConfig {
+    /// Which data, at which rate and size.
+    pub data: DataConfig,
+    /// The network.
+    pub model: ModelConfig,
+    /// The metric loss.
+    pub loss: LossConfig,
+    /// The optimiser and schedule.
+    pub train: TrainConfig,
+    /// Train-time augmentation.
+    pub augment: AugmentConfig,
+}
+
+/// `[data]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DataConfig {
+    /// `paper`, `loso:K` (SuperTrialOut fold K) or `louo:K` (UserOut fold K).
+    pub split: String,
+    /// Training trials that carry labels: `all`, a count, or a fraction.
+    pub labelled: Labelled,
+    /// Frame rate the model sees (the paper: 3 fps).
+    pub fps: f64,
+    /// Where frame caches are kept (default: `$M2V_CACHE/frames/...`).
+    pub cache_dir: Option<PathBuf>,
+    /// Test frames scored by 1-NN after each epoch.
+    pub eval_frames: usize,
+    /// Training frames they are compared with.
+    pub eval_reference_frames: usize,
+}
+
+impl Default for DataConfig {
+    fn default() -> Self {
+        Self {
+            split: "paper".into(),
+            labelled: Labelled::All,
+            fps: 3.0,
+            cache_dir: None,
+            eval_frames: 512,
+            eval_reference_frames: 4096,
+        }
+    }
+}
+
+/// `[model]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelConfig {
+    /// `small` or `inception-v3`.
+    pub backbone: Backbone,
+    /// Input size `WxH` (the paper: 320x240 for Inception).
+    pub size: Size,
+    /// Backbone weights (safetensors by torchvision parameter name); none = from scratch.
+    pub weights: Option<PathBuf>,
+    /// Embedding dimension (the paper: 32).
+    pub embedding_dim: i64,
+    /// Depth of the head's two 3x3 convolutions (the paper: 512).
+    pub head_channels: i64,
+    /// Width of the head's fully connected layer (the paper: 2048).
+    pub head_fc: i64,
+    /// Channels of the small backbone's five blocks.
+    pub small_channels: [i64; 5],
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            backbone: Backbone::Small,
+            size: Size::new(160, 120),
+            weights: None,
+            embedding_dim: 32,
+            head_channels: 512,
+            head_fc: 2048,
+            small_channels: [32, 64, 64, 128, 128],
+        }
+    }
+}
+
+/// `[loss]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LossConfig {
+    /// `triplet`, `npairs`, `svtcn`, `tcc` or `m2v-t`.
+    pub kind: LossKind,
+    /// Triplet margin (the paper: 0.2).
+    pub margin: f64,
+    /// `random` (the paper) or `semi-hard` negatives.
+    pub mining: Mining,
+    /// Classes in a triplet / N-pairs batch.
+    pub classes_per_batch: usize,
+    /// svTCN: positives within this many seconds of the anchor.
+    pub tcn_positive_s: f64,
+    /// svTCN: negatives beyond this many seconds.
+    pub tcn_negative_s: f64,
+    /// M2V-T: weight of the svTCN term.
+    pub m2vt_weight: f64,
+    /// TCC: softmax temperature.
+    pub tcc_temperature: f64,
+    /// TCC: weight of the log-variance term.
+    pub tcc_variance_lambda: f64,
+    /// TCC: frames per video in a batch.
+    pub tcc_frames: usize,
+    /// Use the other camera at the same instant as an extra positive (multi-view TCN style).
+    pub multi_view: bool,
+}
+
+impl Default for LossConfig {
+    fn default() -> Self {
+        Self {
+            kind: LossKind::Triplet,
+            margin: 0.2,
+            mining: Mining::Random,
+            classes_per_batch: 8,
+            tcn_positive_s: 2.0,
+            tcn_negative_s: 4.0,
+            m2vt_weight: 1.0,
+            tcc_temperature: 0.1,
+            tcc_variance_lambda: 0.001,
+            tcc_frames: 32,
+            multi_view: false,
+        }
+    }
+}
+
+/// `[train]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// Passes over the schedule.
+    pub epochs: usize,
+    /// Frames per batch (the paper: 128).
+    pub batch: usize,
+    /// Batches per epoch; 0 = training frames / batch.
+    pub steps_per_epoch: usize,
+    /// Peak learning rate of AdamW (cosine schedule to 0).
+    pub lr: f64,
+    /// Decoupled weight decay.
+    pub weight_decay: f64,
+    /// Seed of the initialisation, sampling and augmentation.
+    pub seed: u64,
+    /// libtorch threads; 0 = libtorch's default.
+    pub threads: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            epochs: 20,
+            batch: 128,
+            steps_per_epoch: 0,
+            lr: 1e-3,
+            weight_decay: 1e-4,
+            seed: 0,
+            threads: 0,
+        }
+    }
+}
+
+/// `[augment]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AugmentConfig {
+    /// Augment training batches (never evaluation).
+    pub enabled: bool,
+    /// Random crops keep at least this fraction of each side, then scale back.
+    pub crop_scale_min: f64,
+    /// Brightness factor drawn from 1 +- this.
+    pub brightness: f64,
+    /// Contrast factor drawn from 1 +- this.
+    pub contrast: f64,
+    /// Saturation factor drawn from 1 +- this.
+    pub saturation: f64,
+}
+
+impl Default for AugmentConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            crop_scale_min: 0.8,
+            brightness: 0.2,
+            contrast: 0.2,
+            saturation: 0.2,
+        }
+    }
+}
+
+/// The default configuration with every key and its meaning.
+pub const DEFAULT_CONFIG_TOML: &str = r#"# m2v train --stage embed: every key, its default and its meaning.
+# Every key is optional; unknown keys are an error. Command-line flags override the file.
+
+[data]
+split = "paper"              # paper | loso:K (SuperTrialOut fold K) | louo:K (UserOut fold K)
+labelled = "all"             # training trials carrying labels: all | a count N | a fraction in (0, 1]
+fps = 3.0                    # frame rate the model sees (the paper: 3 fps)
+# cache_dir = "/path"        # frame caches (default: $M2V_CACHE/frames/<root>/)
+eval_frames = 512            # test frames scored by 1-NN after every epoch
+eval_reference_frames = 4096 # training frames they are compared with
+
+[model]
+backbone = "small"           # small | inception-v3 (the paper's: torchvision's, up to Mixed_5d)
+size = "160x120"             # input WxH (the paper: 320x240 for inception-v3)
+# weights = "/path.safetensors"  # backbone weights by torchvision name; none = train from scratch
+embedding_dim = 32           # the paper: 32
+head_channels = 512          # depth of the head's two 3x3 convolutions (the paper: 512)
+head_fc = 2048               # fully connected layer after the spatial softmax (the paper: 2048)
+small_channels = [32, 64, 64, 128, 128]  # the small backbone's five blocks (strides 2, 2, 1, 2, 1)
+
+[loss]
+kind = "triplet"             # triplet | npairs | svtcn | tcc | m2v-t
+margin = 0.2                 # triplet margin (the paper: 0.2)
+mining = "random"            # random (the paper) | semi-hard
+classes_per_batch = 8        # surgemes per triplet / N-pairs batch (batch / classes frames each)
+tcn_positive_s = 2.0         # svTCN positives within this many seconds (6 frames at 3 fps)
+tcn_negative_s = 4.0         # svTCN negatives beyond this many seconds (12 frames at 3 fps)
+m2vt_weight = 1.0            # M2V-T = triplet + weight x svTCN
+tcc_temperature = 0.1        # TCC softmax temperature
+tcc_variance_lambda = 0.001  # TCC weight of the log-variance term
+tcc_frames = 32              # TCC frames per video in a batch
+multi_view = false           # the other camera at the same instant is an extra positive
+
+[train]
+epochs = 20
+batch = 128                  # frames per batch (the paper: 128)
+steps_per_epoch = 0          # 0 = training frames / batch
+lr = 0.001                   # AdamW peak learning rate, cosine schedule to 0
+weight_decay = 0.0001        # decoupled weight decay
+seed = 0                     # initialisation, sampling and augmentation
+threads = 0                  # libtorch threads; 0 = libtorch's default
+
+[augment]
+enabled = true               # training only, never evaluation
+crop_scale_min = 0.8         # random crop keeps at least this fraction of each side
+brightness = 0.2             # factor in 1 +- this
+contrast = 0.2
+saturation = 0.2
+"#;
+
+impl EmbedConfig {
+    /// Parses a TOML configuration; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self> {
+        let c: Self = toml::from_str(text).map_err(|e| LearnError::Config {
+            file: file.into(),
+            detail: e.to_string(),
+        })?;
+        c.validate(file)?;
+        Ok(c)
+    }
+
+    /// Reads and parses a TOML file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(crate::error::io_err(path))?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The preset for our 2-core CPUs (`--quick`): the small backbone at 128x96 with a
+    /// narrower head (128-deep convolutions, FC 512), semi-hard triplets, 12 epochs.
+    pub fn quick() -> Self {
+        let mut c = Self::default();
+        c.model.size = Size::new(128, 96);
+        c.model.head_channels = 128;
+        c.model.head_fc = 512;
+        c.loss.mining = Mining::SemiHard;
+        c.train.epochs = 12;
+        c
+    }
+
+    /// The configuration as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
+    }
+
+    /// Checks every value; `file` names the source in errors.
+    pub fn validate(&self, file: &str) -> Result<()> {
+        let bad = |detail: String| {
+            Err(LearnError::Config {
+                file: file.into(),
+                detail,
+            })
+        };
+        let pos = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                bad(format!("{name} = {v}: must be a finite number > 0"))
+            }
+        };
+        let nonneg = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                bad(format!("{name} = {v}: must be a finite number >= 0"))
+            }
+        };
+        pos("data.fps", self.data.fps)?;
+        pos("loss.margin", self.loss.margin)?;
+        pos("loss.tcn_positive_s", self.loss.tcn_positive_s)?;
+        pos("loss.tcn_negative_s", self.loss.tcn_negative_s)?;
+        pos("loss.tcc_temperature", self.loss.tcc_temperature)?;
+        nonneg("loss.tcc_variance_lambda", self.loss.tcc_variance_lambda)?;
+        nonneg("loss.m2vt_weight", self.loss.m2vt_weight)?;
+        pos("train.lr", self.train.lr)?;
+        nonneg("train.weight_decay", self.train.weight_decay)?;
+        nonneg("augment.brightness", self.augment.brightness)?;
+        nonneg("augment.contrast", self.augment.contrast)?;
+        nonneg("augment.saturation", self.augment.saturation)?;
+        if self.loss.tcn_negative_s <= self.loss.tcn_positive_s {
+            return bad(format!(
+                "loss.tcn_negative_s = {} must exceed loss.tcn_positive_s = {}",
+                self.loss.tcn_negative_s, self.loss.tcn_positive_s
+            ));
+        }
+        if !(self.augment.crop_scale_min > 0.0 && self.augment.crop_scale_min <= 1.0) {
+            return bad(format!(
+                "augment.crop_scale_min = {}: must be in (0, 1]",
+                self.augment.crop_scale_min
+            ));
+        }
+        if self.train.epochs == 0 {
+            return bad("train.epochs = 0: nothing to train".into());
+        }
+        if self.train.batch < 4 {
+            return bad(format!("train.batch = {}: at least 4", self.train.batch));
+        }
+        if self.loss.classes_per_batch < 2 || self.loss.classes_per_batch > self.train.batch / 2 {
+            return bad(format!(
+                "loss.classes_per_batch = {}: between 2 and batch / 2",
+                self.loss.classes_per_batch
+            ));
+        }
+        if self.loss.tcc_frames < 2 || 2 * self.loss.tcc_frames > self.train.batch {
+            return bad(format!(
+                "loss.tcc_frames = {}: between 2 and batch / 2",
+                self.loss.tcc_frames
+            ));
+        }
+        if self.model.embedding_dim < 1 || self.model.head_channels < 1 || self.model.head_fc < 1 {
+            return bad("model.embedding_dim, head_channels and head_fc must be >= 1".into());
+        }
+        if self.model.small_channels.iter().any(|&c| c < 1) {
+            return bad("model.small_channels must be >= 1".into());
+        }
+        crate::data::parse_split(&self.data.split).map_err(|detail| LearnError::Config {
+            file: file.into(),
+            detail,
+        })?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_commented_default_is_the_default() {
+        let c = EmbedConfig::from_toml(DEFAULT_CONFIG_TOML, "default").unwrap_or_else(|e| {
+            panic!("{e}");
+        });
+        assert_eq!(c, EmbedConfig::default());
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_refused_with_their_name() {
+        let e = EmbedConfig::from_toml("[train]\nepoch = 3\n", "c.toml").unwrap_err();
+        assert!(e.to_string().contains("epoch"), "{e}");
+        let e = EmbedConfig::from_toml("[loss]\nmargin = -1.0\n", "c.toml").unwrap_err();
+        assert!(e.to_string().contains("loss.margin"), "{e}");
+        let e = EmbedConfig::from_toml("[model]\nsize = \"7x5\"\n", "c.toml").unwrap_err();
+        assert!(e.to_string().contains("7x5"), "{e}");
+        let e = EmbedConfig::from_toml("[data]\nlabelled = \"0\"\n", "c.toml").unwrap_err();
+        assert!(e.to_string().contains("at least one"), "{e}");
+        let e = EmbedConfig::from_toml("[data]\nsplit = \"loso:9\"\n", "c.toml").unwrap_err();
+        assert!(e.to_string().contains("loso"), "{e}");
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let c = EmbedConfig::quick();
+        assert_eq!(EmbedConfig::from_toml(&c.to_toml(), "x").ok(), Some(c));
+    }
+
+    #[test]
+    fn labelled_counts() {
+        assert_eq!("all".parse::<Labelled>().map(|l| l.count(31)), Ok(31));
+        assert_eq!("8".parse::<Labelled>().map(|l| l.count(31)), Ok(8));
+        assert_eq!("0.25".parse::<Labelled>().map(|l| l.count(31)), Ok(8));
+        assert_eq!("0.01".parse::<Labelled>().map(|l| l.count(31)), Ok(1));
+        assert!("0".parse::<Labelled>().is_err());
+        assert!("1.5".parse::<Labelled>().is_err());
+        assert!("nan".parse::<Labelled>().is_err());
+    }
+}

@@ -1,0 +1,265 @@
+//! `m2v embed`: the embedding of every frame of some trials at the model's rate, as
+//! `OUT/<trial>.npy` (`float32`, rows = frames, columns = dimensions) beside
+//! `OUT/<trial>_frames.npy` (`int64`, the 0-based source frame at the video's rate of
+//! each row) and `OUT/embed.json` (model id, camera policy, rate, trials). This is
+//! the input of the evaluation's KNN, HMM and CRF columns.
+
+use crate::checkpoint;
+use crate::data::{FrameSet, FrameSpec, default_cache_dir, parse_split, split_trials};
+use crate::error::{LearnError, Result, io_err};
+use crate::nets::{EmbeddingNet, head::l2_normalise};
+use crate::train::{device, embed_frames};
+use m2v_data::layout::Dataset;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use tch::Tensor;
+
+/// Which camera's frames make a trial's embedding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CameraPolicy {
+    /// The mean of the two unit-norm views, renormalised (the embedder node's default).
+    Fused,
+    /// capture1 only.
+    Left,
+    /// capture2 only.
+    Right,
+}
+
+impl std::str::FromStr for CameraPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "fused" => Ok(Self::Fused),
+            "left" => Ok(Self::Left),
+            "right" => Ok(Self::Right),
+            _ => Err(format!("{s:?}: expected fused, left or right")),
+        }
+    }
+}
+
+/// Fuses per-camera embeddings by the policy.
+pub fn fuse(left: &Tensor, right: &Tensor, policy: CameraPolicy) -> Result<Tensor> {
+    Ok(match policy {
+        CameraPolicy::Left => left.shallow_clone(),
+        CameraPolicy::Right => right.shallow_clone(),
+        CameraPolicy::Fused => l2_normalise(&left.f_add(right)?.f_mul_scalar(0.5)?)?,
+    })
+}
+
+/// Which trials to embed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TrialSelection {
+    /// The test trials of the model's training split.
+    Test,
+    /// Every trial of the root.
+    All,
+    /// These trials.
+    Names(Vec<String>),
+}
+
+impl std::str::FromStr for TrialSelection {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "test" => Self::Test,
+            "all" => Self::All,
+            _ => {
+                let v: Vec<String> = s
+                    .split(',')
+                    .map(str::trim)
+                    .filter(|x| !x.is_empty())
+                    .map(str::to_owned)
+                    .collect();
+                if v.is_empty() {
+                    return Err("expected test, all or trial names separated by commas".into());
+                }
+                Self::Names(v)
+            }
+        })
+    }
+}
+
+/// `OUT/embed.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmbedIndex {
+    /// The model id.
+    pub model_id: String,
+    /// The camera policy.
+    pub camera: CameraPolicy,
+    /// Frame rate of the rows.
+    pub fps: f64,
+    /// Columns.
+    pub dim: i64,
+    /// Rows per trial.
+    pub trials: BTreeMap<String, usize>,
+}
+
+/// What to embed.
+#[derive(Debug, Clone)]
+pub struct EmbedRequest {
+    /// The model directory.
+    pub model: PathBuf,
+    /// The JIGSAWS-layout root.
+    pub root: PathBuf,
+    /// Which trials.
+    pub trials: TrialSelection,
+    /// The output directory.
+    pub out: PathBuf,
+    /// Camera policy.
+    pub camera: CameraPolicy,
+    /// Frame cache root (default: [`default_cache_dir`]).
+    pub cache_dir: Option<PathBuf>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// Resolves the trial names of a selection for a model trained with `split`.
+pub fn resolve_trials(ds: &Dataset, sel: &TrialSelection, split: &str) -> Result<Vec<String>> {
+    Ok(match sel {
+        TrialSelection::All => ds.trials.iter().map(|t| t.name.clone()).collect(),
+        TrialSelection::Test => {
+            let s = parse_split(split).map_err(|detail| LearnError::Config {
+                file: "model.toml [training] split".into(),
+                detail,
+            })?;
+            split_trials(ds, s)?.1
+        }
+        TrialSelection::Names(v) => {
+            for n in v {
+                ds.trial(n)?;
+            }
+            v.clone()
+        }
+    })
+}
+
+/// Embeds one trial with a loaded network: (rows `(N, D)` on the CPU, source frames).
+pub fn embed_trial(
+    net: &EmbeddingNet,
+    set: &FrameSet,
+    trial_index: usize,
+    camera: CameraPolicy,
+) -> Result<(Tensor, Vec<i64>)> {
+    let vids: Vec<usize> = (0..set.videos.len())
+        .filter(|&v| set.videos[v].trial_index == trial_index)
+        .collect();
+    let [l, r] = vids[..] else {
+        return Err(LearnError::TrainingSet(format!(
+            "trial {trial_index}: expected two cameras"
+        )));
+    };
+    let n = set.videos[l].len().min(set.videos[r].len());
+    let frames = |v: usize| -> Vec<(usize, usize)> { (0..n).map(|i| (v, i)).collect() };
+    let left = match camera {
+        CameraPolicy::Right => None,
+        _ => Some(embed_frames(net, set, &frames(l), 64)?),
+    };
+    let right = match camera {
+        CameraPolicy::Left => None,
+        _ => Some(embed_frames(net, set, &frames(r), 64)?),
+    };
+    let e = match (left, right) {
+        (Some(a), Some(b)) => fuse(&a, &b, camera)?,
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => unreachable_none()?,
+    };
+    let src = set.videos[l].cache.header.source_indices[..n]
+        .iter()
+        .map(|&s| s as i64)
+        .collect();
+    Ok((e, src))
+}
+
+fn unreachable_none() -> Result<Tensor> {
+    Err(LearnError::TrainingSet("no camera selected".into()))
+}
+
+fn write_new(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write as _;
+    let mut f = std::fs::File::options()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::AlreadyExists => LearnError::Exists {
+                path: path.display().to_string(),
+            },
+            _ => LearnError::Io {
+                path: path.display().to_string(),
+                source: e,
+            },
+        })?;
+    f.write_all(bytes).map_err(io_err(path))
+}
+
+/// Embeds the selected trials into `req.out`; never overwrites a file there.
+pub fn embed_trials(req: &EmbedRequest) -> Result<EmbedIndex> {
+    let (m, net) = checkpoint::load_embedding(&req.model, device())?;
+    let ds = Dataset::open(&req.root, "Suturing")?;
+    let names = resolve_trials(&ds, &req.trials, &m.training.split)?;
+    for n in &names {
+        for p in [format!("{n}.npy"), format!("{n}_frames.npy")] {
+            if req.out.join(&p).exists() {
+                return Err(LearnError::Exists {
+                    path: req.out.join(p).display().to_string(),
+                });
+            }
+        }
+    }
+    if req.out.join("embed.json").exists() {
+        return Err(LearnError::Exists {
+            path: req.out.join("embed.json").display().to_string(),
+        });
+    }
+    std::fs::create_dir_all(&req.out).map_err(io_err(&req.out))?;
+    let classes = m.class_map(&req.model.join(checkpoint::MODEL_TOML))?;
+    let size = (m.embed.net.input_width, m.embed.net.input_height);
+    let cache_root = req
+        .cache_dir
+        .clone()
+        .unwrap_or_else(|| default_cache_dir(&req.root));
+    let pb = if req.progress {
+        indicatif::ProgressBar::new(names.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut index = EmbedIndex {
+        model_id: m.id.clone(),
+        camera: req.camera,
+        fps: m.fps,
+        dim: m.embed.net.embedding_dim,
+        trials: BTreeMap::new(),
+    };
+    for name in &names {
+        pb.set_message(name.clone());
+        let one = [name.clone()];
+        let hidden = indicatif::ProgressBar::hidden();
+        let spec = FrameSpec {
+            fps: m.fps,
+            size,
+            cache_root: &cache_root,
+            classes: &classes,
+        };
+        let set = FrameSet::open(&ds, &one, &BTreeSet::new(), &spec, &hidden)?;
+        let (e, src) = embed_trial(&net, &set, 0, req.camera)?;
+        let (rows, cols) = e.size2()?;
+        let data = Vec::<f32>::try_from(e.f_flatten(0, -1)?)?;
+        write_new(
+            &req.out.join(format!("{name}.npy")),
+            &crate::npy::encode_f32(rows as usize, cols as usize, &data),
+        )?;
+        write_new(
+            &req.out.join(format!("{name}_frames.npy")),
+            &crate::npy::encode_i64(&src),
+        )?;
+        index.trials.insert(name.clone(), rows as usize);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let text = serde_json::to_string_pretty(&index).unwrap_or_default();
+    write_new(&req.out.join("embed.json"), text.as_bytes())?;
+    Ok(index)
+}

@@ -1,0 +1,559 @@
+//! The embedding training loop (`m2v train --stage embed`; paper Sec. III-A, IV):
+//! seeded batches from [`crate::sampling`], augmentation, the configured metric loss,
+//! AdamW on a cosine schedule, a checkpoint after every epoch (the last good one is
+//! kept when a loss turns NaN), `metrics.jsonl` with loss, time, images/s and the
+//! 1-NN frame accuracy of a held-out slice, and exact resumption from the last epoch.
+
+use crate::checkpoint::{self, TrainingInfo};
+use crate::config::{EmbedConfig, Labelled, LossKind};
+use crate::data::{FrameRef, FrameSet, FrameSpec, default_cache_dir, parse_split, split_trials};
+use crate::error::{LearnError, Result, io_err};
+use crate::losses::{self, npairs, svtcn, tcc, triplet};
+use crate::nets::{EmbeddingNet, NetSpec};
+use crate::optim::{AdamW, cosine_lr};
+use crate::{augment, knn};
+use m2v_data::classes::ClassMap;
+use m2v_data::layout::Dataset;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tch::{Device, Tensor};
+
+/// What to train.
+#[derive(Debug, Clone)]
+pub struct TrainRequest {
+    /// The JIGSAWS-layout root.
+    pub root: PathBuf,
+    /// The model directory to write.
+    pub out: PathBuf,
+    /// The configuration.
+    pub config: EmbedConfig,
+    /// Continue a run in `out` from its last checkpoint.
+    pub resume: bool,
+    /// The commit the code was built from.
+    pub commit: String,
+    /// Show progress bars (stderr).
+    pub progress: bool,
+}
+
+/// What training achieved.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct EmbedReport {
+    /// The model id.
+    pub model_id: String,
+    /// Epochs trained in total.
+    pub epochs: usize,
+    /// 1-NN frame accuracy of every test frame against the labelled training frames.
+    pub knn1_accuracy: f64,
+    /// Test frames scored (both cameras).
+    pub test_frames: usize,
+    /// Reference frames.
+    pub reference_frames: usize,
+    /// Wall time of this run, seconds.
+    pub seconds: f64,
+    /// Training images per second in this run.
+    pub images_per_s: f64,
+}
+
+/// `train_state.json`: where a run stands, to resume it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrainState {
+    epochs_done: usize,
+    optimizer_step: i64,
+    config_toml: String,
+}
+
+const STATE: &str = "train_state.json";
+const OPTIMIZER: &str = "optimizer.safetensors";
+const METRICS: &str = "metrics.jsonl";
+/// The final evaluation's file in the model directory.
+pub const EVAL_JSON: &str = "embed_eval.json";
+
+/// The labelled trials: a seeded draw of `labelled.count(n)` of the training trials.
+pub fn choose_labelled(train: &[String], labelled: Labelled, seed: u64) -> BTreeSet<String> {
+    let mut v = train.to_vec();
+    v.sort();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x4c41_4245_4c4c_4544);
+    v.shuffle(&mut rng);
+    v.into_iter().take(labelled.count(train.len())).collect()
+}
+
+fn epoch_rng(seed: u64, epoch: usize) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (epoch as u64 + 1))
+}
+
+/// The device training and inference use: the first GPU when libtorch sees one.
+pub fn device() -> Device {
+    Device::cuda_if_available()
+}
+
+fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} {{msg}} (eta {{eta}})"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb
+}
+
+/// Embeds frames of a set in evaluation mode, `chunk` at a time: `(N, D)` on the CPU.
+pub fn embed_frames(
+    net: &EmbeddingNet,
+    set: &FrameSet,
+    refs: &[FrameRef],
+    chunk: usize,
+) -> Result<Tensor> {
+    let mut parts = Vec::new();
+    for c in refs.chunks(chunk.max(1)) {
+        let imgs = set.gather(c)?;
+        parts.push(net.embed_images(&imgs)?.f_to_device(Device::Cpu)?);
+    }
+    if parts.is_empty() {
+        return Ok(Tensor::f_zeros(
+            [0, net.spec.embedding_dim],
+            (tch::Kind::Float, Device::Cpu),
+        )?);
+    }
+    Ok(Tensor::f_cat(&parts, 0)?)
+}
+
+/// 1-NN accuracy of `query` frames against `reference` frames (their ground truth).
+pub fn knn1(
+    net: &EmbeddingNet,
+    train: &FrameSet,
+    reference: &[FrameRef],
+    test: &FrameSet,
+    query: &[FrameRef],
+) -> Result<f64> {
+    let r = embed_frames(net, train, reference, 64)?;
+    let q = embed_frames(net, test, query, 64)?;
+    let labels: Vec<usize> = reference
+        .iter()
+        .map(|&(v, i)| train.videos[v].truth[i])
+        .collect();
+    let truth: Vec<usize> = query
+        .iter()
+        .map(|&(v, i)| test.videos[v].truth[i])
+        .collect();
+    let pred = knn::knn_predict(&r, &labels, &q, 1)?;
+    Ok(knn::accuracy(&pred, &truth))
+}
+
+/// The loss of one batch, or `None` when the batch holds no usable tuple.
+fn batch_loss(
+    cfg: &EmbedConfig,
+    emb: &Tensor,
+    refs: &[FrameRef],
+    set: &FrameSet,
+    rng: &mut ChaCha8Rng,
+) -> Result<Option<Tensor>> {
+    let l = &cfg.loss;
+    let n = refs.len();
+    let host: Vec<f32> =
+        Vec::<f32>::try_from(emb.f_detach()?.f_to_device(Device::Cpu)?.f_flatten(0, -1)?)?;
+    let d = emb.size2()?.1 as usize;
+    let sub_dist = |lo: usize, hi: usize| losses::squared_distances(&host[lo * d..hi * d], hi - lo);
+    let classes = |r: &[FrameRef]| -> Vec<Option<usize>> {
+        r.iter().map(|&(v, i)| set.videos[v].class(i)).collect()
+    };
+    let times = |r: &[FrameRef]| -> Vec<svtcn::TimeRef> {
+        r.iter()
+            .map(|&(v, i)| svtcn::TimeRef {
+                trial: set.videos[v].trial_index,
+                camera: set.videos[v].camera,
+                time_s: set.time_s((v, i)),
+            })
+            .collect()
+    };
+    let triplet_on = |lo: usize, hi: usize, rng: &mut ChaCha8Rng| -> Result<Option<Tensor>> {
+        let t = triplet::mine_by_label(&classes(&refs[lo..hi]), l.mining, &sub_dist(lo, hi), rng);
+        if t.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(triplet::triplet_loss(
+            &emb.f_narrow(0, lo as i64, (hi - lo) as i64)?,
+            &t,
+            l.margin,
+        )?))
+    };
+    let svtcn_on = |lo: usize, hi: usize, rng: &mut ChaCha8Rng| -> Result<Option<Tensor>> {
+        let t = svtcn::mine_by_time(
+            &times(&refs[lo..hi]),
+            l.tcn_positive_s,
+            l.tcn_negative_s,
+            l.multi_view,
+            l.mining,
+            &sub_dist(lo, hi),
+            rng,
+        );
+        if t.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(triplet::triplet_loss(
+            &emb.f_narrow(0, lo as i64, (hi - lo) as i64)?,
+            &t,
+            l.margin,
+        )?))
+    };
+    Ok(match l.kind {
+        LossKind::Triplet => triplet_on(0, n, rng)?,
+        LossKind::Svtcn => svtcn_on(0, n, rng)?,
+        LossKind::M2vT => {
+            let half = n / 2;
+            match (triplet_on(0, half, rng)?, svtcn_on(half, n, rng)?) {
+                (Some(a), Some(b)) => Some(a.f_add(&b.f_mul_scalar(l.m2vt_weight)?)?),
+                (a, b) => a.or(b),
+            }
+        }
+        LossKind::Npairs => {
+            let (a, p, lab) = npairs::pairs(&classes(refs));
+            if a.len() < 2 {
+                None
+            } else {
+                let ia = Tensor::f_from_slice(&a)?.f_to_device(emb.device())?;
+                let ip = Tensor::f_from_slice(&p)?.f_to_device(emb.device())?;
+                Some(npairs::npairs_loss(
+                    &emb.f_index_select(0, &ia)?,
+                    &emb.f_index_select(0, &ip)?,
+                    &lab,
+                )?)
+            }
+        }
+        LossKind::Tcc => {
+            let f = l.tcc_frames;
+            let mut total: Option<Tensor> = None;
+            let pairs = n / (2 * f);
+            for k in 0..pairs {
+                let (u0, v0) = (2 * k * f, (2 * k + 1) * f);
+                let steps = |lo: usize| -> Result<Tensor> {
+                    let s: Vec<f32> = refs[lo..lo + f]
+                        .iter()
+                        .map(|&(v, i)| i as f32 / set.videos[v].len().max(1) as f32)
+                        .collect();
+                    Ok(Tensor::f_from_slice(&s)?.f_to_device(emb.device())?)
+                };
+                let loss = tcc::tcc_loss(
+                    &emb.f_narrow(0, u0 as i64, f as i64)?,
+                    &emb.f_narrow(0, v0 as i64, f as i64)?,
+                    &steps(u0)?,
+                    &steps(v0)?,
+                    l.tcc_temperature,
+                    l.tcc_variance_lambda,
+                )?;
+                total = Some(match total {
+                    None => loss,
+                    Some(t) => t.f_add(&loss)?,
+                });
+            }
+            match total {
+                Some(t) => Some(t.f_div_scalar(pairs as f64)?),
+                None => None,
+            }
+        }
+    })
+}
+
+/// The frames of one training batch for the configured loss.
+fn sample_batch(
+    cfg: &EmbedConfig,
+    sampler: &crate::sampling::Sampler,
+    set: &FrameSet,
+    rng: &mut ChaCha8Rng,
+) -> Vec<FrameRef> {
+    let b = cfg.train.batch;
+    let pos_frames = (cfg.loss.tcn_positive_s * cfg.data.fps).round().max(1.0) as usize;
+    match cfg.loss.kind {
+        LossKind::Triplet | LossKind::Npairs => {
+            sampler.class_balanced(b, cfg.loss.classes_per_batch, rng)
+        }
+        LossKind::Svtcn => sampler.temporal(set, b, pos_frames, cfg.loss.multi_view, rng),
+        LossKind::Tcc => sampler.sequences(
+            set,
+            (b / (2 * cfg.loss.tcc_frames)).max(1),
+            cfg.loss.tcc_frames,
+            rng,
+        ),
+        LossKind::M2vT => {
+            let mut v = sampler.class_balanced(b / 2, cfg.loss.classes_per_batch, rng);
+            v.extend(sampler.temporal(set, b - b / 2, pos_frames, cfg.loss.multi_view, rng));
+            v
+        }
+    }
+}
+
+fn seeded_subset(all: Vec<FrameRef>, n: usize, seed: u64) -> Vec<FrameRef> {
+    let mut v = all;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x4556_414c);
+    v.shuffle(&mut rng);
+    v.truncate(n);
+    v.sort();
+    v
+}
+
+fn append_jsonl(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(io_err(path))?;
+    writeln!(f, "{value}").map_err(io_err(path))
+}
+
+/// Trains the embedding of `req.config` on `req.root` into `req.out`.
+pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
+    let started = Instant::now();
+    let cfg = &req.config;
+    cfg.validate("configuration")?;
+    let config_toml = cfg.to_toml();
+    let out = &req.out;
+    let state_path = out.join(STATE);
+    let mut start_epoch = 0;
+    let mut resume_step = 0;
+    if req.resume {
+        let text = std::fs::read_to_string(&state_path).map_err(|_| LearnError::Checkpoint {
+            path: out.display().to_string(),
+            detail: format!("--resume: no {STATE} here, nothing to resume"),
+        })?;
+        let st: TrainState = serde_json::from_str(&text).map_err(|e| LearnError::Checkpoint {
+            path: state_path.display().to_string(),
+            detail: e.to_string(),
+        })?;
+        if st.config_toml != config_toml {
+            return Err(LearnError::Checkpoint {
+                path: state_path.display().to_string(),
+                detail: "--resume: the configuration differs from the one this run started with (see config.toml there)".into(),
+            });
+        }
+        start_epoch = st.epochs_done;
+        resume_step = st.optimizer_step;
+    } else if out.exists()
+        && std::fs::read_dir(out)
+            .map_err(io_err(out))?
+            .next()
+            .is_some()
+    {
+        return Err(LearnError::Exists {
+            path: format!(
+                "{} (not empty; --resume continues a run there)",
+                out.display()
+            ),
+        });
+    }
+    if cfg.train.threads > 0 {
+        tch::set_num_threads(cfg.train.threads as i32);
+    }
+    let ds = Dataset::open(&req.root, "Suturing")?;
+    let split = parse_split(&cfg.data.split).map_err(|detail| LearnError::Config {
+        file: "data.split".into(),
+        detail,
+    })?;
+    let (train_trials, test_trials) = split_trials(&ds, split)?;
+    let labelled = choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed);
+    let classes = ClassMap::suturing();
+    let size = (cfg.model.size.width, cfg.model.size.height);
+    let cache_root = cfg
+        .data
+        .cache_dir
+        .clone()
+        .unwrap_or_else(|| default_cache_dir(&req.root));
+    let pb = progress_bar(
+        req.progress,
+        2 * (train_trials.len() + test_trials.len()) as u64,
+        "frames  ",
+    );
+    // label-reading losses train on the labelled trials only
+    let used: Vec<String> = if cfg.loss.kind.needs_labels() && cfg.loss.kind != LossKind::M2vT {
+        train_trials
+            .iter()
+            .filter(|t| labelled.contains(*t))
+            .cloned()
+            .collect()
+    } else {
+        train_trials.clone()
+    };
+    let spec = FrameSpec {
+        fps: cfg.data.fps,
+        size,
+        cache_root: &cache_root,
+        classes: &classes,
+    };
+    let train = FrameSet::open(&ds, &used, &labelled, &spec, &pb)?;
+    let all: BTreeSet<String> = test_trials.iter().cloned().collect();
+    let test = FrameSet::open(&ds, &test_trials, &all, &spec, &pb)?;
+    pb.finish_and_clear();
+    let sampler =
+        crate::sampling::Sampler::new(&train, classes.len(), cfg.loss.kind.needs_labels())?;
+    let frames_per_epoch = if cfg.loss.kind.needs_labels() && cfg.loss.kind != LossKind::M2vT {
+        sampler.labelled_frames()
+    } else {
+        train.frame_count()
+    };
+    let steps = if cfg.train.steps_per_epoch > 0 {
+        cfg.train.steps_per_epoch
+    } else {
+        (frames_per_epoch / cfg.train.batch).max(1)
+    };
+    let total_steps = steps * cfg.train.epochs;
+
+    tch::manual_seed(cfg.train.seed as i64);
+    let mut net = EmbeddingNet::new(&NetSpec::from_config(&cfg.model), device())?;
+    let mut opt;
+    if req.resume {
+        net.load(&out.join(checkpoint::EMBED_FILE))?;
+        opt = AdamW::new(&net.vs, cfg.train.weight_decay)?;
+        opt.load(&out.join(OPTIMIZER), resume_step)?;
+    } else {
+        if let Some(w) = &cfg.model.weights {
+            let n = net.load_backbone(w)?;
+            log::info!("loaded {n} backbone tensors from {}", w.display());
+        }
+        opt = AdamW::new(&net.vs, cfg.train.weight_decay)?;
+        std::fs::create_dir_all(out).map_err(io_err(out))?;
+        std::fs::write(out.join("config.toml"), &config_toml).map_err(io_err(out))?;
+    }
+
+    let labelled_refs: Vec<FrameRef> = train
+        .all_frames()
+        .into_iter()
+        .filter(|&(v, _)| train.videos[v].labelled)
+        .collect();
+    let eval_ref = seeded_subset(
+        labelled_refs.clone(),
+        cfg.data.eval_reference_frames,
+        cfg.train.seed,
+    );
+    let eval_query = seeded_subset(test.all_frames(), cfg.data.eval_frames, cfg.train.seed ^ 1);
+    let info = |epochs: usize| TrainingInfo {
+        root: req.root.display().to_string(),
+        split: cfg.data.split.clone(),
+        loss: cfg.loss.kind.name().into(),
+        seed: cfg.train.seed,
+        commit: req.commit.clone(),
+        epochs,
+        train_trials: train_trials.clone(),
+        labelled_trials: labelled.iter().cloned().collect(),
+        test_trials: test_trials.clone(),
+        config: cfg.clone(),
+    };
+    let metrics = out.join(METRICS);
+    let pb = progress_bar(req.progress, total_steps as u64, "train   ");
+    pb.set_position((start_epoch * steps) as u64);
+    let mut trained_images = 0usize;
+    let train_started = Instant::now();
+    for epoch in start_epoch..cfg.train.epochs {
+        let t0 = Instant::now();
+        let mut rng = epoch_rng(cfg.train.seed, epoch);
+        let (mut loss_sum, mut used_batches, mut skipped) = (0.0, 0usize, 0usize);
+        for s in 0..steps {
+            let refs = sample_batch(cfg, &sampler, &train, &mut rng);
+            let imgs = train.gather(&refs)?;
+            let x = net.to_unit(&imgs)?;
+            let x = augment::augment(&x, &cfg.augment, &mut rng)?;
+            let x = net.normalise(&x)?;
+            let emb = net.forward_t(&x, true)?;
+            let Some(loss) = batch_loss(cfg, &emb, &refs, &train, &mut rng)? else {
+                skipped += 1;
+                continue;
+            };
+            let value = loss.f_double_value(&[])?;
+            if !value.is_finite() {
+                pb.abandon();
+                let kept = if epoch == 0 {
+                    "none (the first epoch did not finish)".to_owned()
+                } else {
+                    format!("{} (epoch {epoch})", out.display())
+                };
+                return Err(LearnError::NonFinite {
+                    epoch: epoch + 1,
+                    batch: s + 1,
+                    value,
+                    kept,
+                });
+            }
+            opt.zero_grad();
+            loss.f_backward()?;
+            opt.step(cosine_lr(cfg.train.lr, epoch * steps + s, total_steps))?;
+            loss_sum += value;
+            used_batches += 1;
+            trained_images += refs.len();
+            pb.inc(1);
+            pb.set_message(format!(
+                "epoch {} loss {:.4}",
+                epoch + 1,
+                loss_sum / used_batches as f64
+            ));
+        }
+        let train_s = t0.elapsed().as_secs_f64();
+        let acc = knn1(&net, &train, &eval_ref, &test, &eval_query)?;
+        checkpoint::write_model(out, &net, &classes, cfg.data.fps, info(epoch + 1))?;
+        let opt_tmp = out.join(format!("{OPTIMIZER}.tmp"));
+        opt.save(&opt_tmp)?;
+        std::fs::rename(&opt_tmp, out.join(OPTIMIZER)).map_err(io_err(out))?;
+        let st = TrainState {
+            epochs_done: epoch + 1,
+            optimizer_step: opt.step,
+            config_toml: config_toml.clone(),
+        };
+        let st_tmp = out.join(format!("{STATE}.tmp"));
+        std::fs::write(
+            &st_tmp,
+            serde_json::to_string_pretty(&st).unwrap_or_default(),
+        )
+        .map_err(io_err(&st_tmp))?;
+        std::fs::rename(&st_tmp, &state_path).map_err(io_err(&state_path))?;
+        let line = serde_json::json!({
+            "epoch": epoch + 1,
+            "steps": used_batches,
+            "skipped_batches": skipped,
+            "loss": if used_batches > 0 { loss_sum / used_batches as f64 } else { f64::NAN },
+            "lr_end": cosine_lr(cfg.train.lr, (epoch + 1) * steps, total_steps),
+            "seconds": train_s,
+            "images_per_s": (used_batches * cfg.train.batch) as f64 / train_s.max(1e-9),
+            "knn1_accuracy": acc,
+            "eval_frames": eval_query.len(),
+            "eval_reference_frames": eval_ref.len(),
+        });
+        append_jsonl(&metrics, &line)?;
+        pb.println(format!(
+            "epoch {:>3}/{}: loss {:.4}  1-NN {:.3}  {:.0} s",
+            epoch + 1,
+            cfg.train.epochs,
+            line["loss"].as_f64().unwrap_or(f64::NAN),
+            acc,
+            train_s
+        ));
+    }
+    pb.finish_and_clear();
+    let train_s = train_started.elapsed().as_secs_f64();
+    // the final score: every test frame against every labelled training frame
+    let m = checkpoint::read_model(out)?;
+    let query = test.all_frames();
+    let acc = knn1(&net, &train, &labelled_refs, &test, &query)?;
+    let report = EmbedReport {
+        model_id: m.id,
+        epochs: cfg.train.epochs,
+        knn1_accuracy: acc,
+        test_frames: query.len(),
+        reference_frames: labelled_refs.len(),
+        seconds: started.elapsed().as_secs_f64(),
+        images_per_s: trained_images as f64 / train_s.max(1e-9),
+    };
+    let p = out.join(EVAL_JSON);
+    std::fs::write(
+        &p,
+        serde_json::to_string_pretty(&report).unwrap_or_default(),
+    )
+    .map_err(io_err(&p))?;
+    Ok(report)
+}
