@@ -1,0 +1,85 @@
+//! `m2v model info DIR`: what a model directory holds.
+
+use anyhow::Context as _;
+use m2v_learn::checkpoint::{MODEL_TOML, read_model, sha256_file};
+use std::path::PathBuf;
+
+/// Arguments of `m2v model`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Cmd {
+    /// Architecture, input, classes, training data, parts and their integrity.
+    Info {
+        /// The model directory.
+        dir: PathBuf,
+        /// model.toml as JSON instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs `m2v model`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let Cmd::Info { dir, json } = &args.cmd;
+    let m = read_model(dir).with_context(|| format!("reading {}", dir.join(MODEL_TOML).display()))?;
+    if *json {
+        println!("{}", serde_json::to_string_pretty(&m)?);
+        return Ok(());
+    }
+    let n = &m.embed.net;
+    let t = &m.training;
+    let weights = dir.join(&m.embed.file);
+    let integrity = match sha256_file(&weights) {
+        Ok(s) if s == m.embed.sha256 => "ok".to_owned(),
+        Ok(s) => format!("CHANGED (sha256 {} differs from model.toml's)", &s[..16]),
+        Err(e) => format!("MISSING ({e})"),
+    };
+    let size = std::fs::metadata(&weights).map(|m| m.len()).unwrap_or(0);
+    println!("Model:        {}", m.id);
+    println!("Directory:    {}", dir.display());
+    println!(
+        "Embedding:    {} backbone, input {}x{} at {} fps, head {}x3x3 conv -> spatial softmax -> FC {} -> {}-D unit norm",
+        n.backbone.name(),
+        n.input_width,
+        n.input_height,
+        m.fps,
+        n.head_channels,
+        n.head_fc,
+        n.embedding_dim
+    );
+    println!("Normalise:    mean {:?} std {:?}", n.mean, n.std);
+    println!("Classes:      {} ({})", m.classes.len(), m.classes.join(" "));
+    println!(
+        "Training:     loss {}, split {}, seed {}, {} epochs, commit {}",
+        t.loss, t.split, t.seed, t.epochs, t.commit
+    );
+    println!(
+        "Trials:       {} train ({} labelled), {} test; root {}",
+        t.train_trials.len(),
+        t.labelled_trials.len(),
+        t.test_trials.len(),
+        t.root
+    );
+    println!(
+        "Parts:        embed  {} ({:.1} MB, sha256 {}…: {integrity})",
+        m.embed.file,
+        size as f64 / 1e6,
+        &m.embed.sha256[..16.min(m.embed.sha256.len())]
+    );
+    let eval = dir.join(m2v_learn::train::EVAL_JSON);
+    if let Ok(text) = std::fs::read_to_string(&eval)
+        && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+    {
+        println!(
+            "Evaluation:   1-NN frame accuracy {:.3} ({} test frames)",
+            v["knn1_accuracy"].as_f64().unwrap_or(f64::NAN),
+            v["test_frames"]
+        );
+    }
+    Ok(())
+}

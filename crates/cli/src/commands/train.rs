@@ -1,0 +1,163 @@
+//! `m2v train`: the paper's training pipeline into one model directory. Today the
+//! embedding stage (`--stage embed`, Sec. III-A); the segmenter, semi-supervised and
+//! pose stages come with the sequence issue.
+
+use anyhow::{Context as _, bail};
+use m2v_learn::config::{Backbone, DEFAULT_CONFIG_TOML, EmbedConfig, Labelled, LossKind, Size};
+use m2v_learn::train::{TrainRequest, train_embedding};
+use std::path::PathBuf;
+
+/// Arguments of `m2v train`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Dataset root (containing Suturing/).
+    #[arg(long, required_unless_present = "show_default_config")]
+    root: Option<PathBuf>,
+    /// The model directory to write (must be new or empty, unless --resume).
+    #[arg(long, required_unless_present = "show_default_config")]
+    out: Option<PathBuf>,
+    /// One stage: embed | segmenter | semi | pose (default: the whole pipeline).
+    #[arg(long)]
+    stage: Option<String>,
+    /// TOML configuration (see --show-default-config); flags override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Print every configuration key with its default and meaning, then exit.
+    #[arg(long)]
+    show_default_config: bool,
+    /// The preset for 2-core CPUs (small backbone at 128x96, narrow head, 12 epochs).
+    #[arg(long)]
+    quick: bool,
+    /// Continue the run in --out from its last checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// paper | loso:K | louo:K.
+    #[arg(long)]
+    split: Option<String>,
+    /// triplet | npairs | svtcn | tcc | m2v-t.
+    #[arg(long)]
+    loss: Option<LossKind>,
+    /// small | inception-v3.
+    #[arg(long)]
+    backbone: Option<Backbone>,
+    /// Backbone weights (safetensors by torchvision name, scripts/export_torchvision.py).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Input size WxH.
+    #[arg(long)]
+    size: Option<Size>,
+    /// Epochs.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    epochs: Option<u64>,
+    /// Frames per batch.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(4..))]
+    batch: Option<u64>,
+    /// Batches per epoch (default: training frames / batch).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    steps_per_epoch: Option<u64>,
+    /// Seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Training trials carrying labels: all | N | FRACTION.
+    #[arg(long)]
+    labelled: Option<Labelled>,
+    /// Frame cache directory.
+    #[arg(long)]
+    cache: Option<PathBuf>,
+}
+
+/// The configuration the flags describe.
+fn config(args: &Args) -> anyhow::Result<EmbedConfig> {
+    let mut c = match (&args.config, args.quick) {
+        (Some(p), false) => EmbedConfig::from_file(p)?,
+        (None, true) => EmbedConfig::quick(),
+        (None, false) => EmbedConfig::default(),
+        (Some(_), true) => bail!("--quick and --config: choose one"),
+    };
+    if let Some(s) = &args.split {
+        c.data.split.clone_from(s);
+    }
+    if let Some(l) = args.loss {
+        c.loss.kind = l;
+    }
+    if let Some(b) = args.backbone {
+        c.model.backbone = b;
+    }
+    if let Some(w) = &args.weights {
+        c.model.weights = Some(w.clone());
+    }
+    if let Some(s) = args.size {
+        c.model.size = s;
+    }
+    if let Some(e) = args.epochs {
+        c.train.epochs = e as usize;
+    }
+    if let Some(b) = args.batch {
+        c.train.batch = b as usize;
+    }
+    if let Some(s) = args.steps_per_epoch {
+        c.train.steps_per_epoch = s as usize;
+    }
+    if let Some(s) = args.seed {
+        c.train.seed = s;
+    }
+    if let Some(l) = args.labelled {
+        c.data.labelled = l;
+    }
+    if let Some(d) = &args.cache {
+        c.data.cache_dir = Some(d.clone());
+    }
+    c.validate("the command line")?;
+    Ok(c)
+}
+
+/// Runs `m2v train`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    if args.show_default_config {
+        print!("{DEFAULT_CONFIG_TOML}");
+        return Ok(());
+    }
+    let (Some(root), Some(out)) = (&args.root, &args.out) else {
+        bail!("--root and --out are required");
+    };
+    match args.stage.as_deref() {
+        None | Some("embed") => {}
+        Some(s @ ("segmenter" | "semi" | "pose")) => bail!(
+            "--stage {s}: not built yet (the sequence/pose issue adds it); --stage embed trains the embedding"
+        ),
+        Some(s) => bail!("--stage {s:?}: expected embed, segmenter, semi or pose"),
+    }
+    let cfg = config(args)?;
+    let req = TrainRequest {
+        root: root.clone(),
+        out: out.clone(),
+        config: cfg,
+        resume: args.resume,
+        commit: env!("M2V_GIT_COMMIT").into(),
+        progress: true,
+    };
+    eprintln!(
+        "training the embedding ({} loss, {} backbone at {}, {} epochs) into {}",
+        req.config.loss.kind.name(),
+        req.config.model.backbone.name(),
+        req.config.model.size,
+        req.config.train.epochs,
+        out.display()
+    );
+    let r = train_embedding(&req).with_context(|| format!("training into {}", out.display()))?;
+    println!(
+        "model {} in {}: 1-NN frame accuracy {:.3} ({} test frames against {} labelled training frames), {} epochs in {:.0} s ({:.0} images/s)",
+        r.model_id,
+        out.display(),
+        r.knn1_accuracy,
+        r.test_frames,
+        r.reference_frames,
+        r.epochs,
+        r.seconds,
+        r.images_per_s
+    );
+    if args.stage.is_none() {
+        eprintln!("the segmenter, semi-supervised and pose stages are not built yet: the model holds the embedding");
+    }
+    Ok(())
+}
