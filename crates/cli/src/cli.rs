@@ -26,4 +26,12 @@ pub enum Command {
     Kin(crate::commands::kin::Args),
     /// The message types: list them, show their schema text.
     Msgs(crate::commands::msgs::Args),
+    /// Train a model directory (today the embedding stage).
+    Train(crate::commands::train::Args),
+    /// Model directories: info.
+    Model(crate::commands::model::Args),
+    /// Embed every frame of some trials with a model (.npy per trial).
+    Embed(crate::commands::embed::Args),
+    /// The learning core: benchmarks against PyTorch.
+    Learn(crate::commands::learn::Args),
 }

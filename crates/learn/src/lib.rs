@@ -31,6 +31,7 @@
 //! ```
 
 pub mod augment;
+pub mod bench;
 pub mod checkpoint;
 pub mod config;
 pub mod data;

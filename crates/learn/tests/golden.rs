@@ -5,13 +5,17 @@
 
 use m2v_learn::config::{Backbone, ModelConfig};
 use m2v_learn::losses::{Triplets, npairs, tcc, triplet};
-use m2v_learn::nets::{EmbeddingNet, NetSpec, head::l2_normalise, spatial_softmax::spatial_softmax};
+use m2v_learn::nets::{
+    EmbeddingNet, NetSpec, head::l2_normalise, spatial_softmax::spatial_softmax,
+};
 use std::collections::BTreeMap;
 use std::path::Path;
 use tch::{Device, Kind, Tensor};
 
 fn fixture(name: &str) -> BTreeMap<String, Tensor> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(name);
     Tensor::read_safetensors(&p).unwrap().into_iter().collect()
 }
 
@@ -103,7 +107,10 @@ fn tcc_loss_and_gradients_match_pytorch() {
 fn write_prefixed(f: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) {
     let named: Vec<(String, Tensor)> = f
         .iter()
-        .filter_map(|(k, v)| k.strip_prefix(prefix).map(|k| (k.to_owned(), v.shallow_clone())))
+        .filter_map(|(k, v)| {
+            k.strip_prefix(prefix)
+                .map(|k| (k.to_owned(), v.shallow_clone()))
+        })
         .collect();
     Tensor::write_safetensors(&named, path).unwrap();
 }
@@ -136,7 +143,11 @@ fn inception_trunk_matches_torchvision_to_mixed_5d() {
     cfg.size = "128x96".parse().unwrap();
     let mut net = EmbeddingNet::new(&NetSpec::from_config(&cfg), Device::Cpu).unwrap();
     let n = net.load_backbone(&w).unwrap();
-    assert_eq!(n, 5 * 5 + 3 * 7 * 5, "every trunk tensor loaded by torchvision name");
+    assert_eq!(
+        n,
+        5 * 5 + 3 * 7 * 5,
+        "every trunk tensor loaded by torchvision name"
+    );
     let y = tch::no_grad(|| net.features_t(&f["input"], false));
     close("Mixed_5d", &y, &f["output"], 1e-4);
 }

@@ -39,7 +39,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         cache_dir: args.cache.clone(),
         progress: true,
     };
-    let index = embed_trials(&req).with_context(|| format!("embedding into {}", args.out.display()))?;
+    let index =
+        embed_trials(&req).with_context(|| format!("embedding into {}", args.out.display()))?;
     let frames: usize = index.trials.values().sum();
     println!(
         "embedded {} trials ({frames} frames at {} fps, {}-D, model {}) into {}",

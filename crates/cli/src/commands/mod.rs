@@ -4,9 +4,13 @@ pub mod bag;
 pub mod calibrate;
 pub mod data;
 pub mod demo;
+pub mod embed;
 pub mod kin;
+pub mod learn;
+pub mod model;
 pub mod msgs;
 pub mod synth;
+pub mod train;
 
 use crate::cli::{Cli, Command};
 
@@ -19,6 +23,10 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Synth(args) => synth::run(&args),
         Command::Kin(args) => kin::run(&args),
         Command::Msgs(args) => msgs::run(&args),
+        Command::Train(args) => train::run(&args),
+        Command::Model(args) => model::run(&args),
+        Command::Embed(args) => embed::run(&args),
+        Command::Learn(args) => learn::run(&args),
     }
 }
 

@@ -26,7 +26,8 @@ enum Cmd {
 /// Runs `m2v model`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let Cmd::Info { dir, json } = &args.cmd;
-    let m = read_model(dir).with_context(|| format!("reading {}", dir.join(MODEL_TOML).display()))?;
+    let m =
+        read_model(dir).with_context(|| format!("reading {}", dir.join(MODEL_TOML).display()))?;
     if *json {
         println!("{}", serde_json::to_string_pretty(&m)?);
         return Ok(());
@@ -53,7 +54,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         n.embedding_dim
     );
     println!("Normalise:    mean {:?} std {:?}", n.mean, n.std);
-    println!("Classes:      {} ({})", m.classes.len(), m.classes.join(" "));
+    println!(
+        "Classes:      {} ({})",
+        m.classes.len(),
+        m.classes.join(" ")
+    );
     println!(
         "Training:     loss {}, split {}, seed {}, {} epochs, commit {}",
         t.loss, t.split, t.seed, t.epochs, t.commit

@@ -25,7 +25,7 @@ pub struct Args {
     /// Print every configuration key with its default and meaning, then exit.
     #[arg(long)]
     show_default_config: bool,
-    /// The preset for 2-core CPUs (small backbone at 128x96, narrow head, 12 epochs).
+    /// The preset for 2-core CPUs (small backbone at 128x96, narrow head, semi-hard triplets, 24 epochs).
     #[arg(long)]
     quick: bool,
     /// Continue the run in --out from its last checkpoint.
@@ -157,7 +157,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         r.images_per_s
     );
     if args.stage.is_none() {
-        eprintln!("the segmenter, semi-supervised and pose stages are not built yet: the model holds the embedding");
+        eprintln!(
+            "the segmenter, semi-supervised and pose stages are not built yet: the model holds the embedding"
+        );
     }
     Ok(())
 }

@@ -1,0 +1,74 @@
+//! Throughput of the training step and of inference, for `m2v learn bench` (which
+//! runs `scripts/bench_torch.py`, the same network in PyTorch, beside it).
+//!
+//! A training step is what [`crate::train`] does per batch minus reading frames:
+//! rgb8 to float, normalise, forward in training mode, triplets by label (8 classes
+//! of 16 frames, random negatives), the triplet loss, backward, AdamW.
+
+use crate::config::Mining;
+use crate::error::Result;
+use crate::losses::{squared_distances, triplet};
+use crate::nets::{EmbeddingNet, NetSpec};
+use crate::optim::AdamW;
+use rand::{Rng, SeedableRng};
+use std::time::Instant;
+use tch::{Device, Kind, Tensor};
+
+fn random_images(spec: &NetSpec, n: usize, device: Device) -> Result<Tensor> {
+    Ok(Tensor::f_randint(
+        256,
+        [
+            n as i64,
+            spec.input_height as i64,
+            spec.input_width as i64,
+            3,
+        ],
+        (Kind::Uint8, device),
+    )?)
+}
+
+/// Training images per second over `steps` steps after `warmup` steps.
+pub fn train_images_per_s(
+    spec: &NetSpec,
+    batch: usize,
+    steps: usize,
+    warmup: usize,
+) -> Result<f64> {
+    tch::manual_seed(0);
+    let device = crate::train::device();
+    let net = EmbeddingNet::new(spec, device)?;
+    let mut opt = AdamW::new(&net.vs, 1e-4)?;
+    let imgs = random_images(spec, batch, device)?;
+    let classes: Vec<Option<usize>> = (0..batch).map(|i| Some(i / 16 % 8)).collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let mut t0 = Instant::now();
+    for s in 0..warmup + steps {
+        if s == warmup {
+            t0 = Instant::now();
+        }
+        let x = net.normalise(&net.to_unit(&imgs)?)?;
+        let emb = net.forward_t(&x, true)?;
+        let host =
+            Vec::<f32>::try_from(emb.f_detach()?.f_to_device(Device::Cpu)?.f_flatten(0, -1)?)?;
+        let dist = squared_distances(&host, batch);
+        let t = triplet::mine_by_label(&classes, Mining::Random, &dist, &mut rng);
+        let loss = triplet::triplet_loss(&emb, &t, 0.2)?;
+        opt.zero_grad();
+        loss.f_backward()?;
+        opt.step(1e-3 * (1.0 + 0.01 * rng.random::<f64>()))?;
+    }
+    Ok((steps * batch) as f64 / t0.elapsed().as_secs_f64())
+}
+
+/// Inference images per second (rgb8 in, embeddings out, evaluation mode).
+pub fn infer_images_per_s(spec: &NetSpec, batch: usize, iters: usize) -> Result<f64> {
+    tch::manual_seed(0);
+    let net = EmbeddingNet::new(spec, crate::train::device())?;
+    let imgs = random_images(spec, batch, net.device())?;
+    let _ = net.embed_images(&imgs)?;
+    let t0 = Instant::now();
+    for _ in 0..iters {
+        let _ = net.embed_images(&imgs)?;
+    }
+    Ok((iters * batch) as f64 / t0.elapsed().as_secs_f64())
+}
