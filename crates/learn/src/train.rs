@@ -39,6 +39,8 @@ pub struct TrainRequest {
     pub commit: String,
     /// Show progress bars (stderr).
     pub progress: bool,
+    /// Stop after this many epochs of this run, as if interrupted (`--resume` continues).
+    pub stop_after: Option<usize>,
 }
 
 /// What training achieved.
@@ -451,7 +453,10 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     pb.set_position((start_epoch * steps) as u64);
     let mut trained_images = 0usize;
     let train_started = Instant::now();
-    for epoch in start_epoch..cfg.train.epochs {
+    let end_epoch = req.stop_after.map_or(cfg.train.epochs, |n| {
+        (start_epoch + n).min(cfg.train.epochs)
+    });
+    for epoch in start_epoch..end_epoch {
         let t0 = Instant::now();
         let mut rng = epoch_rng(cfg.train.seed, epoch);
         let (mut loss_sum, mut used_batches, mut skipped) = (0.0, 0usize, 0usize);
@@ -542,7 +547,7 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     let acc = knn1(&net, &train, &labelled_refs, &test, &query)?;
     let report = EmbedReport {
         model_id: m.id,
-        epochs: cfg.train.epochs,
+        epochs: end_epoch,
         knn1_accuracy: acc,
         test_frames: query.len(),
         reference_frames: labelled_refs.len(),

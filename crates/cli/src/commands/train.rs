@@ -31,6 +31,9 @@ pub struct Args {
     /// Continue the run in --out from its last checkpoint.
     #[arg(long)]
     resume: bool,
+    /// Stop after this many epochs of this run (--resume continues it exactly).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    stop_after_epochs: Option<u64>,
     /// paper | loso:K | louo:K.
     #[arg(long)]
     split: Option<String>,
@@ -135,6 +138,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         resume: args.resume,
         commit: env!("M2V_GIT_COMMIT").into(),
         progress: true,
+        stop_after: args.stop_after_epochs.map(|n| n as usize),
     };
     eprintln!(
         "training the embedding ({} loss, {} backbone at {}, {} epochs) into {}",
