@@ -9,8 +9,8 @@
 use crate::classes::Gesture;
 use crate::formats::{Arm, ArmState};
 use crate::layout::{Dataset, TrialFiles};
-use crate::resample::{aligned_len, integer_step, source_indices};
-use crate::video::{FrameReader, probe};
+use crate::resample::{aligned_len, source_indices};
+use crate::video::{ResampledReader, probe};
 use crate::{DataError, io_err};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -141,23 +141,16 @@ impl CacheFile {
     }
 }
 
-/// Writes the cache of one trial and camera (0 = capture1, 1 = capture2) to `out`.
-pub fn build(
+/// The header of a trial's camera at `fps` and `size` and the number of source frames.
+fn header_of(
     ds: &Dataset,
     t: &TrialFiles,
     camera: usize,
     fps: f64,
     size: (u32, u32),
-    out: &Path,
-) -> Result<CacheHeader, DataError> {
-    if out.exists() {
-        return Err(DataError::Exists {
-            path: out.display().to_string(),
-        });
-    }
+) -> Result<(CacheHeader, usize), DataError> {
     let data = ds.load(t)?;
-    let video = &t.video[camera];
-    let info = probe(video)?;
+    let info = probe(&t.video[camera])?;
     let n = aligned_len(&t.name, info.frames, data.kinematics.len());
     let keep = source_indices(n, info.fps, fps);
     let header = CacheHeader {
@@ -178,8 +171,26 @@ pub fn build(
                 ]
             })
             .collect(),
-        source_indices: keep.clone(),
+        source_indices: keep,
     };
+    Ok((header, n))
+}
+
+/// Writes the cache of one trial and camera (0 = capture1, 1 = capture2) to `out`.
+pub fn build(
+    ds: &Dataset,
+    t: &TrialFiles,
+    camera: usize,
+    fps: f64,
+    size: (u32, u32),
+    out: &Path,
+) -> Result<CacheHeader, DataError> {
+    if out.exists() {
+        return Err(DataError::Exists {
+            path: out.display().to_string(),
+        });
+    }
+    let (header, n) = header_of(ds, t, camera, fps, size)?;
     let tmp = out.with_extension("partial");
     let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io_err(&tmp))?);
     let hjson = serde_json::to_vec(&header).map_err(|e| DataError::Layout {
@@ -193,24 +204,17 @@ pub fn build(
     head.extend_from_slice(&hjson);
     head.resize(head.len().div_ceil(64) * 64, 0);
     f.write_all(&head).map_err(io_err(&tmp))?;
-    // for an integer step (30 -> 3 fps) ffmpeg drops the other frames itself
-    let step = integer_step(info.fps, fps);
-    let mut reader = FrameReader::open_every(video, Some(size), step)?;
+    let mut reader = ResampledReader::open(
+        &t.video[camera],
+        Some(size),
+        n,
+        header.source_fps,
+        fps,
+        true,
+    )?;
     let mut buf = Vec::new();
-    let mut next = keep.iter().peekable();
-    let mut src = 0usize;
-    while let Some(&&want) = next.peek() {
-        if !reader.next_frame(&mut buf)? {
-            return Err(DataError::Video {
-                file: video.display().to_string(),
-                detail: format!("ended at frame {src}, expected at least {}", want + 1),
-            });
-        }
-        if src == want {
-            f.write_all(&buf).map_err(io_err(&tmp))?;
-            next.next();
-        }
-        src += step;
+    while reader.next_frame(&mut buf)?.is_some() {
+        f.write_all(&buf).map_err(io_err(&tmp))?;
     }
     f.flush().map_err(io_err(&tmp))?;
     drop(f);
@@ -263,20 +267,21 @@ impl Frames {
                 );
             }
         }
-        let tmp = std::env::temp_dir().join(format!(
-            "m2v-frames-{}-{}-{}.m2vc",
-            std::process::id(),
-            t.name,
-            camera
-        ));
-        let _ = std::fs::remove_file(&tmp);
-        let header = build(ds, t, camera, fps, size, &tmp)?;
-        let c = CacheFile::open(&tmp)?;
-        let frames = (0..c.len())
-            .map(|i| c.frame(i).map(<[u8]>::to_vec))
-            .collect::<Result<_, _>>()?;
-        drop(c);
-        let _ = std::fs::remove_file(&tmp);
+        // decoded straight into memory: only the kept frames, no temporary file
+        let (header, n) = header_of(ds, t, camera, fps, size)?;
+        let mut reader = ResampledReader::open(
+            &t.video[camera],
+            Some(size),
+            n,
+            header.source_fps,
+            fps,
+            true,
+        )?;
+        let mut frames = Vec::with_capacity(header.source_indices.len());
+        let mut buf = Vec::new();
+        while reader.next_frame(&mut buf)?.is_some() {
+            frames.push(std::mem::take(&mut buf));
+        }
         Ok(Frames::Decoded { header, frames })
     }
 

@@ -191,6 +191,83 @@ impl FrameReader {
     }
 }
 
+/// The frames of a video kept by the resampling map of [`crate::resample`], in order:
+/// source frames `s_k = floor(k * source_fps / target_fps)` below `n_source` (the trial
+/// length under the length policy). The one stepping loop that the cache, `bag
+/// from-jigsaws`, `data calibrate` and `data bench` share. For a whole step (30 -> 3
+/// fps) ffmpeg can drop the other frames itself before converting them.
+#[derive(Debug)]
+pub struct ResampledReader {
+    reader: FrameReader,
+    keep: Vec<usize>,
+    next: usize,
+    src: usize,
+    step: usize,
+}
+
+impl ResampledReader {
+    /// Opens `path` scaled to `size` (or native); `ffmpeg_drops` lets ffmpeg skip the
+    /// unkept frames when the step is a whole number.
+    pub fn open(
+        path: &Path,
+        size: Option<(u32, u32)>,
+        n_source: usize,
+        source_fps: f64,
+        target_fps: f64,
+        ffmpeg_drops: bool,
+    ) -> Result<Self, DataError> {
+        let keep = crate::resample::source_indices(n_source, source_fps, target_fps);
+        let step = if ffmpeg_drops {
+            crate::resample::integer_step(source_fps, target_fps)
+        } else {
+            1
+        };
+        Ok(Self {
+            reader: FrameReader::open_every(path, size, step)?,
+            keep,
+            next: 0,
+            src: 0,
+            step,
+        })
+    }
+
+    /// The source frame of every output frame.
+    pub fn keep(&self) -> &[usize] {
+        &self.keep
+    }
+
+    /// Output width and height.
+    pub fn size(&self) -> (u32, u32) {
+        (self.reader.width, self.reader.height)
+    }
+
+    /// The next kept frame into `buf`; its source frame index, or `None` after the last.
+    /// A video that ends before a kept frame is an error naming the file and the frame.
+    pub fn next_frame(&mut self, buf: &mut Vec<u8>) -> Result<Option<usize>, DataError> {
+        let Some(&want) = self.keep.get(self.next) else {
+            return Ok(None);
+        };
+        loop {
+            if !self.reader.next_frame(buf)? {
+                return Err(vid_err(
+                    &self.reader.path,
+                    format!(
+                        "ended at frame {}, expected at least {}",
+                        self.src,
+                        want + 1
+                    ),
+                ));
+            }
+            let s = self.src;
+            self.src += self.step;
+            if s == want {
+                self.next += 1;
+                return Ok(Some(s));
+            }
+        }
+    }
+}
+
 impl Drop for FrameReader {
     fn drop(&mut self) {
         let _ = self.child.kill();

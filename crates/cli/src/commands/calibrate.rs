@@ -10,8 +10,8 @@ use anyhow::Context as _;
 use m2v_data::classes::Gesture;
 use m2v_data::formats::{Arm, ArmState};
 use m2v_data::layout::Dataset;
-use m2v_data::resample::{aligned_len, source_indices};
-use m2v_data::video::{FrameReader, probe};
+use m2v_data::resample::aligned_len;
+use m2v_data::video::{ResampledReader, probe};
 use std::path::PathBuf;
 
 /// Arguments of `m2v data calibrate`.
@@ -39,22 +39,16 @@ fn load(ds: &Dataset, name: &str, fps: f64) -> anyhow::Result<TrialSamples> {
     let d = ds.load(t)?;
     let info = probe(&t.video[0])?;
     let n = aligned_len(name, info.frames, d.kinematics.len());
-    let keep = source_indices(n, info.fps, fps);
-    let mut reader = FrameReader::open(&t.video[0], Some((32, 24)))?;
+    let mut reader = ResampledReader::open(&t.video[0], Some((32, 24)), n, info.fps, fps, true)?;
+    let keep = reader.keep().to_vec();
     let mut buf = Vec::new();
     let mut pixels = Vec::with_capacity(keep.len());
-    let mut next = 0;
-    let mut src = 0;
-    while next < keep.len() && reader.next_frame(&mut buf)? {
-        if src == keep[next] {
-            pixels.push(
-                buf.chunks(3)
-                    .map(|p| (f32::from(p[0]) + f32::from(p[1]) + f32::from(p[2])) / 3.0)
-                    .collect(),
-            );
-            next += 1;
-        }
-        src += 1;
+    while reader.next_frame(&mut buf)?.is_some() {
+        pixels.push(
+            buf.chunks(3)
+                .map(|p| (f32::from(p[0]) + f32::from(p[1]) + f32::from(p[2])) / 3.0)
+                .collect(),
+        );
     }
     let kin = keep[..pixels.len()]
         .iter()

@@ -230,8 +230,7 @@ fn cache(
 /// `m2v data bench`: reader throughput against ffmpeg alone on the same video.
 pub mod bench {
     use anyhow::Context as _;
-    use m2v_data::resample::source_indices;
-    use m2v_data::video::{FrameReader, probe};
+    use m2v_data::video::{FrameReader, ResampledReader, probe};
     use std::path::Path;
     use std::time::Instant;
 
@@ -257,23 +256,18 @@ pub mod bench {
         }
         let native_s = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
-        let keep = source_indices(info.frames, info.fps, fps);
-        let mut r = FrameReader::open(video, Some(size))?;
-        let (mut src, mut kept, mut next) = (0usize, 0usize, 0usize);
-        while r.next_frame(&mut buf)? {
-            if next < keep.len() && keep[next] == src {
-                kept += 1;
-                next += 1;
-            }
-            src += 1;
+        let mut r = ResampledReader::open(video, Some(size), info.frames, info.fps, fps, false)?;
+        let mut kept = 0usize;
+        while r.next_frame(&mut buf)?.is_some() {
+            kept += 1;
         }
         let resampled_s = t0.elapsed().as_secs_f64();
+        let src = info.frames; // source frames each pass covers
         // the same with ffmpeg dropping the frames not kept (integer steps: 30 -> 3 fps)
-        let step = m2v_data::resample::integer_step(info.fps, fps);
         let t0 = Instant::now();
-        let mut r = FrameReader::open_every(video, Some(size), step)?;
+        let mut r = ResampledReader::open(video, Some(size), info.frames, info.fps, fps, true)?;
         let mut got = 0usize;
-        while r.next_frame(&mut buf)? {
+        while r.next_frame(&mut buf)?.is_some() {
             got += 1;
         }
         let every_s = t0.elapsed().as_secs_f64();
@@ -298,14 +292,14 @@ pub mod bench {
             ffmpeg_s / native_s
         );
         println!(
-            "| m2v FrameReader, {}x{} and {fps} fps ({kept} frames kept) | {:.0} | {:.2} |",
+            "| m2v ResampledReader, {}x{} and {fps} fps ({kept} frames kept) | {:.0} | {:.2} |",
             size.0,
             size.1,
             src as f64 / resampled_s,
             ffmpeg_s / resampled_s
         );
         println!(
-            "| m2v FrameReader::open_every (ffmpeg drops the others) | {:.0} | {:.2} |",
+            "| m2v ResampledReader, ffmpeg drops the others | {:.0} | {:.2} |",
             src as f64 / every_s,
             ffmpeg_s / every_s
         );

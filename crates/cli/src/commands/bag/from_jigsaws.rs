@@ -15,8 +15,8 @@ use m2v_bag::{BagWriter, Compression, Qos, WriteConfig};
 use m2v_data::classes::ClassMap;
 use m2v_data::formats::{Arm, ArmState};
 use m2v_data::layout::{Dataset, TrialFiles};
-use m2v_data::resample::{aligned_len, source_indices};
-use m2v_data::video::{FrameReader, probe};
+use m2v_data::resample::aligned_len;
+use m2v_data::video::{ResampledReader, probe};
 use motion2vec_msgs::{
     builtin_interfaces::Time, geometry_msgs, motion2vec::Segment, sensor_msgs, std_msgs::Header,
 };
@@ -105,14 +105,13 @@ pub fn convert(
         info[0].frames.min(info[1].frames),
         data.kinematics.len(),
     );
-    let keep = source_indices(n, info[0].fps, fps);
     // for an integer step (30 -> 3 fps) ffmpeg drops the frames that are not kept
-    let step = m2v_data::resample::integer_step(info[0].fps, fps);
     let mut readers = [
-        FrameReader::open_every(&t.video[0], size, step)?,
-        FrameReader::open_every(&t.video[1], size, step)?,
+        ResampledReader::open(&t.video[0], size, n, info[0].fps, fps, true)?,
+        ResampledReader::open(&t.video[1], size, n, info[0].fps, fps, true)?,
     ];
-    let (w, h) = (readers[0].width, readers[0].height);
+    let keep = readers[0].keep().to_vec();
+    let (w, h) = readers[0].size();
     let cfg = WriteConfig {
         compression,
         ..Default::default()
@@ -163,20 +162,12 @@ pub fn convert(
     let gesture = bag.add_topic::<Segment>("/jigsaws/gesture", &qos)?;
     let classes = ClassMap::suturing();
     let mut bufs = [Vec::new(), Vec::new()];
-    let mut src = 0usize;
     let mut written = 0usize;
     for (k, &s) in keep.iter().enumerate() {
-        // advance both videos to source frame s
-        while src <= s {
-            for (i, r) in readers.iter_mut().enumerate() {
-                if !r.next_frame(&mut bufs[i])? {
-                    bail!(
-                        "{}: ended at frame {src}, expected {n}",
-                        t.video[i].display()
-                    );
-                }
+        for (i, r) in readers.iter_mut().enumerate() {
+            if r.next_frame(&mut bufs[i])? != Some(s) {
+                bail!("{}: no frame {s} (expected {n})", t.video[i].display());
             }
-            src += step;
         }
         let stamp = (s as f64 * 1e9 / info[0].fps).round() as u64;
         for (i, ch) in cams.iter().enumerate() {
