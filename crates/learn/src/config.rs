@@ -611,3 +611,25 @@ mod tests {
         assert!("nan".parse::<Labelled>().is_err());
     }
 }
+
+#[cfg(test)]
+mod sample_configs {
+    use super::*;
+
+    #[test]
+    fn every_sample_config_parses_and_quick_matches_the_preset() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                let c = EmbedConfig::from_file(&p).unwrap_or_else(|e| panic!("{e}"));
+                if p.file_name().is_some_and(|f| f == "embed-quick.toml") {
+                    assert_eq!(c, EmbedConfig::quick());
+                }
+                n += 1;
+            }
+        }
+        assert!(n >= 3, "{n} sample configs in {}", dir.display());
+    }
+}

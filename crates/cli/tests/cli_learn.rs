@@ -1,0 +1,198 @@
+//! The learning commands at the process boundary: train -> model info -> embed (twice, in
+//! fresh processes: the same bytes), and their refusals.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::Command;
+
+const M2V: &str = env!("CARGO_BIN_EXE_m2v");
+
+fn m2v(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(M2V).args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const TINY: &str = r#"
+[data]
+eval_frames = 64
+eval_reference_frames = 128
+[model]
+size = "32x24"
+small_channels = [4, 8, 8, 8, 8]
+head_channels = 8
+head_fc = 16
+[loss]
+classes_per_batch = 4
+tcc_frames = 8
+[train]
+epochs = 2
+steps_per_epoch = 3
+batch = 16
+threads = 1
+"#;
+
+#[test]
+fn train_info_embed_round_trip() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    let r = root.to_str().unwrap();
+    let (ok, _, err) = m2v(&[
+        "synth",
+        "--out",
+        r,
+        "--surgeons",
+        "2",
+        "--trials",
+        "2",
+        "--stitches",
+        "1",
+        "--size",
+        "64x48",
+    ]);
+    assert!(ok, "{err}");
+    let cfg = tmp.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let cache = tmp.path().join("cache");
+    let model = tmp.path().join("model");
+    let (c, ca, mo) = (
+        cfg.to_str().unwrap(),
+        cache.to_str().unwrap(),
+        model.to_str().unwrap(),
+    );
+    let (ok, out, err) = m2v(&[
+        "train", "--root", r, "--out", mo, "--stage", "embed", "--config", c, "--cache", ca,
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        out.starts_with("model ") && out.contains("1-NN frame accuracy"),
+        "{out}"
+    );
+    // never overwritten
+    let (ok, _, err) = m2v(&[
+        "train", "--root", r, "--out", mo, "--config", c, "--cache", ca,
+    ]);
+    assert!(!ok && err.contains("already exists"), "{err}");
+
+    let (ok, out, err) = m2v(&["model", "info", mo]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("small backbone, input 32x24 at 3 fps")
+            && out.contains("Classes:      11 (IDLE G1 G2 G3 G4 G5 G6 G8 G9 G10 G11)")
+            && out.contains("2 train (2 labelled), 2 test")
+            && out.contains(": ok)"),
+        "{out}"
+    );
+    let (ok, out, _) = m2v(&["model", "info", mo, "--json"]);
+    assert!(ok);
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["training"]["loss"], "triplet");
+
+    let (e1, e2) = (tmp.path().join("e1"), tmp.path().join("e2"));
+    for e in [&e1, &e2] {
+        let (ok, out, err) = m2v(&[
+            "embed",
+            "--model",
+            mo,
+            "--root",
+            r,
+            "--trials",
+            "all",
+            "--out",
+            e.to_str().unwrap(),
+            "--cache",
+            ca,
+        ]);
+        assert!(ok, "{err}");
+        assert!(out.starts_with("embedded 4 trials"), "{out}");
+    }
+    for t in ["Suturing_B001", "Suturing_C002"] {
+        let a = std::fs::read(e1.join(format!("{t}.npy"))).unwrap();
+        let b = std::fs::read(e2.join(format!("{t}.npy"))).unwrap();
+        assert_eq!(
+            a, b,
+            "{t}: fresh processes give the same embeddings, bit for bit"
+        );
+        let (rows, cols, data) = m2v_learn::npy::decode_f32(&a).unwrap();
+        let frames =
+            m2v_learn::npy::decode_i64(&std::fs::read(e1.join(format!("{t}_frames.npy"))).unwrap())
+                .unwrap();
+        assert_eq!((cols, frames.len()), (32, rows));
+        assert_eq!(&frames[..3], &[0, 10, 20]);
+        let norm: f32 = data[..32].iter().map(|x| x * x).sum::<f32>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-5, "{norm}");
+    }
+    let idx: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(e1.join("embed.json")).unwrap()).unwrap();
+    assert_eq!(
+        (idx["camera"].as_str(), idx["dim"].as_i64()),
+        (Some("fused"), Some(32))
+    );
+    // the test trials of the model's split; an existing output is refused
+    let (ok, out, err) = m2v(&[
+        "embed",
+        "--model",
+        mo,
+        "--root",
+        r,
+        "--trials",
+        "test",
+        "--out",
+        tmp.path().join("e3").to_str().unwrap(),
+        "--cache",
+        ca,
+        "--camera",
+        "left",
+    ]);
+    assert!(ok && out.starts_with("embedded 2 trials"), "{out}{err}");
+    let (ok, _, err) = m2v(&[
+        "embed",
+        "--model",
+        mo,
+        "--root",
+        r,
+        "--out",
+        e1.to_str().unwrap(),
+        "--cache",
+        ca,
+    ]);
+    assert!(!ok && err.contains("already exists"), "{err}");
+    let (ok, _, err) = m2v(&[
+        "embed",
+        "--model",
+        mo,
+        "--root",
+        r,
+        "--trials",
+        "Suturing_Z009",
+        "--out",
+        tmp.path().join("e4").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("no trial Suturing_Z009"), "{err}");
+}
+
+#[test]
+fn bad_flags_and_stages_are_refused_with_the_reason() {
+    let (ok, out, _) = m2v(&["train", "--show-default-config"]);
+    assert!(ok && out.contains("[loss]") && out.contains("margin = 0.2"));
+    for (args, want) in [
+        (vec!["--labelled", "0"], "at least one trial"),
+        (vec!["--labelled", "nan"], "expected all"),
+        (vec!["--epochs", "0"], "epochs"),
+        (vec!["--size", "7x5"], "7x5"),
+        (vec!["--loss", "contrastive"], "expected triplet"),
+        (vec!["--stage", "pose"], "not built yet"),
+        (vec!["--split", "loso:7"], "loso folds are 1..=5"),
+        (vec!["--quick", "--config", "x.toml"], "choose one"),
+    ] {
+        let mut a = vec!["train", "--root", "/nonexistent", "--out", "/nonexistent/m"];
+        a.extend(args.iter().copied());
+        let (ok, _, err) = m2v(&a);
+        assert!(!ok && err.contains(want), "{args:?}: {err}");
+    }
+    let (ok, _, err) = m2v(&["model", "info", "/nonexistent"]);
+    assert!(!ok && err.contains("not a model directory"), "{err}");
+}
