@@ -2,9 +2,11 @@
 //! model input size, with labels and pose targets, in one memory-mapped file
 //! that gives random access by frame (`m2v data cache`).
 //!
-//! File layout: `M2VCACHE`, `u32` version (1), `u32` header length, the JSON
+//! File layout: `M2VCACHE`, `u32` version (2), `u32` header length, the JSON
 //! [`CacheHeader`], zero padding to a multiple of 64, then `frames` rgb24 frames
-//! of `width * height * 3` bytes each.
+//! of `width * height * 3` bytes each. Frames are decoded at the video's own size
+//! and resized with [`crate::image::resize_rgb8`] (version 1 let ffmpeg scale them,
+//! which a ROS image stream cannot reproduce).
 
 use crate::classes::Gesture;
 use crate::formats::{Arm, ArmState};
@@ -17,6 +19,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"M2VCACHE";
+/// The cache format version.
+pub const VERSION: u32 = 2;
 
 /// A pose target per arm as the paper uses it: position (3), quaternion x y z w (4), jaw (1).
 pub type PoseTarget = [f64; 8];
@@ -91,8 +95,10 @@ impl CacheFile {
             return Err(bad("not a frame cache (bad magic)".into()));
         }
         let version = u32::from_le_bytes([map[8], map[9], map[10], map[11]]);
-        if version != 1 {
-            return Err(bad(format!("cache version {version}, expected 1")));
+        if version != VERSION {
+            return Err(bad(format!(
+                "cache version {version}, expected {VERSION}: written by an older m2v, rebuild it"
+            )));
         }
         let hlen = u32::from_le_bytes([map[12], map[13], map[14], map[15]]) as usize;
         let hjson = map
@@ -176,6 +182,45 @@ fn header_of(
     Ok((header, n))
 }
 
+/// A video's kept frames decoded at its own size and resized to `size` with
+/// [`crate::image::resize_rgb8`].
+struct KeptFrames {
+    reader: ResampledReader,
+    size: (u32, u32),
+    buf: Vec<u8>,
+    path: PathBuf,
+}
+
+impl KeptFrames {
+    fn open(
+        video: &Path,
+        n: usize,
+        source_fps: f64,
+        fps: f64,
+        size: (u32, u32),
+    ) -> Result<Self, DataError> {
+        Ok(Self {
+            reader: ResampledReader::open(video, None, n, source_fps, fps, true)?,
+            size,
+            buf: Vec::new(),
+            path: video.to_owned(),
+        })
+    }
+
+    fn next(&mut self) -> Result<Option<Vec<u8>>, DataError> {
+        if self.reader.next_frame(&mut self.buf)?.is_none() {
+            return Ok(None);
+        }
+        let (w, h) = self.reader.size();
+        crate::image::resize_rgb8(&self.buf, w, h, self.size.0, self.size.1)
+            .map(Some)
+            .map_err(|detail| DataError::Video {
+                file: self.path.display().to_string(),
+                detail,
+            })
+    }
+}
+
 /// Writes the cache of one trial and camera (0 = capture1, 1 = capture2) to `out`.
 pub fn build(
     ds: &Dataset,
@@ -199,22 +244,14 @@ pub fn build(
     })?;
     let mut head = Vec::with_capacity(16 + hjson.len() + 64);
     head.extend_from_slice(MAGIC);
-    head.extend_from_slice(&1u32.to_le_bytes());
+    head.extend_from_slice(&VERSION.to_le_bytes());
     head.extend_from_slice(&(hjson.len() as u32).to_le_bytes());
     head.extend_from_slice(&hjson);
     head.resize(head.len().div_ceil(64) * 64, 0);
     f.write_all(&head).map_err(io_err(&tmp))?;
-    let mut reader = ResampledReader::open(
-        &t.video[camera],
-        Some(size),
-        n,
-        header.source_fps,
-        fps,
-        true,
-    )?;
-    let mut buf = Vec::new();
-    while reader.next_frame(&mut buf)?.is_some() {
-        f.write_all(&buf).map_err(io_err(&tmp))?;
+    let mut frames = KeptFrames::open(&t.video[camera], n, header.source_fps, fps, size)?;
+    while let Some(frame) = frames.next()? {
+        f.write_all(&frame).map_err(io_err(&tmp))?;
     }
     f.flush().map_err(io_err(&tmp))?;
     drop(f);
@@ -269,18 +306,10 @@ impl Frames {
         }
         // decoded straight into memory: only the kept frames, no temporary file
         let (header, n) = header_of(ds, t, camera, fps, size)?;
-        let mut reader = ResampledReader::open(
-            &t.video[camera],
-            Some(size),
-            n,
-            header.source_fps,
-            fps,
-            true,
-        )?;
+        let mut reader = KeptFrames::open(&t.video[camera], n, header.source_fps, fps, size)?;
         let mut frames = Vec::with_capacity(header.source_indices.len());
-        let mut buf = Vec::new();
-        while reader.next_frame(&mut buf)?.is_some() {
-            frames.push(std::mem::take(&mut buf));
+        while let Some(frame) = reader.next()? {
+            frames.push(frame);
         }
         Ok(Frames::Decoded { header, frames })
     }

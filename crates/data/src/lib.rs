@@ -22,6 +22,7 @@
 pub mod cache;
 pub mod classes;
 pub mod formats;
+pub mod image;
 pub mod layout;
 pub mod resample;
 pub mod synth;

@@ -146,8 +146,9 @@ pub fn cache_path(
         .join(format!("{trial}_capture{}.m2vc", camera + 1))
 }
 
-/// Opens (building when missing) the cache of one trial's camera, checking that an
-/// existing one is this trial's, at this rate and size.
+/// Opens the cache of one trial's camera, building it when missing. A cache there that
+/// is not this trial's camera at this rate, size and format version (derived data, not
+/// something a user wrote) is rebuilt, with a warning.
 pub fn open_cache(
     ds: &Dataset,
     trial: &str,
@@ -158,31 +159,34 @@ pub fn open_cache(
 ) -> Result<CacheFile> {
     let t = ds.trial(trial)?;
     let path = cache_path(cache_root, trial, camera, fps, size);
-    if !path.is_file() {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(crate::error::io_err(dir))?;
-        }
-        let partial = path.with_extension("partial");
-        let _ = std::fs::remove_file(&partial);
-        cache::build(ds, t, camera, fps, size, &path)?;
-    }
-    let c = CacheFile::open(&path)?;
-    let h = &c.header;
     let camera_name = format!("capture{}", camera + 1);
-    if h.trial != trial
-        || h.camera != camera_name
-        || (h.width, h.height) != size
-        || (h.fps - fps).abs() > 1e-9
-    {
-        return Err(LearnError::Checkpoint {
-            path: path.display().to_string(),
-            detail: format!(
-                "holds {} {} at {} fps {}x{}, expected {trial} {camera_name} at {fps} fps {}x{}: remove it to rebuild",
-                h.trial, h.camera, h.fps, h.width, h.height, size.0, size.1
-            ),
-        });
+    if path.is_file() {
+        let why = match CacheFile::open(&path) {
+            Ok(c) => {
+                let h = &c.header;
+                if h.trial == trial
+                    && h.camera == camera_name
+                    && (h.width, h.height) == size
+                    && (h.fps - fps).abs() <= 1e-9
+                {
+                    return Ok(c);
+                }
+                format!(
+                    "holds {} {} at {} fps {}x{}",
+                    h.trial, h.camera, h.fps, h.width, h.height
+                )
+            }
+            Err(e) => e.to_string(),
+        };
+        log::warn!("{}: {why}; rebuilding it", path.display());
+        std::fs::remove_file(&path).map_err(crate::error::io_err(&path))?;
     }
-    Ok(c)
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(crate::error::io_err(dir))?;
+    }
+    let _ = std::fs::remove_file(path.with_extension("partial"));
+    cache::build(ds, t, camera, fps, size, &path)?;
+    Ok(CacheFile::open(&path)?)
 }
 
 /// How frames are read: rate, size, cache, classes.
