@@ -42,7 +42,10 @@ pub mod losses;
 pub mod nets;
 pub mod npy;
 pub mod optim;
+pub mod policy;
+pub mod pose;
 pub mod sampling;
+pub mod segmenter;
 pub mod train;
 
 pub use error::{LearnError, Result};

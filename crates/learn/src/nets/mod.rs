@@ -296,7 +296,7 @@ pub fn read_safetensors(path: &Path) -> Result<BTreeMap<String, Tensor>> {
 
 /// Copies `file[name minus prefix]` into every tensor of `ours`, checking names and
 /// shapes; with `exact`, tensors of the file that the model lacks are an error too.
-fn copy_checked(
+pub(crate) fn copy_checked(
     ours: &BTreeMap<String, Tensor>,
     file: &BTreeMap<String, Tensor>,
     prefix: &str,

@@ -11,6 +11,9 @@ the fixtures. Writes:
   their gradients;
 - small_net.safetensors: a small-backbone EmbeddingNet's weights (our names), an input
   batch and its embeddings in evaluation mode;
+- sequence_pose.safetensors: a biLSTM segmenter (torch.nn.LSTM(bidirectional=True) +
+  Linear) with its logits on a fixed input; the pose loss with its gradient; quaternions
+  and their sign-canonical form;
 - inception.safetensors: torchvision's randomly initialised Inception-v3 up to Mixed_5d
   (scripts/export_torchvision.py; batch-norm affine parameters perturbed so they matter,
   its statistics calibrated on random images so activations keep a trained scale; weights
@@ -131,7 +134,45 @@ def inception():
     return out
 
 
+def sequence_and_pose():
+    out = {}
+    # the segmenter: nn.LSTM(bidirectional=True) + Linear, our names lstm.* and out.*
+    lstm = torch.nn.LSTM(32, 16, num_layers=1, bidirectional=True, batch_first=True)
+    lin = torch.nn.Linear(32, 11)
+    x = torch.randn(2, 10, 32)
+    with torch.no_grad():
+        y = lin(lstm(x)[0])
+    out.update({f"seg.lstm.{k}": v.detach().contiguous() for k, v in lstm.state_dict().items()})
+    out.update({f"seg.out.{k}": v.detach().contiguous() for k, v in lin.state_dict().items()})
+    out.update({"seg.input": x, "seg.logits": y})
+    # the pose loss: MSE position + (1 - |<q, q'>|) + MSE jaw, mean over the two arms
+    pred = leaf(5, 16)
+    target = torch.randn(5, 16)
+    for a in range(2):
+        q = torch.nn.functional.normalize(target[:, 8 * a + 3:8 * a + 7], dim=-1)
+        target[:, 8 * a + 3:8 * a + 7] = q
+    loss = 0
+    for a in range(2):
+        o = 8 * a
+        pos = torch.nn.functional.mse_loss(pred[:, o:o + 3], target[:, o:o + 3])
+        q = torch.nn.functional.normalize(pred[:, o + 3:o + 7], dim=-1)
+        rot = (1 - (q * target[:, o + 3:o + 7]).sum(1).abs()).mean()
+        jaw = torch.nn.functional.mse_loss(pred[:, o + 7:o + 8], target[:, o + 7:o + 8])
+        loss = loss + pos + rot + jaw
+    loss = loss / 2
+    loss.backward()
+    out.update({"pose.pred": pred.detach(), "pose.target": target, "pose.loss": loss.detach().reshape(1),
+                "pose.dpred": pred.grad})
+    # sign-canonical quaternions: w >= 0
+    q = torch.randn(6, 4)
+    qn = torch.nn.functional.normalize(q, dim=-1)
+    canon = qn * torch.where(qn[:, 3:4] >= 0, 1.0, -1.0)
+    out.update({"quat.q": q, "quat.canonical": canon})
+    return {k: v.contiguous() for k, v in out.items()}
+
+
 save_file(losses(), str(here / "losses.safetensors"))
+save_file(sequence_and_pose(), str(here / "sequence_pose.safetensors"))
 save_file(small_net(), str(here / "small_net.safetensors"))
 save_file(inception(), str(here / "inception.safetensors"))
 print("wrote", ", ".join(p.name for p in sorted(here.glob("*.safetensors"))))
