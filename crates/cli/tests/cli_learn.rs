@@ -184,7 +184,7 @@ fn bad_flags_and_stages_are_refused_with_the_reason() {
         (vec!["--epochs", "0"], "epochs"),
         (vec!["--size", "7x5"], "7x5"),
         (vec!["--loss", "contrastive"], "expected triplet"),
-        (vec!["--stage", "pose"], "not built yet"),
+        (vec!["--stage", "everything"], "expected embed, segmenter"),
         (vec!["--split", "loso:7"], "loso folds are 1..=5"),
         (vec!["--quick", "--config", "x.toml"], "choose one"),
     ] {

@@ -16,6 +16,10 @@ use std::path::{Path, PathBuf};
 pub const MODEL_TOML: &str = "model.toml";
 /// The file name of the embedding part.
 pub const EMBED_FILE: &str = "embed.safetensors";
+/// The file name of the segmenter part.
+pub const SEGMENTER_FILE: &str = "segmenter.safetensors";
+/// The file name of the pose part.
+pub const POSE_FILE: &str = "pose.safetensors";
 /// The format version written.
 pub const FORMAT: u32 = 1;
 
@@ -33,8 +37,44 @@ pub struct ModelToml {
     pub classes: Vec<String>,
     /// The embedding part.
     pub embed: EmbedPart,
+    /// The biLSTM segmenter part, once trained.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segmenter: Option<SegmenterPart>,
+    /// The pose part, once trained.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<PosePart>,
     /// How it was trained.
     pub training: TrainingInfo,
+}
+
+/// `[segmenter]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmenterPart {
+    /// Weights file, relative to the directory.
+    pub file: String,
+    /// SHA-256 of the file.
+    pub sha256: String,
+    /// The network.
+    pub net: crate::segmenter::SegmenterSpec,
+    /// Test frame accuracy (offline policy, fused cameras) when it was trained.
+    pub test_accuracy: f64,
+}
+
+/// `[pose]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PosePart {
+    /// Weights file, relative to the directory (tensors `<key>.fc0.weight`, ...).
+    pub file: String,
+    /// SHA-256 of the file.
+    pub sha256: String,
+    /// The networks: `all`, or one per surgeon letter.
+    pub keys: Vec<String>,
+    /// Standardisation of positions and jaws.
+    pub scale: crate::pose::PoseScale,
+    /// Variance of the image noise it was trained with.
+    pub noise_variance: f64,
 }
 
 /// `[embed]`.
@@ -92,6 +132,49 @@ impl ModelToml {
     }
 }
 
+/// The model id: the first 16 hex digits of the SHA-256 of the parts' hashes.
+pub fn model_id(m: &ModelToml) -> String {
+    let mut h = Sha256::new();
+    h.update(format!("embed:{}\n", m.embed.sha256));
+    if let Some(p) = &m.segmenter {
+        h.update(format!("segmenter:{}\n", p.sha256));
+    }
+    if let Some(p) = &m.pose {
+        h.update(format!("pose:{}\n", p.sha256));
+    }
+    format!("{:x}", h.finalize())[..16].to_owned()
+}
+
+/// Writes a part's weights with `save` to a temporary name, renames it into place and
+/// returns its SHA-256.
+pub fn write_part(
+    dir: &Path,
+    file: &str,
+    save: impl FnOnce(&Path) -> Result<()>,
+) -> Result<String> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let tmp = dir.join(format!("{file}.tmp"));
+    save(&tmp)?;
+    let sha = sha256_file(&tmp)?;
+    let path = dir.join(file);
+    std::fs::rename(&tmp, &path).map_err(io_err(&path))?;
+    Ok(sha)
+}
+
+/// Writes `model.toml` (its id recomputed from the parts) to a temporary name and renames it.
+pub fn write_model_toml(dir: &Path, m: &mut ModelToml) -> Result<()> {
+    m.id = model_id(m);
+    let text = toml::to_string(m).map_err(|e| checkpoint_err(dir, e.to_string()))?;
+    let path = dir.join(MODEL_TOML);
+    let tmp = dir.join(format!("{MODEL_TOML}.tmp"));
+    std::fs::write(
+        &tmp,
+        format!("# Motion2Vec model directory (m2v model info DIR)\n{text}"),
+    )
+    .map_err(io_err(&tmp))?;
+    std::fs::rename(&tmp, &path).map_err(io_err(&path))
+}
+
 /// SHA-256 of a file, hex.
 pub fn sha256_file(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(io_err(path))?;
@@ -114,15 +197,10 @@ pub fn write_model(
     fps: f64,
     training: TrainingInfo,
 ) -> Result<ModelToml> {
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let weights = dir.join(EMBED_FILE);
-    let tmp = dir.join(format!("{EMBED_FILE}.tmp"));
-    net.save(&tmp)?;
-    let sha = sha256_file(&tmp)?;
-    std::fs::rename(&tmp, &weights).map_err(io_err(&weights))?;
-    let m = ModelToml {
+    let sha = write_part(dir, EMBED_FILE, |p| net.save(p))?;
+    let mut m = ModelToml {
         format: FORMAT,
-        id: sha[..16].to_owned(),
+        id: String::new(),
         fps,
         classes: classes
             .gestures
@@ -134,17 +212,11 @@ pub fn write_model(
             sha256: sha,
             net: net.spec.clone(),
         },
+        segmenter: None,
+        pose: None,
         training,
     };
-    let text = toml::to_string(&m).map_err(|e| checkpoint_err(dir, e.to_string()))?;
-    let path = dir.join(MODEL_TOML);
-    let tmp = dir.join(format!("{MODEL_TOML}.tmp"));
-    std::fs::write(
-        &tmp,
-        format!("# Motion2Vec model directory (m2v model info DIR)\n{text}"),
-    )
-    .map_err(io_err(&tmp))?;
-    std::fs::rename(&tmp, &path).map_err(io_err(&path))?;
+    write_model_toml(dir, &mut m)?;
     Ok(m)
 }
 
@@ -177,28 +249,97 @@ pub fn part_path(dir: &Path, file: &str) -> PathBuf {
     dir.join(file)
 }
 
-/// Loads the embedding part of a model directory, checking its hash and every
-/// tensor's name and shape against `model.toml`.
-pub fn load_embedding(dir: &Path, device: tch::Device) -> Result<(ModelToml, EmbeddingNet)> {
-    let m = read_model(dir)?;
-    let weights = part_path(dir, &m.embed.file);
+/// A part's file, checked to exist and to have the hash `model.toml` records.
+fn checked_part(dir: &Path, part: &str, file: &str, sha256: &str) -> Result<PathBuf> {
+    let weights = part_path(dir, file);
     if !weights.is_file() {
         return Err(checkpoint_err(
             &weights,
-            "the embedding part is missing (model.toml's [embed] names it)",
+            format!("the {part} part is missing (model.toml's [{part}] names it)"),
         ));
     }
     let sha = sha256_file(&weights)?;
-    if sha != m.embed.sha256 {
+    if sha != sha256 {
         return Err(checkpoint_err(
             &weights,
             format!(
                 "SHA-256 {} but model.toml says {}: the weights changed after the model was written",
                 &sha[..16],
-                &m.embed.sha256.get(..16).unwrap_or(&m.embed.sha256)
+                sha256.get(..16).unwrap_or(sha256)
             ),
         ));
     }
+    Ok(weights)
+}
+
+/// Loads the segmenter part; a model without one is an error saying how to train it.
+pub fn load_segmenter(
+    dir: &Path,
+    device: tch::Device,
+) -> Result<(ModelToml, crate::segmenter::Segmenter)> {
+    let m = read_model(dir)?;
+    let Some(p) = &m.segmenter else {
+        return Err(checkpoint_err(
+            &dir.join(MODEL_TOML),
+            "no [segmenter] part: train one with m2v train --stage segmenter",
+        ));
+    };
+    let w = checked_part(dir, "segmenter", &p.file, &p.sha256)?;
+    let mut seg = crate::segmenter::Segmenter::new(&p.net, device)?;
+    seg.load(&w)?;
+    if seg.spec.classes as usize != m.classes.len() {
+        return Err(checkpoint_err(
+            &w,
+            format!(
+                "{} classes, model.toml lists {}",
+                seg.spec.classes,
+                m.classes.len()
+            ),
+        ));
+    }
+    Ok((m, seg))
+}
+
+/// The pose networks of a model directory, by key (`all` or a surgeon letter).
+#[derive(Debug)]
+pub struct PoseModels {
+    /// Standardisation of the outputs.
+    pub scale: crate::pose::PoseScale,
+    /// The networks.
+    pub nets: std::collections::BTreeMap<String, crate::pose::PoseNet>,
+}
+
+/// Loads the pose part; a model without one is an error saying how to train it.
+pub fn load_pose(dir: &Path, device: tch::Device) -> Result<(ModelToml, PoseModels)> {
+    let m = read_model(dir)?;
+    let Some(p) = &m.pose else {
+        return Err(checkpoint_err(
+            &dir.join(MODEL_TOML),
+            "no [pose] part: train one with m2v train --stage pose",
+        ));
+    };
+    let w = checked_part(dir, "pose", &p.file, &p.sha256)?;
+    let file = crate::nets::read_safetensors(&w)?;
+    let mut nets = std::collections::BTreeMap::new();
+    for key in &p.keys {
+        let mut net = crate::pose::PoseNet::new(m.embed.net.embedding_dim, device);
+        net.load_from(&file, &format!("{key}."), &w)?;
+        nets.insert(key.clone(), net);
+    }
+    Ok((
+        m.clone(),
+        PoseModels {
+            scale: p.scale.clone(),
+            nets,
+        },
+    ))
+}
+
+/// Loads the embedding part of a model directory, checking its hash and every
+/// tensor's name and shape against `model.toml`.
+pub fn load_embedding(dir: &Path, device: tch::Device) -> Result<(ModelToml, EmbeddingNet)> {
+    let m = read_model(dir)?;
+    let weights = checked_part(dir, "embed", &m.embed.file, &m.embed.sha256)?;
     let mut net = EmbeddingNet::new(&m.embed.net, device)?;
     net.load(&weights)?;
     Ok((m, net))

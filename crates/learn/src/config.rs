@@ -230,6 +230,96 @@ pub struct EmbedConfig {
     pub train: TrainConfig,
     /// Train-time augmentation.
     pub augment: AugmentConfig,
+    /// The biLSTM segmenter stage.
+    pub segmenter: SegmenterConfig,
+    /// The semi-supervised rounds.
+    pub semi: SemiConfig,
+    /// The pose stage.
+    pub pose: PoseConfig,
+}
+
+/// `[segmenter]` (paper Sec. III-B, IV-B).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SegmenterConfig {
+    /// LSTM hidden units per direction (the paper: 256).
+    pub hidden: i64,
+    /// Window in frames (the paper: 64, 21.3 s at 3 fps).
+    pub window: usize,
+    /// Windows per batch (the paper: 64).
+    pub batch: usize,
+    /// Optimiser steps.
+    pub steps: usize,
+    /// Adam learning rate.
+    pub lr: f64,
+}
+
+impl Default for SegmenterConfig {
+    fn default() -> Self {
+        Self {
+            hidden: 256,
+            window: 64,
+            batch: 64,
+            steps: 1500,
+            lr: 1e-3,
+        }
+    }
+}
+
+/// `[semi]` (paper Sec. III-C).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SemiConfig {
+    /// Most rounds of pseudo-labelling and retraining.
+    pub max_rounds: usize,
+    /// Stop when fewer than this fraction of pseudo-labels change in a round.
+    pub tolerance: f64,
+    /// Pseudo-labelled frames kept per surgeme: the most confident.
+    pub top_k: usize,
+    /// Embedding epochs per round (fine-tuning the previous round's embedding).
+    pub epochs: usize,
+}
+
+impl Default for SemiConfig {
+    fn default() -> Self {
+        Self {
+            max_rounds: 3,
+            tolerance: 0.02,
+            top_k: 300,
+            epochs: 6,
+        }
+    }
+}
+
+/// `[pose]` (paper Sec. III-D).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PoseConfig {
+    /// One network per surgeon (M2V-per) instead of one for all (M2V-all).
+    pub per_surgeon: bool,
+    /// Variance of Gaussian noise on the normalised input images (the paper: 0.15); 0 = none.
+    pub noise_variance: f64,
+    /// Noisy passes over the training frames when noise is on.
+    pub noise_passes: usize,
+    /// Optimiser steps.
+    pub steps: usize,
+    /// Frames per batch.
+    pub batch: usize,
+    /// Adam learning rate.
+    pub lr: f64,
+}
+
+impl Default for PoseConfig {
+    fn default() -> Self {
+        Self {
+            per_surgeon: false,
+            noise_variance: 0.0,
+            noise_passes: 3,
+            steps: 3000,
+            batch: 256,
+            lr: 1e-3,
+        }
+    }
 }
 
 /// `[data]`.
@@ -454,6 +544,27 @@ crop_scale_min = 0.8         # random crop keeps at least this fraction of each 
 brightness = 0.2             # factor in 1 +- this
 contrast = 0.2
 saturation = 0.2
+
+[segmenter]                  # the biLSTM stage (m2v train --stage segmenter)
+hidden = 256                 # LSTM units per direction (the paper: 256)
+window = 64                  # frames per window (the paper: 64 = 21.3 s at 3 fps)
+batch = 64                   # windows per batch (the paper: 64)
+steps = 1500                 # Adam steps
+lr = 0.001
+
+[semi]                       # the semi-supervised rounds (m2v train --stage semi)
+max_rounds = 3               # most rounds of pseudo-labelling + retraining
+tolerance = 0.02             # stop when fewer pseudo-labels than this fraction change
+top_k = 300                  # pseudo-labelled frames kept per surgeme (the most confident)
+epochs = 6                   # embedding epochs per round, from the previous round's weights
+
+[pose]                       # pose imitation (m2v train --stage pose)
+per_surgeon = false          # one network per surgeon (M2V-per) or one for all (M2V-all)
+noise_variance = 0.0         # Gaussian noise on the normalised images (the paper: 0.15)
+noise_passes = 3             # noisy passes over the training frames when noise is on
+steps = 3000                 # Adam steps
+batch = 256
+lr = 0.001
 "#;
 
 impl EmbedConfig {
@@ -559,6 +670,23 @@ impl EmbedConfig {
         }
         if self.model.small_channels.iter().any(|&c| c < 1) {
             return bad("model.small_channels must be >= 1".into());
+        }
+        pos("segmenter.lr", self.segmenter.lr)?;
+        pos("pose.lr", self.pose.lr)?;
+        nonneg("pose.noise_variance", self.pose.noise_variance)?;
+        nonneg("semi.tolerance", self.semi.tolerance)?;
+        if self.segmenter.hidden < 1
+            || self.segmenter.window < 2
+            || self.segmenter.batch < 1
+            || self.segmenter.steps < 1
+        {
+            return bad("segmenter.hidden, batch, steps must be >= 1 and window >= 2".into());
+        }
+        if self.pose.steps < 1 || self.pose.batch < 1 || self.pose.noise_passes < 1 {
+            return bad("pose.steps, batch and noise_passes must be >= 1".into());
+        }
+        if self.semi.max_rounds < 1 || self.semi.top_k < 1 || self.semi.epochs < 1 {
+            return bad("semi.max_rounds, top_k and epochs must be >= 1".into());
         }
         crate::data::parse_split(&self.data.split).map_err(|detail| LearnError::Config {
             file: file.into(),

@@ -81,12 +81,21 @@ pub struct Video {
     pub truth: Vec<usize>,
     /// Whether training may read its labels.
     pub labelled: bool,
+    /// Pseudo-labels of an unlabelled video (semi-supervised rounds), per frame.
+    pub pseudo: Option<Vec<Option<usize>>>,
 }
 
 impl Video {
-    /// The class training may use for frame `i`: the truth when labelled, else none.
+    /// The class training may use for frame `i`: the truth when labelled, else its
+    /// pseudo-label if it has one.
     pub fn class(&self, i: usize) -> Option<usize> {
-        self.labelled.then(|| self.truth[i])
+        if self.labelled {
+            Some(self.truth[i])
+        } else {
+            self.pseudo
+                .as_ref()
+                .and_then(|p| p.get(i).copied().flatten())
+        }
     }
 
     /// Number of frames.
@@ -245,11 +254,21 @@ impl FrameSet {
                     cache,
                     truth,
                     labelled: labelled.contains(trial),
+                    pseudo: None,
                 });
                 progress.inc(1);
             }
         }
         Ok(Self { videos, size, fps })
+    }
+
+    /// Gives unlabelled videos pseudo-labels by trial (both cameras share them).
+    pub fn set_pseudo(&mut self, pseudo: &std::collections::BTreeMap<String, Vec<Option<usize>>>) {
+        for v in &mut self.videos {
+            if !v.labelled {
+                v.pseudo = pseudo.get(&v.trial).cloned();
+            }
+        }
     }
 
     /// Every frame of every video.

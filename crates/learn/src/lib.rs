@@ -42,10 +42,14 @@ pub mod losses;
 pub mod nets;
 pub mod npy;
 pub mod optim;
+pub mod pipeline;
 pub mod policy;
 pub mod pose;
+pub mod posetrain;
 pub mod sampling;
 pub mod segmenter;
+pub mod seqtrain;
+pub mod sequences;
 pub mod train;
 
 pub use error::{LearnError, Result};

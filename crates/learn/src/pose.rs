@@ -79,6 +79,7 @@ pub struct PoseScale {
     pub std: [[f64; 4]; 2],
 }
 
+#[allow(clippy::needless_range_loop)] // arms and coordinates index several arrays at once
 impl PoseScale {
     /// Fitted to pose targets `[arm][x y z qx qy qz qw jaw]`.
     pub fn fit(targets: &[[[f64; 8]; 2]]) -> Self {

@@ -41,6 +41,30 @@ pub struct TrainRequest {
     pub progress: bool,
     /// Stop after this many epochs of this run, as if interrupted (`--resume` continues).
     pub stop_after: Option<usize>,
+    /// Start from this model directory's embedding instead of a fresh initialisation.
+    pub init_from: Option<PathBuf>,
+    /// The labelled trials, instead of a seeded draw of `data.labelled` of them.
+    pub labelled: Option<BTreeSet<String>>,
+    /// Pseudo-labels of unlabelled training trials, per frame (semi-supervised rounds).
+    pub pseudo: std::collections::BTreeMap<String, Vec<Option<usize>>>,
+}
+
+impl TrainRequest {
+    /// A request with no initial weights, drawn labels and no pseudo-labels.
+    pub fn new(root: PathBuf, out: PathBuf, config: EmbedConfig, commit: String) -> Self {
+        Self {
+            root,
+            out,
+            config,
+            resume: false,
+            commit,
+            progress: false,
+            stop_after: None,
+            init_from: None,
+            labelled: None,
+            pseudo: Default::default(),
+        }
+    }
 }
 
 /// What training achieved.
@@ -361,7 +385,10 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
         detail,
     })?;
     let (train_trials, test_trials) = split_trials(&ds, split)?;
-    let labelled = choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed);
+    let labelled = req
+        .labelled
+        .clone()
+        .unwrap_or_else(|| choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed));
     let classes = ClassMap::suturing();
     let size = (cfg.model.size.width, cfg.model.size.height);
     let cache_root = cfg
@@ -390,7 +417,8 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
         cache_root: &cache_root,
         classes: &classes,
     };
-    let train = FrameSet::open(&ds, &used, &labelled, &spec, &pb)?;
+    let mut train = FrameSet::open(&ds, &used, &labelled, &spec, &pb)?;
+    train.set_pseudo(&req.pseudo);
     let all: BTreeSet<String> = test_trials.iter().cloned().collect();
     let test = FrameSet::open(&ds, &test_trials, &all, &spec, &pb)?;
     pb.finish_and_clear();
@@ -416,7 +444,16 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
         opt = AdamW::new(&net.vs, cfg.train.weight_decay)?;
         opt.load(&out.join(OPTIMIZER), resume_step)?;
     } else {
-        if let Some(w) = &cfg.model.weights {
+        if let Some(dir) = &req.init_from {
+            let (_, init) = checkpoint::load_embedding(dir, device())?;
+            if init.spec != net.spec {
+                return Err(LearnError::Checkpoint {
+                    path: dir.display().to_string(),
+                    detail: "its embedding network differs from the configuration's".into(),
+                });
+            }
+            tch::no_grad(|| net.vs.copy(&init.vs))?;
+        } else if let Some(w) = &cfg.model.weights {
             let n = net.load_backbone(w)?;
             log::info!("loaded {n} backbone tensors from {}", w.display());
         }
@@ -430,6 +467,11 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
         .into_iter()
         .filter(|&(v, _)| train.videos[v].labelled)
         .collect();
+    if labelled_refs.is_empty() {
+        return Err(LearnError::TrainingSet(
+            "no labelled training frames".into(),
+        ));
+    }
     let eval_ref = seeded_subset(
         labelled_refs.clone(),
         cfg.data.eval_reference_frames,

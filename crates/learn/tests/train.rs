@@ -48,15 +48,12 @@ fn tiny_config(cache: &Path) -> EmbedConfig {
 }
 
 fn request(out: &Path, config: EmbedConfig) -> TrainRequest {
-    TrainRequest {
-        root: tiny_root().to_owned(),
-        out: out.to_owned(),
+    TrainRequest::new(
+        tiny_root().to_owned(),
+        out.to_owned(),
         config,
-        resume: false,
-        commit: "test".into(),
-        progress: false,
-        stop_after: None,
-    }
+        "test".into(),
+    )
 }
 
 #[test]
@@ -93,7 +90,7 @@ fn every_loss_trains_and_writes_a_checkpoint_that_loads_identically() {
             (m.training.loss.as_str(), m.classes.len()),
             (kind.name(), 11)
         );
-        assert_eq!(m.id, &m.embed.sha256[..16]);
+        assert_eq!(m.id, m2v_learn::checkpoint::model_id(&m));
         // loaded twice: the same embeddings, bit for bit
         let (_, a) = load_embedding(&out, tch::Device::Cpu).unwrap();
         let (_, b) = load_embedding(&out, tch::Device::Cpu).unwrap();
@@ -269,7 +266,7 @@ fn checkpoints_that_disagree_with_their_weights_fail_naming_the_tensor() {
     let e = variant("noweights", &|d| {
         std::fs::remove_file(d.join(checkpoint::EMBED_FILE)).unwrap()
     });
-    assert!(e.contains("embedding part is missing"), "{e}");
+    assert!(e.contains("embed part is missing"), "{e}");
     let e = variant("notamodel", &|d| {
         std::fs::remove_file(d.join(checkpoint::MODEL_TOML)).unwrap()
     });
@@ -320,4 +317,84 @@ fn images_of_the_wrong_shape_or_dtype_are_errors_not_panics() {
     );
     assert!(e.unwrap_err().to_string().contains("(N, 3, 24, 32) f32"));
     assert!(m2v_learn::nets::images_from_rgb8(&[0; 10], 1, 4, 4).is_err());
+}
+
+#[test]
+fn the_pipeline_adds_segmenter_semi_and_pose_parts() {
+    use m2v_learn::pipeline::{StageRequest, stage_pose, stage_segmenter, stage_semi};
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("m");
+    let mut cfg = tiny_config(&tmp.path().join("cache"));
+    cfg.data.labelled = "1".parse().unwrap();
+    (
+        cfg.segmenter.hidden,
+        cfg.segmenter.window,
+        cfg.segmenter.batch,
+        cfg.segmenter.steps,
+    ) = (8, 16, 4, 10);
+    (cfg.semi.max_rounds, cfg.semi.epochs, cfg.semi.top_k) = (2, 1, 20);
+    (cfg.pose.steps, cfg.pose.batch) = (10, 32);
+    train_embedding(&request(&dir, cfg.clone())).unwrap();
+    let req = StageRequest {
+        dir: dir.clone(),
+        root: tiny_root().to_owned(),
+        config: cfg.clone(),
+        commit: "test".into(),
+        progress: false,
+    };
+    // a model without a segmenter says how to get one, and only when it is asked for
+    let e = checkpoint::load_segmenter(&dir, tch::Device::Cpu)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--stage segmenter"), "{e}");
+    let e = checkpoint::load_pose(&dir, tch::Device::Cpu)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--stage pose"), "{e}");
+    let s = stage_segmenter(&req).unwrap();
+    assert!(
+        (0.0..=1.0).contains(&s.test_accuracy) && s.labelled_trials == 1,
+        "{s:?}"
+    );
+    let before = read_model(&dir).unwrap();
+    let semi = stage_semi(&req).unwrap();
+    assert!(
+        !semi.rounds.is_empty() && semi.rounds.len() <= 2,
+        "{semi:?}"
+    );
+    assert_eq!(semi.rounds[0].changed, 1.0);
+    assert!(
+        semi.rounds
+            .iter()
+            .all(|r| r.kept_frames > 0 && (0.0..=1.0).contains(&r.pseudo_agreement))
+    );
+    let after = read_model(&dir).unwrap();
+    assert_ne!(
+        before.id, after.id,
+        "the rounds replaced the embedding and the segmenter"
+    );
+    assert!(dir.join("semi/supervised/embed.safetensors").is_file());
+    let p = stage_pose(&req).unwrap();
+    assert!(
+        p.test.rmse_cm.iter().all(|x| x.is_finite()) && p.test.frames > 0,
+        "{p:?}"
+    );
+    let (m, seg) = checkpoint::load_segmenter(&dir, tch::Device::Cpu).unwrap();
+    let (_, pose) = checkpoint::load_pose(&dir, tch::Device::Cpu).unwrap();
+    assert_eq!((seg.spec.window, pose.nets.len()), (16, 1));
+    assert_eq!(m.id, checkpoint::model_id(&m));
+    assert!(m.segmenter.is_some() && m.pose.is_some());
+    // semi-supervision without unlabelled trials is refused
+    let all = tmp.path().join("all");
+    let mut c2 = cfg.clone();
+    c2.data.labelled = "all".parse().unwrap();
+    train_embedding(&request(&all, c2.clone())).unwrap();
+    let r2 = StageRequest {
+        dir: all,
+        config: c2,
+        ..req
+    };
+    stage_segmenter(&r2).unwrap();
+    let e = stage_semi(&r2).unwrap_err().to_string();
+    assert!(e.contains("needs unlabelled trials"), "{e}");
 }

@@ -1,9 +1,11 @@
-//! `m2v train`: the paper's training pipeline into one model directory. Today the
-//! embedding stage (`--stage embed`, Sec. III-A); the segmenter, semi-supervised and
-//! pose stages come with the sequence issue.
+//! `m2v train`: the paper's training pipeline into one model directory: the embedding
+//! (Sec. III-A), the biLSTM segmenter (III-B), the semi-supervised rounds (III-C, when
+//! some training trials are unlabelled) and pose imitation (III-D). `--stage` runs one
+//! of them; the later stages run on an existing directory.
 
 use anyhow::{Context as _, bail};
 use m2v_learn::config::{Backbone, DEFAULT_CONFIG_TOML, EmbedConfig, Labelled, LossKind, Size};
+use m2v_learn::pipeline::{StageRequest, stage_pose, stage_segmenter, stage_semi};
 use m2v_learn::train::{TrainRequest, train_embedding};
 use std::path::PathBuf;
 
@@ -16,7 +18,8 @@ pub struct Args {
     /// The model directory to write (must be new or empty, unless --resume).
     #[arg(long, required_unless_present = "show_default_config")]
     out: Option<PathBuf>,
-    /// One stage: embed | segmenter | semi | pose (default: the whole pipeline).
+    /// One stage: embed | segmenter | semi | pose (default: the whole pipeline; the
+    /// semi-supervised rounds run when some training trials are unlabelled).
     #[arg(long)]
     stage: Option<String>,
     /// TOML configuration (see --show-default-config); flags override it.
@@ -123,46 +126,85 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (Some(root), Some(out)) = (&args.root, &args.out) else {
         bail!("--root and --out are required");
     };
-    match args.stage.as_deref() {
-        None | Some("embed") => {}
-        Some(s @ ("segmenter" | "semi" | "pose")) => bail!(
-            "--stage {s}: not built yet (the sequence/pose issue adds it); --stage embed trains the embedding"
-        ),
-        Some(s) => bail!("--stage {s:?}: expected embed, segmenter, semi or pose"),
+    let stage = args.stage.as_deref();
+    if let Some(s) = stage
+        && !["embed", "segmenter", "semi", "pose"].contains(&s)
+    {
+        bail!("--stage {s:?}: expected embed, segmenter, semi or pose");
     }
     let cfg = config(args)?;
-    let req = TrainRequest {
-        root: root.clone(),
-        out: out.clone(),
-        config: cfg,
-        resume: args.resume,
-        commit: env!("M2V_GIT_COMMIT").into(),
-        progress: true,
-        stop_after: args.stop_after_epochs.map(|n| n as usize),
-    };
-    eprintln!(
-        "training the embedding ({} loss, {} backbone at {}, {} epochs) into {}",
-        req.config.loss.kind.name(),
-        req.config.model.backbone.name(),
-        req.config.model.size,
-        req.config.train.epochs,
-        out.display()
-    );
-    let r = train_embedding(&req).with_context(|| format!("training into {}", out.display()))?;
-    println!(
-        "model {} in {}: 1-NN frame accuracy {:.3} ({} test frames against {} labelled training frames), {} epochs in {:.0} s ({:.0} images/s)",
-        r.model_id,
-        out.display(),
-        r.knn1_accuracy,
-        r.test_frames,
-        r.reference_frames,
-        r.epochs,
-        r.seconds,
-        r.images_per_s
-    );
-    if args.stage.is_none() {
+    let commit: String = env!("M2V_GIT_COMMIT").into();
+    if matches!(stage, None | Some("embed")) {
+        let mut req = TrainRequest::new(root.clone(), out.clone(), cfg.clone(), commit.clone());
+        req.resume = args.resume;
+        req.progress = true;
+        req.stop_after = args.stop_after_epochs.map(|n| n as usize);
         eprintln!(
-            "the segmenter, semi-supervised and pose stages are not built yet: the model holds the embedding"
+            "training the embedding ({} loss, {} backbone at {}, {} epochs) into {}",
+            req.config.loss.kind.name(),
+            req.config.model.backbone.name(),
+            req.config.model.size,
+            req.config.train.epochs,
+            out.display()
+        );
+        let r =
+            train_embedding(&req).with_context(|| format!("training into {}", out.display()))?;
+        println!(
+            "embedding: model {} in {}: 1-NN frame accuracy {:.3} ({} test frames against {} labelled training frames), {} epochs in {:.0} s ({:.0} images/s)",
+            r.model_id,
+            out.display(),
+            r.knn1_accuracy,
+            r.test_frames,
+            r.reference_frames,
+            r.epochs,
+            r.seconds,
+            r.images_per_s
+        );
+        if stage.is_some() || args.stop_after_epochs.is_some() {
+            return Ok(());
+        }
+    }
+    let sreq = StageRequest {
+        dir: out.clone(),
+        root: root.clone(),
+        config: cfg,
+        commit,
+        progress: true,
+    };
+    if matches!(stage, None | Some("segmenter")) {
+        let r = stage_segmenter(&sreq)
+            .with_context(|| format!("segmenter stage in {}", out.display()))?;
+        println!(
+            "segmenter: test frame accuracy {:.3} (offline policy), {:.3} (online, causal), {} labelled trials, {:.0} s",
+            r.test_accuracy, r.test_accuracy_online_causal, r.labelled_trials, r.seconds
+        );
+    }
+    let unlabelled = {
+        let m = m2v_learn::checkpoint::read_model(out)?;
+        m.training.labelled_trials.len() < m.training.train_trials.len()
+    };
+    if stage == Some("semi") || (stage.is_none() && unlabelled) {
+        let r = stage_semi(&sreq)
+            .with_context(|| format!("semi-supervised stage in {}", out.display()))?;
+        println!(
+            "semi-supervised: test frame accuracy {:.3} -> {:.3} in {} rounds ({:.0} s)",
+            r.supervised_test_accuracy,
+            r.final_test_accuracy,
+            r.rounds.len(),
+            r.seconds
+        );
+    }
+    if matches!(stage, None | Some("pose")) {
+        let r = stage_pose(&sreq).with_context(|| format!("pose stage in {}", out.display()))?;
+        println!(
+            "pose ({}): position RMSE PSM1 {:.2} cm, PSM2 {:.2} cm; median angle error {:.1} / {:.1} deg ({} test frames, {:.0} s)",
+            r.kind,
+            r.test.rmse_cm[0],
+            r.test.rmse_cm[1],
+            r.test.median_angle_deg[0],
+            r.test.median_angle_deg[1],
+            r.test.frames,
+            r.seconds
         );
     }
     Ok(())
