@@ -212,11 +212,14 @@ pub struct SemiReport {
 
 /// Pseudo-labels of unlabelled sequences: for each surgeme, the `top_k` most confident
 /// frames predicted as it; returns (per trial labels, all predictions, kept count).
+/// Pseudo-labels by trial, every frame's prediction by sequence, frames kept.
+type Pseudo = (BTreeMap<String, Vec<Option<usize>>>, Vec<Vec<usize>>, usize);
+
 fn pseudo_labels(
     seg: &crate::segmenter::Segmenter,
     unl: &[&TrialSeq],
     top_k: usize,
-) -> Result<(BTreeMap<String, Vec<Option<usize>>>, Vec<Vec<usize>>, usize)> {
+) -> Result<Pseudo> {
     let mut preds = Vec::new();
     let mut cands: BTreeMap<usize, Vec<(f32, usize, usize)>> = BTreeMap::new();
     for (si, s) in unl.iter().enumerate() {
