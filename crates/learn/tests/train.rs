@@ -386,7 +386,7 @@ fn the_pipeline_adds_segmenter_semi_and_pose_parts() {
     assert!(m.segmenter.is_some() && m.pose.is_some());
     // semi-supervision without unlabelled trials is refused
     let all = tmp.path().join("all");
-    let mut c2 = cfg.clone();
+    let mut c2 = cfg;
     c2.data.labelled = "all".parse().unwrap();
     train_embedding(&request(&all, c2.clone())).unwrap();
     let r2 = StageRequest {
