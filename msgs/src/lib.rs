@@ -24,6 +24,7 @@
 //! ```
 
 pub mod cdr;
+pub mod topics;
 mod types;
 
 pub use cdr::CdrError;

@@ -198,6 +198,44 @@ pub mod sensor_msgs {
             Ok(img)
         }
 
+        /// The pixels as packed rgb8 (`width * height * 3` bytes), from `rgb8`, `bgr8` or
+        /// `mono8`, row padding (`step`) removed; other encodings are an error naming it.
+        pub fn to_rgb8(&self) -> Result<Vec<u8>, MsgError> {
+            self.validate()?;
+            if self.width == 0 || self.height == 0 {
+                return Err(MsgError::Field {
+                    type_name: Self::TYPE_NAME,
+                    field: "width",
+                    detail: format!("empty image {}x{}", self.width, self.height),
+                });
+            }
+            let (w, step) = (self.width as usize, self.step as usize);
+            let mut out = Vec::with_capacity(w * self.height as usize * 3);
+            for row in self.data.chunks_exact(step) {
+                match self.encoding.as_str() {
+                    "rgb8" => out.extend_from_slice(&row[..w * 3]),
+                    "bgr8" => {
+                        for p in row[..w * 3].chunks_exact(3) {
+                            out.extend_from_slice(&[p[2], p[1], p[0]]);
+                        }
+                    }
+                    "mono8" => {
+                        for &v in &row[..w] {
+                            out.extend_from_slice(&[v, v, v]);
+                        }
+                    }
+                    e => {
+                        return Err(MsgError::Field {
+                            type_name: Self::TYPE_NAME,
+                            field: "encoding",
+                            detail: format!("{e:?}: only rgb8, bgr8 and mono8 can be embedded"),
+                        });
+                    }
+                }
+            }
+            Ok(out)
+        }
+
         /// Checks the encoding, `step` and the data length against each other.
         pub fn validate(&self) -> Result<(), MsgError> {
             let field = |field, detail| MsgError::Field {

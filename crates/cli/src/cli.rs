@@ -32,6 +32,8 @@ pub enum Command {
     Model(crate::commands::model::Args),
     /// Embed every frame of some trials with a model (.npy per trial).
     Embed(crate::commands::embed::Args),
+    /// Labels, probabilities, poses and embeddings per frame of trials or a bag (CSV).
+    Predict(crate::commands::predict::Args),
     /// The learning core: benchmarks against PyTorch.
     Learn(crate::commands::learn::Args),
 }

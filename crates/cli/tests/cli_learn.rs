@@ -33,6 +33,14 @@ epochs = 2
 steps_per_epoch = 3
 batch = 16
 threads = 1
+[segmenter]
+hidden = 8
+window = 16
+batch = 4
+steps = 10
+[pose]
+steps = 10
+batch = 32
 "#;
 
 #[test]
@@ -64,12 +72,20 @@ fn train_info_embed_round_trip() {
         model.to_str().unwrap(),
     );
     let (ok, out, err) = m2v(&[
-        "train", "--root", r, "--out", mo, "--stage", "embed", "--config", c, "--cache", ca,
+        "train", "--root", r, "--out", mo, "--config", c, "--cache", ca,
     ]);
     assert!(ok, "{err}");
     assert!(
-        out.starts_with("model ") && out.contains("1-NN frame accuracy"),
+        out.starts_with("embedding: model ") && out.contains("1-NN frame accuracy"),
         "{out}"
+    );
+    assert!(
+        out.contains("\nsegmenter: test frame accuracy") && out.contains("\npose (M2V-all)"),
+        "{out}"
+    );
+    assert!(
+        !out.contains("semi-supervised"),
+        "every trial labelled: no rounds\n{out}"
     );
     // never overwritten
     let (ok, _, err) = m2v(&[

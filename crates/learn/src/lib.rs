@@ -46,6 +46,7 @@ pub mod pipeline;
 pub mod policy;
 pub mod pose;
 pub mod posetrain;
+pub mod predict;
 pub mod sampling;
 pub mod segmenter;
 pub mod seqtrain;

@@ -9,6 +9,7 @@ pub mod kin;
 pub mod learn;
 pub mod model;
 pub mod msgs;
+pub mod predict;
 pub mod synth;
 pub mod train;
 
@@ -27,6 +28,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Model(args) => model::run(&args),
         Command::Embed(args) => embed::run(&args),
         Command::Learn(args) => learn::run(&args),
+        Command::Predict(args) => predict::run(&args),
     }
 }
 

@@ -76,6 +76,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         size as f64 / 1e6,
         &m.embed.sha256[..16.min(m.embed.sha256.len())]
     );
+    let check = |file: &str, sha: &str| match sha256_file(&dir.join(file)) {
+        Ok(s) if s == sha => "ok".to_owned(),
+        Ok(_) => "CHANGED".to_owned(),
+        Err(_) => "MISSING".to_owned(),
+    };
+    if let Some(p) = &m.segmenter {
+        println!(
+            "              segmenter {} (biLSTM {} per direction, {}-frame windows, {} classes; test accuracy {:.3}: {})",
+            p.file,
+            p.net.hidden,
+            p.net.window,
+            p.net.classes,
+            p.test_accuracy,
+            check(&p.file, &p.sha256)
+        );
+    } else {
+        println!("              segmenter: none (m2v train --stage segmenter)");
+    }
+    if let Some(p) = &m.pose {
+        println!(
+            "              pose {} (networks: {}; image noise variance {}: {})",
+            p.file,
+            p.keys.join(" "),
+            p.noise_variance,
+            check(&p.file, &p.sha256)
+        );
+    } else {
+        println!("              pose: none (m2v train --stage pose)");
+    }
     let eval = dir.join(m2v_learn::train::EVAL_JSON);
     if let Ok(text) = std::fs::read_to_string(&eval)
         && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)

@@ -1,0 +1,216 @@
+//! `m2v predict`: per-frame surgeme labels, class probabilities, decoded poses and
+//! embeddings of a trial or a stereo stream, as one CSV per trial
+//! (`PRED/<trial>.csv`). The columns, in order:
+//! `frame` (0-based source frame at the video's rate), `time_s`, `gesture` (G1..G11 or
+//! IDLE), `surgeme`, `confidence`, `p_<class>` in the class map's order,
+//! `psm{1,2}_{x,y,z,qx,qy,qz,qw,jaw}` (metres, the kinematics files' frame), `e0..e31`.
+//! Labels come from [`crate::policy`], the same code the segmenter node runs.
+
+use crate::checkpoint::{self, ModelToml, PoseModels};
+use crate::embed::{CameraPolicy, fuse};
+use crate::error::{LearnError, Result, io_err};
+use crate::nets::EmbeddingNet;
+use crate::policy::{FrameLabel, label_offline, label_online};
+use crate::segmenter::Segmenter;
+use m2v_data::classes::ClassMap;
+use std::io::Write;
+use std::path::Path;
+use tch::Tensor;
+
+/// How labels are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Policy {
+    /// The paper's: the window centred on each frame.
+    Offline,
+    /// Online with a look-ahead of `L` frames (0 = causal).
+    Online(usize),
+}
+
+/// A loaded model for prediction.
+#[derive(Debug)]
+pub struct Predictor {
+    /// `model.toml`.
+    pub model: ModelToml,
+    /// The class map.
+    pub classes: ClassMap,
+    /// The embedding network.
+    pub net: EmbeddingNet,
+    /// The segmenter.
+    pub seg: Segmenter,
+    /// The pose networks, unless left out.
+    pub pose: Option<PoseModels>,
+}
+
+impl Predictor {
+    /// Loads embedding, segmenter and (unless `with_pose` is false) pose parts.
+    pub fn load(dir: &Path, with_pose: bool) -> Result<Self> {
+        let device = crate::train::device();
+        let (model, net) = checkpoint::load_embedding(dir, device)?;
+        let (_, seg) = checkpoint::load_segmenter(dir, device)?;
+        let pose = if with_pose {
+            Some(checkpoint::load_pose(dir, device)?.1)
+        } else {
+            None
+        };
+        let classes = model.class_map(&dir.join(checkpoint::MODEL_TOML))?;
+        Ok(Self {
+            model,
+            classes,
+            net,
+            seg,
+            pose,
+        })
+    }
+
+    /// Embeds stereo pairs of rgb8 frames of any size (resized with
+    /// `m2v_data::image::resize_rgb8` to the model's input, as the frame caches are) and
+    /// fuses the cameras by `camera`: `(N, D)` on the CPU.
+    pub fn embed_pairs(
+        &self,
+        pairs: &[([&[u8]; 2], (u32, u32))],
+        camera: CameraPolicy,
+    ) -> Result<Tensor> {
+        let (w, h) = (self.net.spec.input_width, self.net.spec.input_height);
+        let mut views: [Vec<Tensor>; 2] = [Vec::new(), Vec::new()];
+        for chunk in pairs.chunks(32) {
+            for (cam, out) in views.iter_mut().enumerate() {
+                let mut buf = Vec::with_capacity(chunk.len() * (w * h * 3) as usize);
+                for (frames, (sw, sh)) in chunk {
+                    let r = m2v_data::image::resize_rgb8(frames[cam], *sw, *sh, w, h).map_err(
+                        |detail| LearnError::Input {
+                            what: "image".into(),
+                            expected: "rgb8".into(),
+                            got: detail,
+                        },
+                    )?;
+                    buf.extend_from_slice(&r);
+                }
+                let imgs = crate::nets::images_from_rgb8(&buf, chunk.len(), w, h)?;
+                out.push(
+                    self.net
+                        .embed_images(&imgs)?
+                        .f_to_device(tch::Device::Cpu)?,
+                );
+            }
+        }
+        if pairs.is_empty() {
+            return Err(LearnError::Input {
+                what: "stereo stream".into(),
+                expected: "at least one stereo pair".into(),
+                got: "none".into(),
+            });
+        }
+        let [l, r] = views;
+        fuse(&Tensor::f_cat(&l, 0)?, &Tensor::f_cat(&r, 0)?, camera)
+    }
+
+    /// Labels a sequence of embeddings by `policy`.
+    pub fn label(&self, emb: &Tensor, policy: Policy) -> Result<Vec<FrameLabel>> {
+        match policy {
+            Policy::Offline => label_offline(&self.seg, emb),
+            Policy::Online(l) => label_online(&self.seg, emb, l),
+        }
+    }
+
+    /// Decoded poses `[arm][x y z qx qy qz qw jaw]` of embeddings, by the network of
+    /// `surgeon` (or the all-surgeon one).
+    pub fn poses(&self, emb: &Tensor, surgeon: Option<char>) -> Result<Option<Vec<[[f64; 8]; 2]>>> {
+        let Some(p) = &self.pose else { return Ok(None) };
+        let net = surgeon
+            .and_then(|u| p.nets.get(&u.to_string()))
+            .or_else(|| p.nets.get("all"))
+            .or_else(|| p.nets.values().next())
+            .ok_or_else(|| LearnError::Checkpoint {
+                path: "pose".into(),
+                detail: "no pose network".into(),
+            })?;
+        Ok(Some(crate::posetrain::decode(net, &p.scale, emb)?))
+    }
+}
+
+/// The CSV header for a class map.
+pub fn csv_header(classes: &ClassMap, dim: i64) -> String {
+    let mut h = vec![
+        "frame".to_owned(),
+        "time_s".into(),
+        "gesture".into(),
+        "surgeme".into(),
+        "confidence".into(),
+    ];
+    h.extend(classes.gestures.iter().map(|g| format!("p_{}", g.code())));
+    for arm in ["psm1", "psm2"] {
+        h.extend(
+            ["x", "y", "z", "qx", "qy", "qz", "qw", "jaw"]
+                .iter()
+                .map(|c| format!("{arm}_{c}")),
+        );
+    }
+    h.extend((0..dim).map(|i| format!("e{i}")));
+    h.join(",")
+}
+
+/// Writes `PRED/<name>.csv` (never overwriting).
+pub fn write_csv(
+    path: &Path,
+    classes: &ClassMap,
+    frames: &[usize],
+    source_fps: f64,
+    labels: &[FrameLabel],
+    poses: Option<&[[[f64; 8]; 2]]>,
+    emb: &Tensor,
+) -> Result<()> {
+    let (n, d) = emb.size2()?;
+    if labels.len() != n as usize || frames.len() != n as usize {
+        return Err(LearnError::Input {
+            what: "prediction rows".into(),
+            expected: format!("{n}"),
+            got: format!("{} labels, {} frames", labels.len(), frames.len()),
+        });
+    }
+    let e = Vec::<f32>::try_from(emb.f_flatten(0, -1)?)?;
+    let f = std::fs::File::options()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|err| match err.kind() {
+            std::io::ErrorKind::AlreadyExists => LearnError::Exists {
+                path: path.display().to_string(),
+            },
+            _ => LearnError::Io {
+                path: path.display().to_string(),
+                source: err,
+            },
+        })?;
+    let mut w = std::io::BufWriter::new(f);
+    let io = io_err(path);
+    writeln!(w, "{}", csv_header(classes, d)).map_err(&io)?;
+    for (i, l) in labels.iter().enumerate() {
+        let g = classes.gestures[l.class];
+        let mut row = format!(
+            "{},{:.6},{},{},{:.6}",
+            frames[i],
+            frames[i] as f64 / source_fps,
+            g.code(),
+            g.surgeme(),
+            l.confidence
+        );
+        for p in &l.probs {
+            row.push_str(&format!(",{p:.6}"));
+        }
+        match poses {
+            Some(ps) => {
+                for arm in &ps[i] {
+                    for v in arm {
+                        row.push_str(&format!(",{v:.6}"));
+                    }
+                }
+            }
+            None => row.push_str(&",".repeat(16)),
+        }
+        for v in &e[i * d as usize..(i + 1) * d as usize] {
+            row.push_str(&format!(",{v:.6}"));
+        }
+        writeln!(w, "{row}").map_err(&io)?;
+    }
+    w.flush().map_err(&io)
+}
