@@ -26,6 +26,9 @@ pub enum Policy {
     Online(usize),
 }
 
+/// A stereo pair of packed rgb8 frames (left, right) and their size (width, height).
+pub type StereoFrame<'a> = ([&'a [u8]; 2], (u32, u32));
+
 /// A loaded model for prediction.
 #[derive(Debug)]
 pub struct Predictor {
@@ -65,11 +68,7 @@ impl Predictor {
     /// Embeds stereo pairs of rgb8 frames of any size (resized with
     /// `m2v_data::image::resize_rgb8` to the model's input, as the frame caches are) and
     /// fuses the cameras by `camera`: `(N, D)` on the CPU.
-    pub fn embed_pairs(
-        &self,
-        pairs: &[([&[u8]; 2], (u32, u32))],
-        camera: CameraPolicy,
-    ) -> Result<Tensor> {
+    pub fn embed_pairs(&self, pairs: &[StereoFrame<'_>], camera: CameraPolicy) -> Result<Tensor> {
         let (w, h) = (self.net.spec.input_width, self.net.spec.input_height);
         let mut views: [Vec<Tensor>; 2] = [Vec::new(), Vec::new()];
         for chunk in pairs.chunks(32) {

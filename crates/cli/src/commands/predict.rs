@@ -215,7 +215,7 @@ fn predict_bag(
             path.display()
         );
     }
-    let pairs: Vec<([&[u8]; 2], (u32, u32))> = stamps
+    let pairs: Vec<m2v_learn::predict::StereoFrame<'_>> = stamps
         .iter()
         .map(|s| {
             let (l, ls) = &sides[0][s];
