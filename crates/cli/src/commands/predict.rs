@@ -142,6 +142,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// An rgb8 frame and its (width, height).
+type Frame = (Vec<u8>, (u32, u32));
+
 fn predict_bag(
     args: &Args,
     p: &Predictor,
@@ -169,7 +172,7 @@ fn predict_bag(
         }
     }
     // stereo pairs by header stamp
-    let mut sides: [BTreeMap<u64, (Vec<u8>, (u32, u32))>; 2] = [BTreeMap::new(), BTreeMap::new()];
+    let mut sides: [BTreeMap<u64, Frame>; 2] = [BTreeMap::new(), BTreeMap::new()];
     let mut bad = 0usize;
     for m in bag.messages() {
         let m = m?;
