@@ -49,7 +49,7 @@ fn shipped_bags_are_current() {
     ]);
     let bags = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bags");
     for (trial, size, name) in [
-        ("Suturing_B001", "128x96", "suturing_B001_3fps.mcap"),
+        ("Suturing_B001", "160x120", "suturing_B001_3fps.mcap"),
         ("Suturing_C001", "96x72", "suturing_C001_3fps"),
     ] {
         let out = tmp.path().join(name);
