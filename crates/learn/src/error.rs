@@ -7,6 +7,9 @@ pub enum LearnError {
     /// libtorch refused an operation.
     #[error("libtorch: {0}")]
     Torch(#[from] tch::TchError),
+    /// Kinematics refused a pose.
+    #[error(transparent)]
+    Kinematics(#[from] m2v_kinematics::KinError),
     /// Reading the data failed.
     #[error(transparent)]
     Data(#[from] m2v_data::DataError),

@@ -37,6 +37,7 @@ pub mod config;
 pub mod data;
 pub mod embed;
 pub mod error;
+pub mod imitation;
 pub mod knn;
 pub mod losses;
 pub mod nets;
