@@ -1,7 +1,9 @@
 //! `m2v demo`: the README's main job. Today: the shipped test bag replayed over
 //! DDS by `m2v bag play` (a separate process), and this process subscribing like
-//! a ROS 2 node to the stereo stream and the ground-truth gestures, printing them
-//! as they arrive. The online nodes (embedder, segmenter, pose) join as they land.
+//! a ROS 2 node to the stereo stream and the ground-truth gestures, pairing the
+//! cameras by stamp, embedding each pair with the shipped model and segmenting the
+//! stream online (`m2v_learn::policy::Online`, the code the segmenter node runs),
+//! printing truth and prediction as they change. The node binaries take this over.
 
 use anyhow::Context as _;
 use m2v_nodes::{DdsConfig, any::spawn_forwarder, transport};
@@ -22,6 +24,12 @@ pub struct Args {
     /// ROS_DOMAIN_ID for the demo (loopback only).
     #[arg(long, default_value_t = 57, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: u16,
+    /// The model directory.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/suturing-quick"))]
+    model: PathBuf,
+    /// Online look-ahead in frames (0 = causal).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=63))]
+    look_ahead: u64,
 }
 
 /// Runs `m2v demo`.
@@ -45,6 +53,15 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
         domain_id: args.domain_id,
         loopback_only: true,
     };
+    let model = m2v_learn::predict::Predictor::load(&args.model, false)
+        .with_context(|| format!("the model {}", args.model.display()))?;
+    let mut online = m2v_learn::policy::Online::new(&model.seg, args.look_ahead as usize)?;
+    println!(
+        "model {} ({}), online segmentation with a look-ahead of {} frames",
+        model.model.id,
+        args.model.display(),
+        args.look_ahead
+    );
     let ctx = transport::context(&dds)?;
     let mut node = transport::node(&ctx, "demo_monitor")?;
     let spin = transport::spawn_spinner(&mut node)?;
@@ -86,16 +103,40 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
         .context("starting `m2v bag play`")?;
     let t0 = Instant::now();
     let mut counts = [0u64; 3];
-    let mut last_stamp: [Option<u64>; 2] = [None, None];
+    let mut pending: BTreeMap<u64, [Option<Image>; 2]> = BTreeMap::new();
+    let mut pair_stamps: Vec<u64> = Vec::new();
+    let mut truth: BTreeMap<u64, String> = BTreeMap::new();
+    let mut predicted: Vec<(u64, String)> = Vec::new();
+    let mut latency_ms: Vec<f64> = Vec::new();
+    let mut shown = (String::new(), String::new());
     let mut pairs = 0u64;
     let mut current = String::new();
     let mut per_gesture: BTreeMap<String, u64> = BTreeMap::new();
     let mut player_done: Option<Instant> = None;
     let mut last_msg = Instant::now();
     println!(
-        "{:>7}  {:<20} {:<6} {:<10} stereo pairs so far",
-        "t (s)", "topic", "code", "surgeme"
+        "{:>7}  {:<5} {:<10} {:<5} {:<10} stereo pairs so far",
+        "t (s)", "truth", "", "model", ""
     );
+    let classes = model.classes.clone();
+    let show = |t: f64,
+                truth_code: Option<&String>,
+                pred: Option<&String>,
+                pairs: u64,
+                shown: &mut (String, String)| {
+        let tc = truth_code.cloned().unwrap_or_else(|| shown.0.clone());
+        let pc = pred.cloned().unwrap_or_else(|| shown.1.clone());
+        if (tc.clone(), pc.clone()) != *shown {
+            let name =
+                |c: &str| m2v_data::classes::Gesture::from_code(c).map_or("", |g| g.surgeme());
+            println!(
+                "{t:>7.1}  {tc:<5} {:<10} {pc:<5} {:<10} {pairs}",
+                name(&tc),
+                name(&pc)
+            );
+            *shown = (tc, pc);
+        }
+    };
     loop {
         if player_done.is_some_and(|t| t.elapsed() > Duration::from_secs(2)) {
             break;
@@ -108,18 +149,35 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
                 match r.index {
                     0 | 1 => {
                         let img = Image::decode_cdr(&r.cdr)?;
-                        last_stamp[r.index] = Some(img.header.stamp.to_nanos());
-                        if last_stamp[0].is_some() && last_stamp[0] == last_stamp[1] {
+                        let stamp = img.header.stamp.to_nanos();
+                        let slot = pending.entry(stamp).or_default();
+                        slot[r.index] = Some(img);
+                        if let [Some(_), Some(_)] = slot
+                            && let Some([Some(l), Some(rt)]) = pending.remove(&stamp)
+                        {
                             pairs += 1;
-                            last_stamp = [None, None];
+                            // everything older than this pair will not be paired any more
+                            pending.retain(|&s, _| s > stamp);
+                            let started = Instant::now();
+                            let (lb, rb) = (l.to_rgb8()?, rt.to_rgb8()?);
+                            let e = model.embed_pairs(&[([lb.as_slice(), rb.as_slice()], (l.width, l.height))], m2v_learn::embed::CameraPolicy::Fused)?;
+                            let v: Vec<f32> = Vec::<f32>::try_from(e.flatten(0, -1))?;
+                            pair_stamps.push(stamp);
+                            if let Some(label) = online.push(&v)? {
+                                latency_ms.push(started.elapsed().as_secs_f64() * 1e3);
+                                let code = classes.gestures[label.class].code().to_owned();
+                                let s = pair_stamps[label.index];
+                                show(t0.elapsed().as_secs_f64(), truth.get(&s), Some(&code), pairs, &mut shown);
+                                predicted.push((s, code));
+                            }
                         }
                     }
                     _ => {
                         let s = Segment::decode_cdr(&r.cdr)?;
                         *per_gesture.entry(format!("{} {}", s.gesture, s.surgeme)).or_default() += 1;
+                        truth.insert(s.header.stamp.to_nanos(), s.gesture.clone());
                         if s.gesture != current {
                             current.clone_from(&s.gesture);
-                            println!("{:>7.1}  {:<20} {:<6} {:<10} {pairs}", t0.elapsed().as_secs_f64(), "/jigsaws/gesture", s.gesture, s.surgeme);
                         }
                     }
                 }
@@ -148,8 +206,34 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
     for (g, n) in &per_gesture {
         println!("  {g:<16} {n:>4} frames");
     }
+    for label in online.finish()? {
+        predicted.push((
+            pair_stamps[label.index],
+            classes.gestures[label.class].code().to_owned(),
+        ));
+    }
+    let scored: Vec<bool> = predicted
+        .iter()
+        .filter_map(|(s, c)| truth.get(s).map(|t| t == c))
+        .collect();
+    let right = scored.iter().filter(|&&b| b).count();
+    latency_ms.sort_by(f64::total_cmp);
+    let pct = |q: f64| {
+        latency_ms
+            .get(((latency_ms.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
     println!(
-        "not yet in the suite: the embedder, segmenter and pose nodes (their issues are open)"
+        "segmented {} frames online: frame accuracy {:.3} against /jigsaws/gesture ({right} of {}); embed + segment per stereo pair p50 {:.1} ms, p99 {:.1} ms",
+        predicted.len(),
+        right as f64 / scored.len().max(1) as f64,
+        scored.len(),
+        pct(0.5),
+        pct(0.99)
+    );
+    println!(
+        "not yet in the suite: the embedder, segmenter and pose nodes as ROS 2 processes (their issue is open)"
     );
     Ok(())
 }
