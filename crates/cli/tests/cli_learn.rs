@@ -188,6 +188,151 @@ fn train_info_embed_round_trip() {
         tmp.path().join("e4").to_str().unwrap(),
     ]);
     assert!(!ok && err.contains("no trial Suturing_Z009"), "{err}");
+
+    // predict on a trial and on the bag made from it: the same labels, for every policy
+    let bag = tmp.path().join("b001.mcap");
+    let (ok, _, err) = m2v(&[
+        "bag",
+        "from-jigsaws",
+        "--root",
+        r,
+        "--trial",
+        "Suturing_B001",
+        "--out",
+        bag.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let column = |csv: &std::path::Path, name: &str| -> Vec<String> {
+        let text = std::fs::read_to_string(csv).unwrap();
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let k = head.iter().position(|h| *h == name).unwrap();
+        lines
+            .map(|l| l.split(',').nth(k).unwrap().to_owned())
+            .collect()
+    };
+    let policies: [&[&str]; 3] = [
+        &[],
+        &["--policy", "online"],
+        &["--policy", "online", "--look-ahead", "8"],
+    ];
+    for (i, extra) in policies.iter().enumerate() {
+        let (p1, p2) = (
+            tmp.path().join(format!("p{i}a")),
+            tmp.path().join(format!("p{i}b")),
+        );
+        let mut a = vec![
+            "predict",
+            "--model",
+            mo,
+            "--root",
+            r,
+            "--trials",
+            "Suturing_B001",
+            "--out",
+            p1.to_str().unwrap(),
+            "--cache",
+            ca,
+        ];
+        a.extend(extra.iter().copied());
+        let (ok, out, err) = m2v(&a);
+        assert!(ok && out.starts_with("predicted 1 trials"), "{out}{err}");
+        let mut b = vec![
+            "predict",
+            "--model",
+            mo,
+            "--bag",
+            bag.to_str().unwrap(),
+            "--out",
+            p2.to_str().unwrap(),
+        ];
+        b.extend(extra.iter().copied());
+        let (ok, out, err) = m2v(&b);
+        assert!(ok, "{out}{err}");
+        let (ta, tb) = (p1.join("Suturing_B001.csv"), p2.join("b001.csv"));
+        assert_eq!(column(&ta, "frame"), column(&tb, "frame"), "{extra:?}");
+        assert_eq!(
+            column(&ta, "gesture"),
+            column(&tb, "gesture"),
+            "{extra:?}: trial and bag labels"
+        );
+        assert_eq!(
+            column(&ta, "e0"),
+            column(&tb, "e0"),
+            "{extra:?}: the same embeddings"
+        );
+        let text = std::fs::read_to_string(&ta).unwrap();
+        let head = text.lines().next().unwrap();
+        assert!(
+            head.starts_with("frame,time_s,gesture,surgeme,confidence,p_IDLE,p_G1,"),
+            "{head}"
+        );
+        assert!(
+            head.contains(
+                ",p_G11,psm1_x,psm1_y,psm1_z,psm1_qx,psm1_qy,psm1_qz,psm1_qw,psm1_jaw,psm2_x,"
+            ) && head.ends_with(",e30,e31"),
+            "{head}"
+        );
+        assert!(
+            column(&ta, "psm2_jaw")
+                .iter()
+                .all(|v| v.parse::<f64>().is_ok())
+        );
+    }
+    let (ok, _, err) = m2v(&[
+        "predict",
+        "--model",
+        mo,
+        "--bag",
+        bag.to_str().unwrap(),
+        "--out",
+        tmp.path().join("p9").to_str().unwrap(),
+        "--policy",
+        "online",
+        "--look-ahead",
+        "64",
+    ]);
+    assert!(!ok && err.contains("64"), "{err}");
+    let (ok, _, err) = m2v(&[
+        "predict",
+        "--model",
+        mo,
+        "--bag",
+        bag.to_str().unwrap(),
+        "--out",
+        tmp.path().join("p10").to_str().unwrap(),
+        "--look-ahead",
+        "3",
+    ]);
+    assert!(
+        !ok && err.contains("--look-ahead applies to --policy online"),
+        "{err}"
+    );
+    // a bag without the stereo topics is refused, naming what it has
+    let mono = tmp.path().join("gestures.mcap");
+    let mut w = m2v_bag::BagWriter::create_file(&mono, m2v_bag::WriteConfig::default()).unwrap();
+    let ch = w
+        .add_topic::<motion2vec_msgs::motion2vec::Segment>(
+            "/jigsaws/gesture",
+            &m2v_bag::Qos::default(),
+        )
+        .unwrap();
+    w.write(ch, 0, &motion2vec_msgs::motion2vec::Segment::default())
+        .unwrap();
+    w.finish().unwrap();
+    let (ok, _, err) = m2v(&[
+        "predict",
+        "--model",
+        mo,
+        "--bag",
+        mono.to_str().unwrap(),
+        "--out",
+        tmp.path().join("p11").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("no /stereo/left/image_raw topic (it has: /jigsaws/gesture)"),
+        "{err}"
+    );
 }
 
 #[test]
