@@ -110,7 +110,6 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
     let mut latency_ms: Vec<f64> = Vec::new();
     let mut shown = (String::new(), String::new());
     let mut pairs = 0u64;
-    let mut current = String::new();
     let mut per_gesture: BTreeMap<String, u64> = BTreeMap::new();
     let mut player_done: Option<Instant> = None;
     let mut last_msg = Instant::now();
@@ -137,11 +136,14 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
             *shown = (tc, pc);
         }
     };
+    // pairs wait here, so that receiving (cheap) goes first and embedding (slow) after
+    let mut todo: std::collections::VecDeque<(u64, Image, Image)> = Default::default();
     loop {
-        if player_done.is_some_and(|t| t.elapsed() > Duration::from_secs(2)) {
+        if player_done.is_some() && todo.is_empty() && last_msg.elapsed() > Duration::from_secs(3) {
             break;
         }
         tokio::select! {
+            biased;
             r = rx.recv() => {
                 let Some(r) = r else { break };
                 last_msg = Instant::now();
@@ -158,27 +160,29 @@ async fn demo(args: &Args) -> anyhow::Result<()> {
                             pairs += 1;
                             // everything older than this pair will not be paired any more
                             pending.retain(|&s, _| s > stamp);
-                            let started = Instant::now();
-                            let (lb, rb) = (l.to_rgb8()?, rt.to_rgb8()?);
-                            let e = model.embed_pairs(&[([lb.as_slice(), rb.as_slice()], (l.width, l.height))], m2v_learn::embed::CameraPolicy::Fused)?;
-                            let v: Vec<f32> = Vec::<f32>::try_from(e.flatten(0, -1))?;
-                            pair_stamps.push(stamp);
-                            if let Some(label) = online.push(&v)? {
-                                latency_ms.push(started.elapsed().as_secs_f64() * 1e3);
-                                let code = classes.gestures[label.class].code().to_owned();
-                                let s = pair_stamps[label.index];
-                                show(t0.elapsed().as_secs_f64(), truth.get(&s), Some(&code), pairs, &mut shown);
-                                predicted.push((s, code));
-                            }
+                            todo.push_back((stamp, l, rt));
                         }
                     }
                     _ => {
                         let s = Segment::decode_cdr(&r.cdr)?;
                         *per_gesture.entry(format!("{} {}", s.gesture, s.surgeme)).or_default() += 1;
                         truth.insert(s.header.stamp.to_nanos(), s.gesture.clone());
-                        if s.gesture != current {
-                            current.clone_from(&s.gesture);
-                        }
+                    }
+                }
+            }
+            _ = std::future::ready(()), if !todo.is_empty() => {
+                if let Some((stamp, l, rt)) = todo.pop_front() {
+                    let started = Instant::now();
+                    let (lb, rb) = (l.to_rgb8()?, rt.to_rgb8()?);
+                    let e = model.embed_pairs(&[([lb.as_slice(), rb.as_slice()], (l.width, l.height))], m2v_learn::embed::CameraPolicy::Fused)?;
+                    let v: Vec<f32> = Vec::<f32>::try_from(e.flatten(0, -1))?;
+                    pair_stamps.push(stamp);
+                    if let Some(label) = online.push(&v)? {
+                        latency_ms.push(started.elapsed().as_secs_f64() * 1e3);
+                        let code = classes.gestures[label.class].code().to_owned();
+                        let s = pair_stamps[label.index];
+                        show(t0.elapsed().as_secs_f64(), truth.get(&s), Some(&code), pairs, &mut shown);
+                        predicted.push((s, code));
                     }
                 }
             }

@@ -1,0 +1,134 @@
+//! The shipped model (`models/suturing-quick`, made by the commands in models/README.md)
+//! loads with every part intact, segments the shipped bag above a floor, and labels the
+//! bag exactly as it labels the trial the bag was made from.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+const M2V: &str = env!("CARGO_BIN_EXE_m2v");
+
+fn m2v(args: &[&str]) -> String {
+    let out = Command::new(M2V).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "m2v {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn repo(p: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(p)
+        .to_str()
+        .unwrap()
+        .to_owned()
+}
+
+/// (frame, gesture) rows of a predictions CSV.
+fn labels(csv: &Path) -> Vec<(usize, String)> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let mut f = l.split(',');
+            let frame = f.next().unwrap().parse().unwrap();
+            f.next();
+            (frame, f.next().unwrap().to_owned())
+        })
+        .collect()
+}
+
+#[test]
+fn the_shipped_model_segments_the_shipped_bag() {
+    let model = repo("models/suturing-quick");
+    let bag = repo("bags/suturing_B001_3fps.mcap");
+    let info = m2v(&["model", "info", &model]);
+    assert!(
+        info.contains(": ok)") && !info.contains("MISSING") && !info.contains("CHANGED"),
+        "{info}"
+    );
+    assert!(
+        info.contains("segmenter segmenter.safetensors") && info.contains("pose pose.safetensors"),
+        "{info}"
+    );
+
+    let tmp = tempfile::tempdir().unwrap();
+    let pb = tmp.path().join("bag");
+    m2v(&[
+        "predict",
+        "--model",
+        &model,
+        "--bag",
+        &bag,
+        "--out",
+        pb.to_str().unwrap(),
+    ]);
+    let from_bag = labels(&pb.join("suturing_B001_3fps.csv"));
+    // the bag's ground truth, by source frame
+    let file = m2v_bag::BagFile::open(Path::new(&bag)).unwrap();
+    let b = file.bag().unwrap();
+    let truth: BTreeMap<usize, String> = b
+        .messages()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/jigsaws/gesture")
+        .map(|m| {
+            let s: motion2vec_msgs::motion2vec::Segment = m.decode().unwrap();
+            (
+                (s.header.stamp.to_nanos() as f64 * 30.0 / 1e9).round() as usize,
+                s.gesture,
+            )
+        })
+        .collect();
+    let right = from_bag
+        .iter()
+        .filter(|(f, g)| truth.get(f) == Some(g))
+        .count();
+    let acc = right as f64 / from_bag.len() as f64;
+    assert_eq!(from_bag.len(), 132);
+    assert!(
+        acc >= FLOOR,
+        "frame accuracy on the shipped bag {acc:.3} < {FLOOR}"
+    );
+
+    // the trial the bag came from (bags/README.md's source set): the same labels
+    let src = tmp.path().join("bagsrc");
+    let s = src.to_str().unwrap();
+    m2v(&[
+        "synth",
+        "--out",
+        s,
+        "--surgeons",
+        "2",
+        "--trials",
+        "2",
+        "--stitches",
+        "1",
+        "--size",
+        "160x120",
+        "--seed",
+        "2020",
+    ]);
+    let pt = tmp.path().join("trial");
+    m2v(&[
+        "predict",
+        "--model",
+        &model,
+        "--root",
+        s,
+        "--trials",
+        "Suturing_B001",
+        "--out",
+        pt.to_str().unwrap(),
+        "--cache",
+        tmp.path().join("cache").to_str().unwrap(),
+    ]);
+    assert_eq!(labels(&pt.join("Suturing_B001.csv")), from_bag);
+}
+
+/// Frame accuracy the shipped model must reach on the shipped bag (measured: see models/README.md).
+const FLOOR: f64 = 0.6;
