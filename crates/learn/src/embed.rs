@@ -179,20 +179,9 @@ fn unreachable_none() -> Result<Tensor> {
 
 fn write_new(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write as _;
-    let mut f = std::fs::File::options()
-        .write(true)
-        .create_new(true)
-        .open(path)
-        .map_err(|e| match e.kind() {
-            std::io::ErrorKind::AlreadyExists => LearnError::Exists {
-                path: path.display().to_string(),
-            },
-            _ => LearnError::Io {
-                path: path.display().to_string(),
-                source: e,
-            },
-        })?;
-    f.write_all(bytes).map_err(io_err(path))
+    crate::error::create_new(path)?
+        .write_all(bytes)
+        .map_err(io_err(path))
 }
 
 /// Embeds the selected trials into `req.out`; never overwrites a file there.

@@ -113,5 +113,22 @@ pub(crate) fn io_err(path: &std::path::Path) -> impl Fn(std::io::Error) -> Learn
     }
 }
 
+/// Creates a new file; an existing one is never overwritten ([`LearnError::Exists`]).
+pub(crate) fn create_new(path: &std::path::Path) -> Result<std::fs::File> {
+    std::fs::File::options()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::AlreadyExists => LearnError::Exists {
+                path: path.display().to_string(),
+            },
+            _ => LearnError::Io {
+                path: path.display().to_string(),
+                source: e,
+            },
+        })
+}
+
 /// Result of the learning core.
 pub type Result<T, E = LearnError> = std::result::Result<T, E>;

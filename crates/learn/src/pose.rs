@@ -192,17 +192,7 @@ impl PoseNet {
 
     /// Writes the variables, in name order.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let named: Vec<(String, Tensor)> = self
-            .vs
-            .variables()
-            .into_iter()
-            .collect::<BTreeMap<_, _>>()
-            .into_iter()
-            .collect();
-        Tensor::write_safetensors(&named, path).map_err(|e| LearnError::Checkpoint {
-            path: path.display().to_string(),
-            detail: e.to_string(),
-        })
+        crate::nets::save_vars(&self.vs, path)
     }
 
     /// Loads variables saved under `prefix` in `file` (exact names and shapes).

@@ -167,19 +167,7 @@ pub fn write_csv(
         });
     }
     let e = Vec::<f32>::try_from(emb.f_flatten(0, -1)?)?;
-    let f = std::fs::File::options()
-        .write(true)
-        .create_new(true)
-        .open(path)
-        .map_err(|err| match err.kind() {
-            std::io::ErrorKind::AlreadyExists => LearnError::Exists {
-                path: path.display().to_string(),
-            },
-            _ => LearnError::Io {
-                path: path.display().to_string(),
-                source: err,
-            },
-        })?;
+    let f = crate::error::create_new(path)?;
     let mut w = std::io::BufWriter::new(f);
     let io = io_err(path);
     writeln!(w, "{}", csv_header(classes, d)).map_err(&io)?;

@@ -111,17 +111,7 @@ impl Segmenter {
 
     /// Writes every variable to a safetensors file, in name order.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let named: Vec<(String, Tensor)> = self
-            .vs
-            .variables()
-            .into_iter()
-            .collect::<BTreeMap<_, _>>()
-            .into_iter()
-            .collect();
-        Tensor::write_safetensors(&named, path).map_err(|e| LearnError::Checkpoint {
-            path: path.display().to_string(),
-            detail: e.to_string(),
-        })
+        crate::nets::save_vars(&self.vs, path)
     }
 
     /// Loads a file written by [`save`](Self::save); names and shapes must match exactly.

@@ -119,7 +119,8 @@ pub fn device() -> Device {
     Device::cuda_if_available()
 }
 
-fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
+/// A progress bar on stderr (hidden unless `show`).
+pub(crate) fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }

@@ -248,11 +248,7 @@ impl EmbeddingNet {
 
     /// Writes every variable to a safetensors file, in name order.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let named: Vec<(String, Tensor)> = self.named_tensors().into_iter().collect();
-        Tensor::write_safetensors(&named, path).map_err(|e| LearnError::Checkpoint {
-            path: path.display().to_string(),
-            detail: e.to_string(),
-        })
+        save_vars(&self.vs, path)
     }
 
     /// Loads every variable from a safetensors file written by [`save`](Self::save):
@@ -277,6 +273,20 @@ impl EmbeddingNet {
         copy_checked(&ours, &file, "backbone.", path, false)?;
         Ok(ours.len())
     }
+}
+
+/// Writes every variable of `vs` to a safetensors file, in name order.
+pub fn save_vars(vs: &nn::VarStore, path: &Path) -> Result<()> {
+    let named: Vec<(String, Tensor)> = vs
+        .variables()
+        .into_iter()
+        .collect::<BTreeMap<_, _>>()
+        .into_iter()
+        .collect();
+    Tensor::write_safetensors(&named, path).map_err(|e| LearnError::Checkpoint {
+        path: path.display().to_string(),
+        detail: e.to_string(),
+    })
 }
 
 /// Reads a safetensors file; errors name it.
