@@ -573,14 +573,20 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
             "eval_reference_frames": eval_ref.len(),
         });
         append_jsonl(&metrics, &line)?;
-        pb.println(format!(
+        let msg = format!(
             "epoch {:>3}/{}: loss {:.4}  1-NN {:.3}  {:.0} s",
             epoch + 1,
             cfg.train.epochs,
             line["loss"].as_f64().unwrap_or(f64::NAN),
             acc,
             train_s
-        ));
+        );
+        if pb.is_hidden() {
+            // no terminal (a log file): the epoch lines still show
+            eprintln!("{msg}");
+        } else {
+            pb.println(msg);
+        }
     }
     pb.finish_and_clear();
     let train_s = train_started.elapsed().as_secs_f64();
