@@ -3,18 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::process::Command;
+mod common;
 
-const M2V: &str = env!("CARGO_BIN_EXE_m2v");
-
-fn m2v(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(M2V).args(args).output().unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::m2v;
 
 #[test]
 fn synth_info_calibrate_and_bags() {

@@ -3,18 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::process::Command;
+mod common;
 
-const M2V: &str = env!("CARGO_BIN_EXE_m2v");
-
-fn m2v(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(M2V).args(args).output().unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::m2v;
 
 const TINY: &str = r#"
 [data]
@@ -48,20 +39,7 @@ fn train_info_embed_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("syn");
     let r = root.to_str().unwrap();
-    let (ok, _, err) = m2v(&[
-        "synth",
-        "--out",
-        r,
-        "--surgeons",
-        "2",
-        "--trials",
-        "2",
-        "--stitches",
-        "1",
-        "--size",
-        "64x48",
-    ]);
-    assert!(ok, "{err}");
+    common::synth(&root, 2, 2, "64x48", 2020);
     let cfg = tmp.path().join("tiny.toml");
     std::fs::write(&cfg, TINY).unwrap();
     let cache = tmp.path().join("cache");

@@ -6,19 +6,9 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
+mod common;
 
-const M2V: &str = env!("CARGO_BIN_EXE_m2v");
-
-fn m2v(args: &[&str]) -> String {
-    let out = Command::new(M2V).args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "m2v {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
+use common::m2v_ok as m2v;
 
 fn repo(p: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -98,21 +88,7 @@ fn the_shipped_model_segments_the_shipped_bag() {
     // the trial the bag came from (bags/README.md's source set): the same labels
     let src = tmp.path().join("bagsrc");
     let s = src.to_str().unwrap();
-    m2v(&[
-        "synth",
-        "--out",
-        s,
-        "--surgeons",
-        "2",
-        "--trials",
-        "2",
-        "--stitches",
-        "1",
-        "--size",
-        "160x120",
-        "--seed",
-        "2020",
-    ]);
+    common::synth(&src, 2, 2, "160x120", 2020);
     let pt = tmp.path().join("trial");
     m2v(&[
         "predict",

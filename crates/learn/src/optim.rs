@@ -89,6 +89,32 @@ impl AdamW {
         })
     }
 
+    /// One step of a run of `total` steps on `loss`, at the cosine schedule's rate from
+    /// `peak`: refuses a non-finite loss (naming the `what` and step), else backward and
+    /// update. Returns the loss value.
+    pub fn minimise(
+        &mut self,
+        loss: &Tensor,
+        peak: f64,
+        step: usize,
+        total: usize,
+        what: &str,
+    ) -> Result<f64> {
+        let v = loss.f_double_value(&[])?;
+        if !v.is_finite() {
+            return Err(LearnError::NonFinite {
+                epoch: 1,
+                batch: step + 1,
+                value: v,
+                kept: format!("none ({what})"),
+            });
+        }
+        self.zero_grad();
+        loss.f_backward()?;
+        self.step(cosine_lr(peak, step, total))?;
+        Ok(v)
+    }
+
     /// Writes the moments (`m.<name>`, `v.<name>`) to a safetensors file.
     pub fn save(&self, path: &Path) -> Result<()> {
         let mut named = Vec::new();

@@ -111,18 +111,7 @@ fn fit(
             &pred,
             &t.f_index_select(0, &i)?.f_to_device(net.vs.device())?,
         )?;
-        let v = loss.f_double_value(&[])?;
-        if !v.is_finite() {
-            return Err(LearnError::NonFinite {
-                epoch: 1,
-                batch: step + 1,
-                value: v,
-                kept: "none (pose)".into(),
-            });
-        }
-        opt.zero_grad();
-        loss.f_backward()?;
-        opt.step(crate::optim::cosine_lr(cfg.lr, step, cfg.steps))?;
+        opt.minimise(&loss, cfg.lr, step, cfg.steps, "pose")?;
         progress.inc(1);
     }
     Ok(net)

@@ -78,18 +78,7 @@ pub fn train_segmenter(
         let loss = logits
             .f_reshape([-1, classes as i64])?
             .f_cross_entropy_loss::<Tensor>(&y, None, tch::Reduction::Mean, -100, 0.0)?;
-        let v = loss.f_double_value(&[])?;
-        if !v.is_finite() {
-            return Err(LearnError::NonFinite {
-                epoch: 1,
-                batch: step + 1,
-                value: v,
-                kept: "none (segmenter)".into(),
-            });
-        }
-        opt.zero_grad();
-        loss.f_backward()?;
-        opt.step(crate::optim::cosine_lr(cfg.lr, step, cfg.steps))?;
+        let v = opt.minimise(&loss, cfg.lr, step, cfg.steps, "segmenter")?;
         progress.inc(1);
         if step % 50 == 0 {
             progress.set_message(format!("segmenter loss {v:.3}"));

@@ -1,0 +1,45 @@
+//! What the CLI tests share: running `m2v` and writing small synthetic sets.
+
+#![allow(dead_code, clippy::unwrap_used)]
+
+use std::path::Path;
+use std::process::Command;
+
+/// The binary under test.
+pub const M2V: &str = env!("CARGO_BIN_EXE_m2v");
+
+/// Runs `m2v args`: (success, stdout, stderr).
+pub fn m2v(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(M2V).args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs `m2v args`, which must succeed; its stdout.
+pub fn m2v_ok(args: &[&str]) -> String {
+    let (ok, out, err) = m2v(args);
+    assert!(ok, "m2v {args:?}: {err}");
+    out
+}
+
+/// `m2v synth` of `surgeons` x `trials` one-stitch trials at `size` into `root`.
+pub fn synth(root: &Path, surgeons: usize, trials: usize, size: &str, seed: u64) -> String {
+    m2v_ok(&[
+        "synth",
+        "--out",
+        root.to_str().unwrap(),
+        "--surgeons",
+        &surgeons.to_string(),
+        "--trials",
+        &trials.to_string(),
+        "--stitches",
+        "1",
+        "--size",
+        size,
+        "--seed",
+        &seed.to_string(),
+    ])
+}
