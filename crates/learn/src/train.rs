@@ -203,16 +203,17 @@ fn batch_loss(
             })
             .collect()
     };
-    let triplet_on = |lo: usize, hi: usize, rng: &mut ChaCha8Rng| -> Result<Option<Tensor>> {
-        let t = triplet::mine_by_label(&classes(&refs[lo..hi]), l.mining, &sub_dist(lo, hi), rng);
+    // the triplet loss of mined triplets over batch rows lo..hi (none when nothing was mined)
+    let loss_of = |t: &losses::Triplets, lo: usize, hi: usize| -> Result<Option<Tensor>> {
         if t.is_empty() {
             return Ok(None);
         }
-        Ok(Some(triplet::triplet_loss(
-            &emb.f_narrow(0, lo as i64, (hi - lo) as i64)?,
-            &t,
-            l.margin,
-        )?))
+        let rows = emb.f_narrow(0, lo as i64, (hi - lo) as i64)?;
+        Ok(Some(triplet::triplet_loss(&rows, t, l.margin)?))
+    };
+    let triplet_on = |lo: usize, hi: usize, rng: &mut ChaCha8Rng| -> Result<Option<Tensor>> {
+        let t = triplet::mine_by_label(&classes(&refs[lo..hi]), l.mining, &sub_dist(lo, hi), rng);
+        loss_of(&t, lo, hi)
     };
     let svtcn_on = |lo: usize, hi: usize, rng: &mut ChaCha8Rng| -> Result<Option<Tensor>> {
         let t = svtcn::mine_by_time(
@@ -224,14 +225,7 @@ fn batch_loss(
             &sub_dist(lo, hi),
             rng,
         );
-        if t.is_empty() {
-            return Ok(None);
-        }
-        Ok(Some(triplet::triplet_loss(
-            &emb.f_narrow(0, lo as i64, (hi - lo) as i64)?,
-            &t,
-            l.margin,
-        )?))
+        loss_of(&t, lo, hi)
     };
     Ok(match l.kind {
         LossKind::Triplet => triplet_on(0, n, rng)?,
