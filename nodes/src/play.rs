@@ -91,7 +91,7 @@ pub async fn play(
         let qos = ch
             .qos
             .first()
-            .map(transport::ros_qos)
+            .map(|q| crate::qos::TopicQos::from(q).to_ros())
             .unwrap_or_else(transport::stream_qos);
         match AnyPublisher::new(&mut node, &ch.topic, &ch.type_name, qos)? {
             Some(p) => {

@@ -95,7 +95,7 @@ pub async fn record(
             i,
             topic,
             type_name,
-            transport::ros_qos(&qos),
+            crate::qos::TopicQos::from(&qos).to_ros(),
             tx.clone(),
         )?);
     }

@@ -1,4 +1,4 @@
-//! DDS contexts and nodes, topic names, QoS.
+//! DDS contexts and nodes, topic names.
 
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, QosProfile};
 use std::net::{IpAddr, Ipv4Addr};
@@ -36,6 +36,25 @@ pub enum NodeError {
     /// A bag could not be read or written.
     #[error(transparent)]
     Bag(#[from] m2v_bag::BagError),
+    /// A model directory that does not fit the node.
+    #[error("model {dir}: {detail}")]
+    Model {
+        /// The model directory.
+        dir: String,
+        /// What does not fit.
+        detail: String,
+    },
+    /// A message the node cannot use (counted and dropped by the node).
+    #[error("{what}: {detail}")]
+    Input {
+        /// The message or field.
+        what: String,
+        /// Why.
+        detail: String,
+    },
+    /// The learning core (inference) failed.
+    #[error(transparent)]
+    Learn(#[from] m2v_learn::LearnError),
     /// Publishing failed.
     #[error("topic {topic}: {detail}")]
     Publish {
@@ -119,34 +138,9 @@ pub fn topic_name(topic: &str) -> Result<Name, NodeError> {
     Name::new(&ns, base).map_err(|e| bad(&format!("{e:?}")))
 }
 
-/// The ros2-client QoS for a bag's offered profile.
-pub fn ros_qos(q: &m2v_bag::Qos) -> QosProfile {
-    use ros2_client::qos::{Durability, History, Reliability, WhenFull};
-    let reliability = match q.reliability {
-        m2v_bag::Reliability::BestEffort => Reliability::BestEffort,
-        _ => Reliability::Reliable {
-            when_full: WhenFull::Block,
-        },
-    };
-    let durability = match q.durability {
-        m2v_bag::Durability::TransientLocal => Durability::TransientLocal,
-        _ => Durability::Volatile,
-    };
-    let history = match q.history {
-        m2v_bag::History::KeepAll => History::KeepAll,
-        _ => History::KeepLast {
-            depth: q.depth.max(1) as usize,
-        },
-    };
-    QosProfile::publisher_default()
-        .reliability(reliability)
-        .durability(durability)
-        .history(history)
-}
-
 /// The suite's stream profile: reliable, volatile, keep last 10.
 pub fn stream_qos() -> QosProfile {
-    ros_qos(&m2v_bag::Qos::default())
+    crate::qos::TopicQos::default().to_ros()
 }
 
 /// Nanoseconds since the epoch, now.

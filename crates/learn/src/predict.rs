@@ -65,42 +65,9 @@ impl Predictor {
         })
     }
 
-    /// Embeds stereo pairs of rgb8 frames of any size (resized with
-    /// `m2v_data::image::resize_rgb8` to the model's input, as the frame caches are) and
-    /// fuses the cameras by `camera`: `(N, D)` on the CPU.
+    /// Embeds stereo pairs of rgb8 frames of any size: [`embed_stereo`] with this model's net.
     pub fn embed_pairs(&self, pairs: &[StereoFrame<'_>], camera: CameraPolicy) -> Result<Tensor> {
-        let (w, h) = (self.net.spec.input_width, self.net.spec.input_height);
-        let mut views: [Vec<Tensor>; 2] = [Vec::new(), Vec::new()];
-        for chunk in pairs.chunks(32) {
-            for (cam, out) in views.iter_mut().enumerate() {
-                let mut buf = Vec::with_capacity(chunk.len() * (w * h * 3) as usize);
-                for (frames, (sw, sh)) in chunk {
-                    let r = m2v_data::image::resize_rgb8(frames[cam], *sw, *sh, w, h).map_err(
-                        |detail| LearnError::Input {
-                            what: "image".into(),
-                            expected: "rgb8".into(),
-                            got: detail,
-                        },
-                    )?;
-                    buf.extend_from_slice(&r);
-                }
-                let imgs = crate::nets::images_from_rgb8(&buf, chunk.len(), w, h)?;
-                out.push(
-                    self.net
-                        .embed_images(&imgs)?
-                        .f_to_device(tch::Device::Cpu)?,
-                );
-            }
-        }
-        if pairs.is_empty() {
-            return Err(LearnError::Input {
-                what: "stereo stream".into(),
-                expected: "at least one stereo pair".into(),
-                got: "none".into(),
-            });
-        }
-        let [l, r] = views;
-        fuse(&Tensor::f_cat(&l, 0)?, &Tensor::f_cat(&r, 0)?, camera)
+        embed_stereo(&self.net, pairs, camera)
     }
 
     /// Labels a sequence of embeddings by `policy`.
@@ -125,6 +92,44 @@ impl Predictor {
             })?;
         Ok(Some(crate::posetrain::decode(net, &p.scale, emb)?))
     }
+}
+
+/// Embeds stereo pairs of rgb8 frames of any size (resized with
+/// `m2v_data::image::resize_rgb8` to the net's input, as the frame caches are) and
+/// fuses the cameras by `camera`: `(N, D)` on the CPU.
+pub fn embed_stereo(net: &EmbeddingNet, pairs: &[StereoFrame<'_>], camera: CameraPolicy) -> Result<Tensor> {
+    let (w, h) = (net.spec.input_width, net.spec.input_height);
+    let mut views: [Vec<Tensor>; 2] = [Vec::new(), Vec::new()];
+    for chunk in pairs.chunks(32) {
+        for (cam, out) in views.iter_mut().enumerate() {
+            let mut buf = Vec::with_capacity(chunk.len() * (w * h * 3) as usize);
+            for (frames, (sw, sh)) in chunk {
+                let r = m2v_data::image::resize_rgb8(frames[cam], *sw, *sh, w, h).map_err(
+                    |detail| LearnError::Input {
+                        what: "image".into(),
+                        expected: "rgb8".into(),
+                        got: detail,
+                    },
+                )?;
+                buf.extend_from_slice(&r);
+            }
+            let imgs = crate::nets::images_from_rgb8(&buf, chunk.len(), w, h)?;
+            out.push(
+                net
+                    .embed_images(&imgs)?
+                    .f_to_device(tch::Device::Cpu)?,
+            );
+        }
+    }
+    if pairs.is_empty() {
+        return Err(LearnError::Input {
+            what: "stereo stream".into(),
+            expected: "at least one stereo pair".into(),
+            got: "none".into(),
+        });
+    }
+    let [l, r] = views;
+    fuse(&Tensor::f_cat(&l, 0)?, &Tensor::f_cat(&r, 0)?, camera)
 }
 
 /// The CSV header for a class map.

@@ -1,0 +1,176 @@
+//! The segmenter node: `/motion2vec/embedding` -> `/motion2vec/segment` and
+//! `/motion2vec/segment_name`. Thin: wiring only; the logic is `m2v_nodes::segmenter`.
+
+use m2v_nodes::params::{ParamSpec, ParamValue, Range};
+use m2v_nodes::segmenter::{SegmentCore, SegmenterModel};
+use m2v_nodes::setup::{Direction, Faults, NodeSetup, model_spec, node_main, qos_specs};
+use m2v_nodes::transport::spawn_spinner;
+use m2v_nodes::typed::{Incoming, TypedPublisher};
+use motion2vec_msgs::motion2vec::{Embedding, Segment};
+use motion2vec_msgs::std_msgs::String as RosString;
+use motion2vec_msgs::topics;
+use std::time::{Duration, Instant};
+
+const ABOUT: &str = "segmenter: labels the embedding stream online with the Motion2Vec biLSTM \
+(look_ahead frames of future context, 0 = causal) and publishes /motion2vec/segment and \
+/motion2vec/segment_name.";
+
+fn specs() -> Vec<ParamSpec> {
+    let mut s = vec![
+        model_spec(),
+        ParamSpec::new(
+            "look_ahead",
+            ParamValue::Integer(0),
+            Range::Integer { min: 0, max: 63 },
+            "future frames each label waits for (0 = causal); a change flushes the stream",
+        )
+        .dynamic(),
+        ParamSpec::new(
+            "max_gap_s",
+            ParamValue::Double(2.0),
+            Range::Double {
+                min: 0.001,
+                max: 86_400.0,
+            },
+            "a larger step between stamps (or one going backwards) ends the stream and starts over",
+        ),
+        ParamSpec::new(
+            "flush_after_s",
+            ParamValue::Double(1.0),
+            Range::Double {
+                min: 0.01,
+                max: 3600.0,
+            },
+            "with no embedding for this long (wall time), label the frames still waiting",
+        ),
+        ParamSpec::new(
+            "check_model_id",
+            ParamValue::Bool(true),
+            Range::Any,
+            "drop embeddings of another embedding model (model_id)",
+        ),
+    ];
+    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
+    s.extend(qos_specs(topics::SEGMENT, Direction::Publisher));
+    s.extend(qos_specs(topics::SEGMENT_NAME, Direction::Publisher));
+    s
+}
+
+fn main() -> std::process::ExitCode {
+    node_main("segmenter", ABOUT, specs(), serve)
+}
+
+struct Outputs {
+    segment: TypedPublisher<Segment>,
+    name: TypedPublisher<RosString>,
+    published: u64,
+}
+
+impl Outputs {
+    fn send(&mut self, segs: Vec<Segment>, s: &NodeSetup) {
+        for seg in segs {
+            let name = RosString {
+                data: seg.surgeme.clone(),
+            };
+            if let Err(e) = self.segment.publish(seg) {
+                s.log.warn(&e.to_string());
+            }
+            if let Err(e) = self.name.publish(name) {
+                s.log.warn(&e.to_string());
+            }
+            self.published += 1;
+        }
+    }
+}
+
+async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
+    let p = s.params.clone();
+    let model_dir = std::path::PathBuf::from(p.str("model"));
+    let model = SegmenterModel::load(&model_dir)?;
+    let mut core = SegmentCore::new(
+        &model,
+        p.i64("look_ahead") as usize,
+        p.f64("max_gap_s"),
+        p.bool("check_model_id"),
+    )?;
+    let flush_after = Duration::from_secs_f64(p.f64("flush_after_s"));
+    let in_topic = s.topic(topics::EMBEDDING);
+    let spin = spawn_spinner(&mut s.node)?;
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(256);
+    let sub = s.subscribe::<Embedding, ()>(topics::EMBEDDING, (), tx)?;
+    let mut out = Outputs {
+        segment: s.publisher(topics::SEGMENT)?,
+        name: s.publisher(topics::SEGMENT_NAME)?,
+        published: 0,
+    };
+    s.log.info(&format!(
+        "ready: segmenter of {} (window {}, {} classes), look-ahead {} frames, {in_topic} -> {} + {}",
+        model_dir.display(),
+        model.seg.spec.window,
+        model.classes.len(),
+        core.look_ahead(),
+        out.segment.topic(),
+        out.name.topic()
+    ));
+    let mut faults = Faults::default();
+    let mut received = 0u64;
+    let mut last_msg = Instant::now();
+    let mut tick = tokio::time::interval(Duration::from_millis(50));
+    let mut stop = std::pin::pin!(m2v_nodes::runtime::shutdown_signal());
+    loop {
+        tokio::select! {
+            _ = &mut stop => break,
+            _ = tick.tick() => {
+                if let Some(ParamValue::Integer(l)) = s.current("look_ahead")
+                    && l as usize != core.look_ahead()
+                {
+                    let flushed = core.set_look_ahead(l as usize)?;
+                    out.send(flushed, &s);
+                    s.log.info(&format!("look-ahead now {l} frames (stream flushed)"));
+                }
+                if core.waiting() > 0 && last_msg.elapsed() >= flush_after {
+                    let flushed = core.flush()?;
+                    out.send(flushed, &s);
+                }
+            }
+            msg = rx.recv() => {
+                let Some(((), incoming)) = msg else { break };
+                last_msg = Instant::now();
+                let e = match incoming {
+                    Incoming::Msg(d) => d.msg,
+                    Incoming::Malformed(e) => {
+                        faults.record(&s.log, "undecodable sample", &format!("{in_topic}: {e}"));
+                        continue;
+                    }
+                };
+                received += 1;
+                if let Err(f) = core.check(&e) {
+                    faults.record(&s.log, f.cause(), &format!("{in_topic}: frame {}: {f}", e.frame_index));
+                    continue;
+                }
+                match core.push(&e) {
+                    Ok(pushed) => {
+                        if let Some(why) = pushed.reset {
+                            s.log.warn(&format!("{in_topic}: {why}: stream restarted"));
+                        }
+                        out.send(pushed.segments, &s);
+                    }
+                    Err(err) => faults.record(&s.log, "segmenter failure", &err.to_string()),
+                }
+            }
+        }
+    }
+    let flushed = core.flush()?;
+    out.send(flushed, &s);
+    sub.abort();
+    s.log.info(&format!(
+        "stopping: {received} embeddings in, {} labels out, {} stream restarts; malformed: {}",
+        out.published,
+        core.resets(),
+        faults.summary()
+    ));
+    // let reliable readers take the last labels before the writers go
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    spin.abort();
+    Ok(())
+}

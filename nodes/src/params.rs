@@ -1,0 +1,521 @@
+//! Node parameters: declared with a type, a range and a description, set from the
+//! defaults, then ROS 2 YAML parameter files (`--params-file`), then `-p name:=value`,
+//! validated at start and again on every set through the parameter services.
+//!
+//! ROS 2 YAML: a map from node names to `ros__parameters`; `/**` matches every node,
+//! and nested maps flatten with `.` (`qos_overrides: {/topic: {publisher: {depth: 5}}}`
+//! is `qos_overrides./topic.publisher.depth`). A key that no parameter of this node
+//! declares is an error in the node's own section and ignored under `/**` (a shared
+//! file holds the parameters of every node of the suite).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A parameter value (the ROS 2 parameter types the suite uses).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamValue {
+    /// `bool`.
+    Bool(bool),
+    /// `integer` (i64).
+    Integer(i64),
+    /// `double`.
+    Double(f64),
+    /// `string`.
+    String(String),
+    /// `string_array`.
+    StringArray(Vec<String>),
+}
+
+impl ParamValue {
+    /// From a YAML scalar or sequence of strings.
+    pub fn from_yaml(y: &serde_yaml::Value) -> Result<Self, String> {
+        use serde_yaml::Value as Y;
+        Ok(match y {
+            Y::Bool(b) => Self::Bool(*b),
+            Y::Number(n) => {
+                if let Some(i) = n.as_i64() {
+                    Self::Integer(i)
+                } else if let Some(f) = n.as_f64() {
+                    Self::Double(f)
+                } else {
+                    return Err(format!("number {n} does not fit a 64-bit integer"));
+                }
+            }
+            Y::String(s) => Self::String(s.clone()),
+            Y::Null => Self::String(String::new()),
+            Y::Sequence(items) => Self::StringArray(
+                items
+                    .iter()
+                    .map(|i| match i {
+                        Y::String(s) => Ok(s.clone()),
+                        Y::Number(n) => Ok(n.to_string()),
+                        o => Err(format!("array item {o:?} is not a string")),
+                    })
+                    .collect::<Result<_, _>>()?,
+            ),
+            Y::Mapping(_) | Y::Tagged(_) => return Err("a map is not a parameter value".into()),
+        })
+    }
+
+    fn type_name(&self) -> &'static str {
+        match self {
+            Self::Bool(_) => "bool",
+            Self::Integer(_) => "integer",
+            Self::Double(_) => "double",
+            Self::String(_) => "string",
+            Self::StringArray(_) => "string array",
+        }
+    }
+
+    /// To ros2-client's value.
+    pub fn to_ros(&self) -> ros2_client::ParameterValue {
+        use ros2_client::ParameterValue as P;
+        match self {
+            Self::Bool(b) => P::Boolean(*b),
+            Self::Integer(i) => P::Integer(*i),
+            Self::Double(d) => P::Double(*d),
+            Self::String(s) => P::String(s.clone()),
+            Self::StringArray(a) => P::StringArray(a.clone()),
+        }
+    }
+
+    /// From ros2-client's value (`None` for a type the suite does not use).
+    pub fn from_ros(v: &ros2_client::ParameterValue) -> Option<Self> {
+        use ros2_client::ParameterValue as P;
+        Some(match v {
+            P::Boolean(b) => Self::Bool(*b),
+            P::Integer(i) => Self::Integer(*i),
+            P::Double(d) => Self::Double(*d),
+            P::String(s) => Self::String(s.clone()),
+            P::StringArray(a) => Self::StringArray(a.clone()),
+            _ => return None,
+        })
+    }
+}
+
+impl std::fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Bool(b) => write!(f, "{b}"),
+            Self::Integer(i) => write!(f, "{i}"),
+            Self::Double(d) => write!(f, "{d}"),
+            Self::String(s) => write!(f, "{s:?}"),
+            Self::StringArray(a) => write!(f, "{a:?}"),
+        }
+    }
+}
+
+/// What values a parameter accepts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Range {
+    /// Any value of the default's type.
+    Any,
+    /// An integer in `min..=max`.
+    Integer {
+        /// Smallest.
+        min: i64,
+        /// Largest.
+        max: i64,
+    },
+    /// A finite double in `min..=max`.
+    Double {
+        /// Smallest.
+        min: f64,
+        /// Largest.
+        max: f64,
+    },
+    /// One of these strings.
+    Choice(Vec<&'static str>),
+}
+
+/// A declared parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamSpec {
+    /// Name.
+    pub name: String,
+    /// Default (also gives the type).
+    pub default: ParamValue,
+    /// Accepted values.
+    pub range: Range,
+    /// Whether a set through the parameter services takes effect at run time; the others
+    /// are refused there ("read-only") and set at start.
+    pub dynamic: bool,
+    /// One line for `--help`.
+    pub description: String,
+}
+
+impl ParamSpec {
+    /// A parameter set at start only.
+    pub fn new(name: &str, default: ParamValue, range: Range, description: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            default,
+            range,
+            dynamic: false,
+            description: description.to_owned(),
+        }
+    }
+
+    /// Marks it settable at run time.
+    pub fn dynamic(mut self) -> Self {
+        self.dynamic = true;
+        self
+    }
+
+    /// Checks (and coerces: an integer is accepted for a double) a value.
+    pub fn check(&self, v: &ParamValue) -> Result<ParamValue, String> {
+        let v = match (&self.default, v) {
+            (ParamValue::Double(_), ParamValue::Integer(i)) => ParamValue::Double(*i as f64),
+            (d, v) if std::mem::discriminant(d) == std::mem::discriminant(v) => v.clone(),
+            (d, v) => {
+                return Err(format!(
+                    "parameter {}: expected a {}, got the {} {v}",
+                    self.name,
+                    d.type_name(),
+                    v.type_name()
+                ));
+            }
+        };
+        match (&self.range, &v) {
+            (Range::Integer { min, max }, ParamValue::Integer(i)) if !(min..=max).contains(&i) => {
+                Err(format!(
+                    "parameter {}: {i} is out of range {min}..={max}",
+                    self.name
+                ))
+            }
+            (Range::Double { min, max }, ParamValue::Double(d))
+                if !(d.is_finite() && (min..=max).contains(&d)) =>
+            {
+                Err(format!(
+                    "parameter {}: {d} is out of range {min}..={max}",
+                    self.name
+                ))
+            }
+            (Range::Choice(c), ParamValue::String(s)) if !c.contains(&s.as_str()) => Err(format!(
+                "parameter {}: {s:?} is not one of {}",
+                self.name,
+                c.join(", ")
+            )),
+            _ => Ok(v),
+        }
+    }
+
+    fn range_text(&self) -> String {
+        match &self.range {
+            Range::Any => String::new(),
+            Range::Integer { min, max } => format!(" [{min}..={max}]"),
+            Range::Double { min, max } => format!(" [{min}..={max}]"),
+            Range::Choice(c) => format!(" [{}]", c.join("|")),
+        }
+    }
+}
+
+/// A bad parameter, naming where it was set.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{source_name}: {detail}")]
+pub struct ParamError {
+    /// `-p name:=value`, or the file (and key).
+    pub source_name: String,
+    /// Why.
+    pub detail: String,
+}
+
+/// The validated values of a node's parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    specs: Vec<ParamSpec>,
+    values: BTreeMap<String, ParamValue>,
+}
+
+impl Params {
+    /// The defaults.
+    pub fn defaults(specs: Vec<ParamSpec>) -> Self {
+        let values = specs
+            .iter()
+            .map(|s| (s.name.clone(), s.default.clone()))
+            .collect();
+        Self { specs, values }
+    }
+
+    /// The declarations.
+    pub fn specs(&self) -> &[ParamSpec] {
+        &self.specs
+    }
+
+    fn spec(&self, name: &str) -> Option<&ParamSpec> {
+        self.specs.iter().find(|s| s.name == name)
+    }
+
+    /// Sets one value after checking it.
+    pub fn set(&mut self, name: &str, v: &ParamValue) -> Result<(), String> {
+        let spec = self.spec(name).ok_or_else(|| {
+            format!(
+                "no parameter {name:?} (this node has: {})",
+                self.specs
+                    .iter()
+                    .map(|s| s.name.as_str())
+                    .filter(|n| !n.starts_with("qos_overrides."))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?;
+        let v = spec.check(v)?;
+        self.values.insert(name.to_owned(), v);
+        Ok(())
+    }
+
+    /// Applies a ROS 2 YAML parameter file's sections for node `full_name` (`/ns/name`).
+    pub fn apply_yaml(&mut self, file: &Path, text: &str, full_name: &str) -> Result<(), ParamError> {
+        let err = |detail: String| ParamError {
+            source_name: file.display().to_string(),
+            detail,
+        };
+        let doc: serde_yaml::Value =
+            serde_yaml::from_str(text).map_err(|e| err(format!("not YAML: {e}")))?;
+        let serde_yaml::Value::Mapping(nodes) = doc else {
+            return Err(err("expected a map of node names to ros__parameters".into()));
+        };
+        let base = full_name.rsplit('/').next().unwrap_or(full_name);
+        let full = full_name.trim_start_matches('/');
+        // `/**` first, then the node's own sections, so that the specific one wins
+        let mut sections: Vec<(bool, &serde_yaml::Value)> = Vec::new();
+        for (k, v) in &nodes {
+            let Some(k) = k.as_str() else {
+                return Err(err(format!("node key {k:?} is not a string")));
+            };
+            let kt = k.trim_start_matches('/');
+            let wildcard = k == "/**" || k == "**";
+            let own = kt == full || kt == base || kt == format!("**/{base}");
+            if wildcard {
+                sections.insert(0, (false, v));
+            } else if own {
+                sections.push((true, v));
+            }
+        }
+        for (strict, section) in sections {
+            let params = section
+                .get("ros__parameters")
+                .ok_or_else(|| err("a node section without ros__parameters".into()))?;
+            let mut flat = Vec::new();
+            flatten("", params, &mut flat).map_err(&err)?;
+            for (name, y) in flat {
+                let v = ParamValue::from_yaml(y).map_err(|d| err(format!("{name}: {d}")))?;
+                match self.set(&name, &v) {
+                    Ok(()) => {}
+                    Err(d) if !strict && self.spec(&name).is_none() => {
+                        log::debug!("{}: {d} (under /**: ignored)", file.display());
+                    }
+                    Err(d) => return Err(err(d)),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Defaults, then the parameter files, then `-p`.
+    pub fn resolve(
+        specs: Vec<ParamSpec>,
+        files: &[PathBuf],
+        cli: &[(String, ParamValue)],
+        full_name: &str,
+    ) -> Result<Self, ParamError> {
+        let mut p = Self::defaults(specs);
+        for f in files {
+            let text = std::fs::read_to_string(f).map_err(|e| ParamError {
+                source_name: f.display().to_string(),
+                detail: e.to_string(),
+            })?;
+            p.apply_yaml(f, &text, full_name)?;
+        }
+        for (k, v) in cli {
+            p.set(k, v).map_err(|detail| ParamError {
+                source_name: format!("-p {k}:={v}"),
+                detail,
+            })?;
+        }
+        Ok(p)
+    }
+
+    /// A value.
+    pub fn get(&self, name: &str) -> Option<&ParamValue> {
+        self.values.get(name)
+    }
+
+    /// A double (an undeclared name or another type is NaN: a programming error caught by tests).
+    pub fn f64(&self, name: &str) -> f64 {
+        match self.get(name) {
+            Some(ParamValue::Double(d)) => *d,
+            Some(ParamValue::Integer(i)) => *i as f64,
+            _ => f64::NAN,
+        }
+    }
+
+    /// An integer (0 for an undeclared name).
+    pub fn i64(&self, name: &str) -> i64 {
+        match self.get(name) {
+            Some(ParamValue::Integer(i)) => *i,
+            _ => 0,
+        }
+    }
+
+    /// A string ("" for an undeclared name).
+    pub fn str(&self, name: &str) -> &str {
+        match self.get(name) {
+            Some(ParamValue::String(s)) => s,
+            _ => "",
+        }
+    }
+
+    /// A bool (false for an undeclared name).
+    pub fn bool(&self, name: &str) -> bool {
+        matches!(self.get(name), Some(ParamValue::Bool(true)))
+    }
+
+    /// The parameters and their values, one per line (`--help`, the start log).
+    pub fn describe(&self) -> String {
+        self.specs
+            .iter()
+            .map(|s| {
+                format!(
+                    "  {} = {}{}{}\n      {}",
+                    s.name,
+                    self.values.get(&s.name).unwrap_or(&s.default),
+                    s.range_text(),
+                    if s.dynamic { " (dynamic)" } else { "" },
+                    s.description
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    /// A validator for ros2-client's parameter services: range checks for dynamic
+    /// parameters, a refusal naming the reason for read-only ones.
+    pub fn validator(
+        &self,
+    ) -> impl Fn(&str, &ros2_client::ParameterValue) -> Result<(), String> + Send + Sync + 'static
+    {
+        let specs = self.specs.clone();
+        move |name, value| {
+            let spec = specs
+                .iter()
+                .find(|s| s.name == name)
+                .ok_or_else(|| format!("no parameter {name:?}"))?;
+            if !spec.dynamic {
+                return Err(format!(
+                    "parameter {name} is read-only at run time: restart the node with -p {name}:=VALUE"
+                ));
+            }
+            let v = ParamValue::from_ros(value)
+                .ok_or_else(|| format!("parameter {name}: unsupported type"))?;
+            spec.check(&v).map(|_| ())
+        }
+    }
+}
+
+fn flatten<'a>(
+    prefix: &str,
+    v: &'a serde_yaml::Value,
+    out: &mut Vec<(String, &'a serde_yaml::Value)>,
+) -> Result<(), String> {
+    match v {
+        serde_yaml::Value::Mapping(m) => {
+            for (k, v) in m {
+                let k = match k {
+                    serde_yaml::Value::String(s) => s.clone(),
+                    o => return Err(format!("parameter key {o:?} is not a string")),
+                };
+                let name = if prefix.is_empty() {
+                    k
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&name, v, out)?;
+            }
+            Ok(())
+        }
+        _ => {
+            out.push((prefix.to_owned(), v));
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn specs() -> Vec<ParamSpec> {
+        vec![
+            ParamSpec::new(
+                "look_ahead",
+                ParamValue::Integer(0),
+                Range::Integer { min: 0, max: 63 },
+                "frames",
+            )
+            .dynamic(),
+            ParamSpec::new(
+                "slop_s",
+                ParamValue::Double(0.0),
+                Range::Double { min: 0.0, max: 1.0 },
+                "s",
+            ),
+            ParamSpec::new(
+                "fusion",
+                ParamValue::String("mean".into()),
+                Range::Choice(vec!["mean", "left", "right"]),
+                "cams",
+            ),
+            ParamSpec::new(
+                "qos_overrides./a.publisher.depth",
+                ParamValue::Integer(10),
+                Range::Integer { min: 1, max: 100 },
+                "depth",
+            ),
+        ]
+    }
+
+    #[test]
+    fn yaml_then_cli_with_wildcards_and_nesting() {
+        let yaml = "/**:\n  ros__parameters:\n    look_ahead: 4\n    other_nodes_key: 1\n\
+                    /motion2vec/segmenter:\n  ros__parameters:\n    slop_s: 1\n    qos_overrides:\n      /a:\n        publisher:\n          depth: 5\n";
+        let mut p = Params::defaults(specs());
+        p.apply_yaml(Path::new("p.yaml"), yaml, "/motion2vec/segmenter")
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(p.i64("look_ahead"), 4);
+        assert_eq!(p.f64("slop_s"), 1.0);
+        assert_eq!(p.i64("qos_overrides./a.publisher.depth"), 5);
+        p.set("look_ahead", &ParamValue::Integer(8)).unwrap_or_default();
+        assert_eq!(p.i64("look_ahead"), 8);
+    }
+
+    #[test]
+    fn bad_values_name_the_parameter_and_range() {
+        let mut p = Params::defaults(specs());
+        let e = p.set("look_ahead", &ParamValue::Integer(64)).err();
+        assert!(e.is_some_and(|e| e.contains("look_ahead") && e.contains("0..=63")));
+        let e = p.set("slop_s", &ParamValue::Double(f64::NAN)).err();
+        assert!(e.is_some());
+        let e = p.set("fusion", &ParamValue::String("both".into())).err();
+        assert!(e.is_some_and(|e| e.contains("mean, left, right")));
+        let e = p.set("fusion", &ParamValue::Integer(1)).err();
+        assert!(e.is_some_and(|e| e.contains("expected a string")));
+        let e = p.set("nope", &ParamValue::Integer(1)).err();
+        assert!(e.is_some_and(|e| e.contains("look_ahead")));
+        let yaml = "segmenter:\n  ros__parameters:\n    typo: 1\n";
+        let e = p
+            .apply_yaml(Path::new("f.yaml"), yaml, "/motion2vec/segmenter")
+            .err();
+        assert!(e.is_some_and(|e| e.source_name == "f.yaml" && e.detail.contains("typo")));
+    }
+
+    #[test]
+    fn the_service_validator_refuses_read_only_and_out_of_range() {
+        let p = Params::defaults(specs());
+        let v = p.validator();
+        use ros2_client::ParameterValue as P;
+        assert!(v("look_ahead", &P::Integer(3)).is_ok());
+        assert!(v("look_ahead", &P::Integer(99)).is_err());
+        assert!(v("slop_s", &P::Double(0.1)).is_err_and(|e| e.contains("read-only")));
+    }
+}
