@@ -391,17 +391,21 @@ impl Params {
 
     /// A validator for ros2-client's parameter services: range checks for dynamic
     /// parameters, a refusal naming the reason for read-only ones.
+    /// Until `started` is set, read-only parameters pass (their declaration at node
+    /// creation goes through the validator too).
     pub fn validator(
         &self,
+        started: std::sync::Arc<std::sync::atomic::AtomicBool>,
     ) -> impl Fn(&str, &ros2_client::ParameterValue) -> Result<(), String> + Send + Sync + 'static
     {
         let specs = self.specs.clone();
         move |name, value| {
+            let started = started.load(std::sync::atomic::Ordering::SeqCst);
             let spec = specs
                 .iter()
                 .find(|s| s.name == name)
                 .ok_or_else(|| format!("no parameter {name:?}"))?;
-            if !spec.dynamic {
+            if started && !spec.dynamic {
                 return Err(format!(
                     "parameter {name} is read-only at run time: restart the node with -p {name}:=VALUE"
                 ));
@@ -512,7 +516,10 @@ mod tests {
     #[test]
     fn the_service_validator_refuses_read_only_and_out_of_range() {
         let p = Params::defaults(specs());
-        let v = p.validator();
+        let started = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let v = p.validator(started.clone());
+        assert!(v("slop_s", &ros2_client::ParameterValue::Double(0.1)).is_ok());
+        started.store(true, std::sync::atomic::Ordering::SeqCst);
         use ros2_client::ParameterValue as P;
         assert!(v("look_ahead", &P::Integer(3)).is_ok());
         assert!(v("look_ahead", &P::Integer(99)).is_err());

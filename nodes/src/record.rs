@@ -11,18 +11,18 @@ use std::time::Duration;
 /// The type a topic of the suite carries (DESIGN.md's topic table), for `record`
 /// without an explicit `topic:type`.
 pub fn known_topic_type(topic: &str) -> Option<&'static str> {
-    let t = topic;
-    Some(match t {
-        "/stereo/left/image_raw" | "/stereo/right/image_raw" => "sensor_msgs/msg/Image",
-        "/motion2vec/embedding" => "motion2vec_msgs/msg/Embedding",
-        "/motion2vec/segment" | "/jigsaws/gesture" => "motion2vec_msgs/msg/Segment",
-        "/motion2vec/segment_name" => "std_msgs/msg/String",
-        "/joint_states" => "sensor_msgs/msg/JointState",
+    use motion2vec_msgs::topics as t;
+    Some(match topic {
+        t::LEFT_IMAGE | t::RIGHT_IMAGE => "sensor_msgs/msg/Image",
+        t::EMBEDDING => "motion2vec_msgs/msg/Embedding",
+        t::SEGMENT | t::GESTURE => "motion2vec_msgs/msg/Segment",
+        t::SEGMENT_NAME => "std_msgs/msg/String",
+        t::JOINT_STATES => "sensor_msgs/msg/JointState",
         "/clock" => "rosgraph_msgs/msg/Clock",
-        _ if t.ends_with("/servo_cp") || t.ends_with("/measured_cp") => {
+        _ if topic.ends_with("/servo_cp") || topic.ends_with("/measured_cp") => {
             "geometry_msgs/msg/PoseStamped"
         }
-        _ if t.ends_with("/servo_jp") || t.ends_with("/measured_js") => {
+        _ if topic.ends_with("/servo_jp") || topic.ends_with("/measured_js") => {
             "sensor_msgs/msg/JointState"
         }
         _ => return None,

@@ -27,10 +27,11 @@ pub async fn shutdown_signal() {
     }
 }
 
-/// Logs to stderr with `RUST_LOG` (default `info`, RustDDS below `error` silenced: it
-/// warns on every datagram over the MTU).
+/// Logs to stderr with `RUST_LOG` (default `info`; RustDDS silenced, it warns on every
+/// datagram over the MTU and errors on harmless multicast leaves at exit; ros2-client
+/// below `error`).
 pub fn init_logging() {
-    let env = env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=warn");
+    let env = env_logger::Env::default().default_filter_or("info,rustdds=off,ros2_client=error");
     let _ = env_logger::Builder::from_env(env)
         .format_target(false)
         .try_init();

@@ -183,10 +183,11 @@ impl NodeSetup {
         let params = Params::resolve(specs, &args.params_files, &args.params, &full_name)?;
         let dds = dds_from_env()?;
         let ctx = transport::context(&dds)?;
+        let started = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
         let mut opts = NodeOptions::new()
             .enable_rosout(!args.rosout_disabled)
             .start_parameter_services(true)
-            .parameter_validator(Box::new(params.validator()));
+            .parameter_validator(Box::new(params.validator(started.clone())));
         for s in params.specs() {
             if let Some(v) = params.get(&s.name) {
                 opts = opts.declare_parameter(&s.name, v.to_ros());
@@ -202,6 +203,7 @@ impl NodeSetup {
                 what: format!("node {full_name}"),
                 detail: e.to_string(),
             })?;
+        started.store(true, std::sync::atomic::Ordering::SeqCst);
         let log = NodeLog {
             handle: std::sync::Arc::new(node.logging_handle()),
             name: full_name.clone(),

@@ -18,8 +18,10 @@ pub enum Command {
     Data(crate::commands::data::Args),
     /// Write a synthetic JIGSAWS Suturing set.
     Synth(crate::commands::synth::Args),
-    /// The main job: what the suite can run end to end today.
+    /// The main job: the online suite on the shipped bag and model, echoed, recorded, scored.
     Demo(crate::commands::demo::Args),
+    /// Run the three nodes on a bag: play, echo the labels, record, score (launch_scripts/suite.sh).
+    Suite(crate::commands::suite::Args),
     /// Bags: info, play, record, recover.
     Bag(crate::commands::bag::Args),
     /// The da Vinci model: forward and inverse kinematics (JSON on stdin and stdout).

@@ -293,6 +293,6 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         done.failed,
         faults.summary()
     ));
-    spin.abort();
+    drop(spin);
     Ok(())
 }

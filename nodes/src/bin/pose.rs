@@ -131,6 +131,6 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         faults.summary()
     ));
     tokio::time::sleep(std::time::Duration::from_millis(300)).await;
-    spin.abort();
+    drop(spin);
     Ok(())
 }

@@ -171,6 +171,6 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     ));
     // let reliable readers take the last labels before the writers go
     tokio::time::sleep(Duration::from_millis(300)).await;
-    spin.abort();
+    drop(spin);
     Ok(())
 }

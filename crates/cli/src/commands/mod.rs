@@ -10,6 +10,7 @@ pub mod learn;
 pub mod model;
 pub mod msgs;
 pub mod predict;
+pub mod suite;
 pub mod synth;
 pub mod train;
 
@@ -29,6 +30,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Embed(args) => embed::run(&args),
         Command::Learn(args) => learn::run(&args),
         Command::Predict(args) => predict::run(&args),
+        Command::Suite(args) => suite::run(&args),
     }
 }
 

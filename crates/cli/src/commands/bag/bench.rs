@@ -60,7 +60,7 @@ fn write(path: &Path, frames: &[Image], compression: Compression) -> anyhow::Res
             ..Default::default()
         },
     )?;
-    let ch = w.add_topic::<Image>("/stereo/left/image_raw", &Qos::default())?;
+    let ch = w.add_topic::<Image>(motion2vec_msgs::topics::LEFT_IMAGE, &Qos::default())?;
     for f in frames {
         w.write(ch, f.header.stamp.to_nanos(), f)?;
     }

@@ -19,6 +19,7 @@ use m2v_data::resample::aligned_len;
 use m2v_data::video::{ResampledReader, probe};
 use motion2vec_msgs::{
     builtin_interfaces::Time, geometry_msgs, motion2vec::Segment, sensor_msgs, std_msgs::Header,
+    topics,
 };
 use std::path::{Path, PathBuf};
 
@@ -123,8 +124,8 @@ pub fn convert(
     };
     let qos = Qos::default();
     let cams = [
-        bag.add_topic::<sensor_msgs::Image>("/stereo/left/image_raw", &qos)?,
-        bag.add_topic::<sensor_msgs::Image>("/stereo/right/image_raw", &qos)?,
+        bag.add_topic::<sensor_msgs::Image>(topics::LEFT_IMAGE, &qos)?,
+        bag.add_topic::<sensor_msgs::Image>(topics::RIGHT_IMAGE, &qos)?,
     ];
     let arms = [
         (
@@ -159,7 +160,7 @@ pub fn convert(
             bag.add_topic::<sensor_msgs::JointState>(js, &qos)?,
         ));
     }
-    let gesture = bag.add_topic::<Segment>("/jigsaws/gesture", &qos)?;
+    let gesture = bag.add_topic::<Segment>(topics::GESTURE, &qos)?;
     let classes = ClassMap::suturing();
     let mut bufs = [Vec::new(), Vec::new()];
     let mut written = 0usize;
