@@ -254,9 +254,9 @@ impl EmbedCore {
     pub fn load(dir: &Path) -> Result<Self, NodeError> {
         let (model, net) = m2v_learn::checkpoint::load_embedding(dir, m2v_learn::train::device())
             .map_err(|e| NodeError::Model {
-                dir: dir.display().to_string(),
-                detail: e.to_string(),
-            })?;
+            dir: dir.display().to_string(),
+            detail: e.to_string(),
+        })?;
         Ok(Self {
             model_id: embed_model_id(&model),
             fps: model.fps,
@@ -285,7 +285,11 @@ impl EmbedCore {
 
     /// Embeds pairs (one forward pass per camera for the whole batch) into messages,
     /// numbered on from the last call.
-    pub fn embed(&mut self, pairs: &[StereoRgb], fusion: Fusion) -> Result<Vec<Embedding>, NodeError> {
+    pub fn embed(
+        &mut self,
+        pairs: &[StereoRgb],
+        fusion: Fusion,
+    ) -> Result<Vec<Embedding>, NodeError> {
         if pairs.is_empty() {
             return Ok(Vec::new());
         }
@@ -312,11 +316,8 @@ impl EmbedCore {
             .collect();
         let e = m2v_learn::predict::embed_stereo(&self.net, &frames, fusion.policy())?;
         let (n, d) = e.size2().map_err(m2v_learn::LearnError::from)?;
-        let flat = Vec::<f32>::try_from(
-            e.f_flatten(0, -1)
-                .map_err(m2v_learn::LearnError::from)?,
-        )
-        .map_err(m2v_learn::LearnError::from)?;
+        let flat = Vec::<f32>::try_from(e.f_flatten(0, -1).map_err(m2v_learn::LearnError::from)?)
+            .map_err(m2v_learn::LearnError::from)?;
         debug_assert_eq!(n as usize, pairs.len());
         Ok(pairs
             .iter()
@@ -359,9 +360,15 @@ mod tests {
         let mono = to_rgb(&img(4, 2, "mono8", 8), 8192).map(|r| r.data.len());
         assert_eq!(mono, Ok(24));
         let cause = |i: &Image| to_rgb(i, 8192).err().map(|e| e.cause());
-        assert_eq!(cause(&img(4, 2, "rgb8", 23)), Some("bad step or data length"));
+        assert_eq!(
+            cause(&img(4, 2, "rgb8", 23)),
+            Some("bad step or data length")
+        );
         assert_eq!(cause(&img(0, 2, "rgb8", 0)), Some("empty image"));
-        assert_eq!(cause(&img(4, 2, "yuv422", 16)), Some("unsupported encoding"));
+        assert_eq!(
+            cause(&img(4, 2, "yuv422", 16)),
+            Some("unsupported encoding")
+        );
         assert_eq!(cause(&img(4, 2, "rgba8", 32)), Some("unsupported encoding"));
         let huge = Image {
             width: 100_000,

@@ -265,7 +265,12 @@ impl Params {
     }
 
     /// Applies a ROS 2 YAML parameter file's sections for node `full_name` (`/ns/name`).
-    pub fn apply_yaml(&mut self, file: &Path, text: &str, full_name: &str) -> Result<(), ParamError> {
+    pub fn apply_yaml(
+        &mut self,
+        file: &Path,
+        text: &str,
+        full_name: &str,
+    ) -> Result<(), ParamError> {
         let err = |detail: String| ParamError {
             source_name: file.display().to_string(),
             detail,
@@ -489,7 +494,8 @@ mod tests {
         assert_eq!(p.i64("look_ahead"), 4);
         assert_eq!(p.f64("slop_s"), 1.0);
         assert_eq!(p.i64("qos_overrides./a.publisher.depth"), 5);
-        p.set("look_ahead", &ParamValue::Integer(8)).unwrap_or_default();
+        p.set("look_ahead", &ParamValue::Integer(8))
+            .unwrap_or_default();
         assert_eq!(p.i64("look_ahead"), 8);
     }
 

@@ -80,7 +80,10 @@ impl PoseCore {
         if e.vector.len() != d || e.vector.iter().any(|x| !x.is_finite()) {
             return Err(NodeError::Input {
                 what: "embedding".into(),
-                detail: format!("vector of {} values (want {d} finite values)", e.vector.len()),
+                detail: format!(
+                    "vector of {} values (want {d} finite values)",
+                    e.vector.len()
+                ),
             });
         }
         let stamp_ns = e.header.stamp.to_nanos();
@@ -92,10 +95,14 @@ impl PoseCore {
         let x = tch::Tensor::f_from_slice(&e.vector)
             .and_then(|t| t.f_view([1, d as i64]))
             .map_err(m2v_learn::LearnError::from)?;
-        let net = self.models.nets.get(&self.key).ok_or_else(|| NodeError::Input {
-            what: "pose".into(),
-            detail: format!("no network {}", self.key),
-        })?;
+        let net = self
+            .models
+            .nets
+            .get(&self.key)
+            .ok_or_else(|| NodeError::Input {
+                what: "pose".into(),
+                detail: format!("no network {}", self.key),
+            })?;
         let poses = m2v_learn::posetrain::decode(net, &self.models.scale, &x)?;
         let pose = poses.first().ok_or_else(|| NodeError::Input {
             what: "pose".into(),

@@ -182,6 +182,10 @@ mod tests {
         assert_eq!(q.to_string(), "BEST_EFFORT / VOLATILE / KEEP_LAST 3");
         let e = TopicQos::default().with_overrides(Some("sometimes"), None, None, None);
         assert!(matches!(e, Err(m) if m.contains("reliability")));
-        assert!(TopicQos::default().with_overrides(None, None, None, Some(0)).is_err());
+        assert!(
+            TopicQos::default()
+                .with_overrides(None, None, None, Some(0))
+                .is_err()
+        );
     }
 }

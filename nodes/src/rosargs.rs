@@ -134,7 +134,9 @@ impl RosArgs {
                 }
                 "--enable-rosout-logs" => out.rosout_disabled = false,
                 "--disable-rosout-logs" => out.rosout_disabled = true,
-                "--enable-stdout-logs" | "--disable-stdout-logs" | "--enable-external-lib-logs"
+                "--enable-stdout-logs"
+                | "--disable-stdout-logs"
+                | "--enable-external-lib-logs"
                 | "--disable-external-lib-logs" => {}
                 "-e" | "--enclave" => {
                     let _ = need(&a, it.next())?;
@@ -206,7 +208,10 @@ mod tests {
         .unwrap_or_default();
         assert_eq!(a.other, ["--foo", "tail"]);
         assert_eq!(a.params[0], ("look_ahead".into(), ParamValue::Integer(8)));
-        assert_eq!(a.params[1], ("fusion".into(), ParamValue::String("left".into())));
+        assert_eq!(
+            a.params[1],
+            ("fusion".into(), ParamValue::String("left".into()))
+        );
         assert_eq!(a.params[2], ("slop_s".into(), ParamValue::Double(0.01)));
         assert_eq!(a.params_files, [PathBuf::from("p.yaml")]);
         assert_eq!(a.namespace.as_deref(), Some("/robot1"));

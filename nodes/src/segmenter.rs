@@ -30,9 +30,8 @@ impl SegmenterModel {
             dir: dir.display().to_string(),
             detail,
         };
-        let (model, seg) =
-            m2v_learn::checkpoint::load_segmenter(dir, m2v_learn::train::device())
-                .map_err(|e| model_err(e.to_string()))?;
+        let (model, seg) = m2v_learn::checkpoint::load_segmenter(dir, m2v_learn::train::device())
+            .map_err(|e| model_err(e.to_string()))?;
         let classes = model
             .class_map(&dir.join(m2v_learn::checkpoint::MODEL_TOML))
             .map_err(|e| model_err(e.to_string()))?;
@@ -149,15 +148,18 @@ impl<'a> SegmentCore<'a> {
     }
 
     fn emitted(&self) -> usize {
-        self.online.pushed().saturating_sub(self.online.look_ahead()).min(self.frames.len())
+        self.online
+            .pushed()
+            .saturating_sub(self.online.look_ahead())
+            .min(self.frames.len())
     }
 
     fn segment(&self, l: &FrameLabel) -> Segment {
-        let (stamp_ns, frame_index, frame_id) = self
-            .frames
-            .get(l.index)
-            .cloned()
-            .unwrap_or((0, l.index as u64, String::new()));
+        let (stamp_ns, frame_index, frame_id) =
+            self.frames
+                .get(l.index)
+                .cloned()
+                .unwrap_or((0, l.index as u64, String::new()));
         let (code, surgeme) = self
             .model
             .classes

@@ -108,7 +108,10 @@ pub fn qos_specs(topic: &str, dir: Direction) -> Vec<ParamSpec> {
         ParamSpec::new(
             &p("depth"),
             ParamValue::Integer(10),
-            Range::Integer { min: 1, max: 10_000 },
+            Range::Integer {
+                min: 1,
+                max: 10_000,
+            },
             "QoS depth (keep_last)",
         ),
     ]
@@ -263,13 +266,20 @@ impl NodeSetup {
     }
 
     /// A publisher on `topic` (after remapping) with its QoS-override parameters.
-    pub fn publisher<M>(&mut self, topic: &str) -> Result<crate::typed::TypedPublisher<M>, SetupError>
+    pub fn publisher<M>(
+        &mut self,
+        topic: &str,
+    ) -> Result<crate::typed::TypedPublisher<M>, SetupError>
     where
         M: motion2vec_msgs::RosMessage + serde::Serialize + std::fmt::Debug + 'static,
     {
         let qos = self.qos(topic, Direction::Publisher)?;
         let name = self.topic(topic);
-        Ok(crate::typed::TypedPublisher::new(&mut self.node, &name, &qos)?)
+        Ok(crate::typed::TypedPublisher::new(
+            &mut self.node,
+            &name,
+            &qos,
+        )?)
     }
 
     /// A subscription on `topic` (after remapping) with its QoS-override parameters,
@@ -286,7 +296,13 @@ impl NodeSetup {
     {
         let qos = self.qos(topic, Direction::Subscription)?;
         let name = self.topic(topic);
-        Ok(crate::typed::subscribe(&mut self.node, &name, &qos, tag, tx)?)
+        Ok(crate::typed::subscribe(
+            &mut self.node,
+            &name,
+            &qos,
+            tag,
+            tx,
+        )?)
     }
 
     /// The current value of a parameter, as set through the parameter services (or at start).
@@ -381,7 +397,12 @@ impl Faults {
 
 /// The `main` of a node binary: logging, the ROS arguments, the runtime, `serve`, and
 /// the exit status (0 after a clean shutdown, 2 with a message on a bad start).
-pub fn node_main<F, Fut>(default_name: &str, about: &str, specs: Vec<ParamSpec>, serve: F) -> std::process::ExitCode
+pub fn node_main<F, Fut>(
+    default_name: &str,
+    about: &str,
+    specs: Vec<ParamSpec>,
+    serve: F,
+) -> std::process::ExitCode
 where
     F: FnOnce(NodeSetup) -> Fut,
     Fut: std::future::Future<Output = anyhow::Result<()>>,

@@ -94,7 +94,11 @@ impl<T> StereoPairer<T> {
             let mut drained = self.pending[o].drain(..=i);
             let (other_ns, other) = drained.next_back()?;
             drop(drained);
-            let stamp = if side == Side::Left { stamp_ns } else { other_ns };
+            let stamp = if side == Side::Left {
+                stamp_ns
+            } else {
+                other_ns
+            };
             // own-side images older than this one will not pair either
             let before = self.pending[s].len();
             self.pending[s].retain(|(t, _)| *t > stamp_ns);

@@ -97,36 +97,42 @@ impl Predictor {
 /// Embeds stereo pairs of rgb8 frames of any size (resized with
 /// `m2v_data::image::resize_rgb8` to the net's input, as the frame caches are) and
 /// fuses the cameras by `camera`: `(N, D)` on the CPU.
-pub fn embed_stereo(net: &EmbeddingNet, pairs: &[StereoFrame<'_>], camera: CameraPolicy) -> Result<Tensor> {
+///
+/// Each pair is one forward pass of its two views, whatever the number of pairs: a
+/// convolution's last bits depend on the batch size, so a pair embeds to the same bits
+/// whether it comes alone (the embedder node keeping up), in a backlog batch (the node
+/// behind) or in a whole bag (`m2v predict --bag`), and the labels agree exactly.
+pub fn embed_stereo(
+    net: &EmbeddingNet,
+    pairs: &[StereoFrame<'_>],
+    camera: CameraPolicy,
+) -> Result<Tensor> {
     let (w, h) = (net.spec.input_width, net.spec.input_height);
-    let mut views: [Vec<Tensor>; 2] = [Vec::new(), Vec::new()];
-    for chunk in pairs.chunks(32) {
-        for (cam, out) in views.iter_mut().enumerate() {
-            let mut buf = Vec::with_capacity(chunk.len() * (w * h * 3) as usize);
-            for (frames, (sw, sh)) in chunk {
-                let r = m2v_data::image::resize_rgb8(frames[cam], *sw, *sh, w, h).map_err(
-                    |detail| LearnError::Input {
-                        what: "image".into(),
-                        expected: "rgb8".into(),
-                        got: detail,
-                    },
-                )?;
-                buf.extend_from_slice(&r);
-            }
-            let imgs = crate::nets::images_from_rgb8(&buf, chunk.len(), w, h)?;
-            out.push(
-                net
-                    .embed_images(&imgs)?
-                    .f_to_device(tch::Device::Cpu)?,
-            );
-        }
-    }
     if pairs.is_empty() {
         return Err(LearnError::Input {
             what: "stereo stream".into(),
             expected: "at least one stereo pair".into(),
             got: "none".into(),
         });
+    }
+    let mut views: [Vec<Tensor>; 2] = [Vec::new(), Vec::new()];
+    let mut buf = Vec::with_capacity(2 * (w * h * 3) as usize);
+    for (frames, (sw, sh)) in pairs {
+        buf.clear();
+        for frame in frames {
+            let r = m2v_data::image::resize_rgb8(frame, *sw, *sh, w, h).map_err(|detail| {
+                LearnError::Input {
+                    what: "image".into(),
+                    expected: "rgb8".into(),
+                    got: detail,
+                }
+            })?;
+            buf.extend_from_slice(&r);
+        }
+        let imgs = crate::nets::images_from_rgb8(&buf, 2, w, h)?;
+        let e = net.embed_images(&imgs)?.f_to_device(tch::Device::Cpu)?;
+        views[0].push(e.f_narrow(0, 0, 1)?);
+        views[1].push(e.f_narrow(0, 1, 1)?);
     }
     let [l, r] = views;
     fuse(&Tensor::f_cat(&l, 0)?, &Tensor::f_cat(&r, 0)?, camera)

@@ -30,7 +30,10 @@ fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "rate_hz",
             ParamValue::Double(0.0),
-            Range::Double { min: 0.0, max: 1000.0 },
+            Range::Double {
+                min: 0.0,
+                max: 1000.0,
+            },
             "embed one pair per 1/rate_hz of stamp time (0 = the model's rate)",
         ),
         ParamSpec::new(
@@ -67,7 +70,10 @@ fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "missing_camera_s",
             ParamValue::Double(3.0),
-            Range::Double { min: 0.1, max: 3600.0 },
+            Range::Double {
+                min: 0.1,
+                max: 3600.0,
+            },
             "report a missing camera after this long with images on one side only",
         ),
         ParamSpec::new(
@@ -274,12 +280,17 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         }
     }
     let dropped = {
-        let mut g = shared.0.lock().map_err(|_| anyhow::anyhow!("embed worker panicked"))?;
+        let mut g = shared
+            .0
+            .lock()
+            .map_err(|_| anyhow::anyhow!("embed worker panicked"))?;
         g.stop = true;
         g.queue.dropped() + g.queue.len() as u64
     };
     shared.1.notify_all();
-    let done = worker.join().map_err(|_| anyhow::anyhow!("embed worker panicked"))?;
+    let done = worker
+        .join()
+        .map_err(|_| anyhow::anyhow!("embed worker panicked"))?;
     for t in subs {
         t.abort();
     }

@@ -77,7 +77,11 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let js = s.publisher::<JointState>(topics::JOINT_STATES)?;
     s.log.info(&format!(
         "ready: pose network {:?} of {}, {in_topic} -> {}",
-        if p.str("surgeon").is_empty() { "all" } else { p.str("surgeon") },
+        if p.str("surgeon").is_empty() {
+            "all"
+        } else {
+            p.str("surgeon")
+        },
         model_dir.display(),
         out_topics().join(", ")
     ));

@@ -38,7 +38,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Some(o) => o.clone(),
         None => {
             let cache = std::env::var_os("M2V_CACHE").map_or_else(
-                || PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".cache/motion2vec"),
+                || {
+                    PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
+                        .join(".cache/motion2vec")
+                },
                 PathBuf::from,
             );
             let secs = std::time::SystemTime::now()
@@ -49,7 +52,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     };
     if out.exists() {
-        anyhow::bail!("{}: already exists (the demo writes a new directory)", out.display());
+        anyhow::bail!(
+            "{}: already exists (the demo writes a new directory)",
+            out.display()
+        );
     }
     std::fs::create_dir_all(&out).with_context(|| out.display().to_string())?;
     println!(

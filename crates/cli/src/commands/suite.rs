@@ -7,9 +7,9 @@
 //! `/jigsaws/gesture` and the latency figures.
 
 use anyhow::{Context as _, bail};
+use m2v_nodes::qos::TopicQos;
 use m2v_nodes::transport::{self, DdsConfig};
 use m2v_nodes::typed::{Incoming, subscribe};
-use m2v_nodes::qos::TopicQos;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
 use motion2vec_msgs::sensor_msgs::{Image, JointState};
 use motion2vec_msgs::std_msgs::String as RosString;
@@ -21,7 +21,10 @@ use std::time::{Duration, Instant};
 use tokio::io::AsyncBufReadExt as _;
 
 /// The shipped test bag.
-pub const SHIPPED_BAG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../bags/suturing_B001_3fps.mcap");
+pub const SHIPPED_BAG: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../bags/suturing_B001_3fps.mcap"
+);
 /// The shipped model.
 pub const SHIPPED_MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/suturing-quick");
 
@@ -276,7 +279,9 @@ fn spawn_node(
 async fn wait_ready(nodes: &mut [NodeProc]) -> anyhow::Result<()> {
     let deadline = Instant::now() + Duration::from_secs(120);
     for n in nodes.iter_mut() {
-        let Some(mut rx) = n.ready.take() else { continue };
+        let Some(mut rx) = n.ready.take() else {
+            continue;
+        };
         loop {
             tokio::select! {
                 r = &mut rx => {
@@ -314,7 +319,11 @@ async fn stop_nodes(nodes: &mut [NodeProc]) {
     for n in nodes.iter_mut() {
         match tokio::time::timeout(Duration::from_secs(10), n.child.wait()).await {
             Ok(Ok(st)) if st.success() => {}
-            Ok(Ok(st)) => log::warn!("the {} node exited with {st} (log: {})", n.name, n.log.display()),
+            Ok(Ok(st)) => log::warn!(
+                "the {} node exited with {st} (log: {})",
+                n.name,
+                n.log.display()
+            ),
             _ => {
                 log::warn!("the {} node did not stop on SIGINT: killed", n.name);
                 let _ = n.child.kill().await;
@@ -339,14 +348,18 @@ pub fn nodes_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
 }
 
 async fn run_suite(args: &Args) -> anyhow::Result<Summary> {
-    let bag = std::fs::canonicalize(&args.bag).with_context(|| format!("the bag {}", args.bag.display()))?;
+    let bag = std::fs::canonicalize(&args.bag)
+        .with_context(|| format!("the bag {}", args.bag.display()))?;
     let model = std::fs::canonicalize(&args.model)
         .with_context(|| format!("the model {}", args.model.display()))?;
     let model_toml = m2v_learn::checkpoint::read_model(&model)?;
     if let Some(r) = &args.record
         && r.exists()
     {
-        bail!("{}: already exists (refusing to overwrite a recording)", r.display());
+        bail!(
+            "{}: already exists (refusing to overwrite a recording)",
+            r.display()
+        );
     }
     let dds = {
         let mut d = DdsConfig::default();
@@ -443,7 +456,14 @@ async fn drive(
     let mut player = tokio::process::Command::new(&exe)
         .args(["bag", "play"])
         .arg(bag)
-        .args(["--rate", &args.rate.to_string(), "--wait-for-subscribers", "20", "--delay", "0.5"])
+        .args([
+            "--rate",
+            &args.rate.to_string(),
+            "--wait-for-subscribers",
+            "20",
+            "--delay",
+            "0.5",
+        ])
         .args(["--domain-id", &dds.domain_id.to_string()])
         .arg("--topics")
         .args(played_topics(args.record.is_some()))
@@ -557,7 +577,9 @@ async fn drive(
     if played.is_none() {
         let _ = player.start_kill();
     }
-    s.wall_s = first_image.map_or(0.0, |f| last_label.saturating_duration_since(f).as_secs_f64());
+    s.wall_s = first_image.map_or(0.0, |f| {
+        last_label.saturating_duration_since(f).as_secs_f64()
+    });
     for (stamp, g) in &predicted {
         if let Some(t) = truth.get(stamp) {
             s.scored += 1;
