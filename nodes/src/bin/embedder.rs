@@ -2,7 +2,7 @@
 //! Thin: wiring only; the logic is `m2v_nodes::{stereo, embedder}`.
 
 use anyhow::Context as _;
-use m2v_nodes::embedder::{Backlog, EmbedCore, Fusion, PairQueue, StereoRgb, to_rgb};
+use m2v_nodes::embedder::{Backlog, EmbedCore, Fusion, ImageFault, PairQueue, StereoRgb, to_rgb};
 use m2v_nodes::params::{ParamSpec, ParamValue, Range};
 use m2v_nodes::setup::{Direction, Faults, NodeSetup, model_spec, node_main, qos_specs};
 use m2v_nodes::stereo::{RateGate, Side, StereoPairer};
@@ -262,6 +262,12 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                     }
                 };
                 let Some(pair) = pairer.push(side, stamp, (rgb, d.received_ns)) else { continue };
+                let (l, r) = (&pair.left.0, &pair.right.0);
+                if (l.width, l.height) != (r.width, r.height) {
+                    let f = ImageFault::StereoSize { left: (l.width, l.height), right: (r.width, r.height) };
+                    faults.record(&s.log, f.cause(), &format!("pair at {} ns: {f}", pair.stamp_ns));
+                    continue;
+                }
                 if !gate.admit(pair.stamp_ns) {
                     skipped_by_rate += 1;
                     continue;
