@@ -3,6 +3,8 @@
 //! through the warm-started IK of `m2v-kinematics` to joint commands within the limits,
 //! as the dVRK's CRTK topics and `/joint_states` carry them.
 
+use crate::params::{ParamSpec, ParamValue, Range};
+use crate::setup::{Direction, model_spec, qos_specs};
 use crate::transport::NodeError;
 use m2v_kinematics::ARM_JOINTS;
 use m2v_learn::checkpoint::PoseModels;
@@ -12,6 +14,7 @@ use motion2vec_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
 use motion2vec_msgs::motion2vec::Embedding;
 use motion2vec_msgs::sensor_msgs::JointState;
 use motion2vec_msgs::std_msgs::Header;
+use motion2vec_msgs::topics;
 use std::path::Path;
 
 /// The messages of one frame.
@@ -165,4 +168,40 @@ impl PoseCore {
             reached: [ik[0].reached, ik[1].reached],
         })
     }
+}
+
+/// The topics the pose node publishes.
+pub fn out_topics() -> Vec<String> {
+    let mut t = Vec::new();
+    for arm in ARMS {
+        t.push(topics::psm(arm, "servo_cp"));
+        t.push(topics::psm(arm, "servo_jp"));
+        t.push(topics::psm(arm, "jaw/servo_jp"));
+    }
+    t.push(topics::JOINT_STATES.to_owned());
+    t
+}
+
+/// The node's parameters (declared, with ranges; `--help` lists them).
+pub fn param_specs() -> Vec<ParamSpec> {
+    let mut s = vec![
+        model_spec(),
+        ParamSpec::new(
+            "surgeon",
+            ParamValue::String(String::new()),
+            Range::Any,
+            "the per-surgeon pose network of this surgeon (\"\" = the all-surgeon one)",
+        ),
+        ParamSpec::new(
+            "frame_id",
+            ParamValue::String(topics::ECM_FRAME.into()),
+            Range::Any,
+            "URDF frame the decoded poses are in (the kinematics files' frame)",
+        ),
+    ];
+    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
+    for t in out_topics() {
+        s.extend(qos_specs(&t, Direction::Publisher));
+    }
+    s
 }

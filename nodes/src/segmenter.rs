@@ -4,12 +4,15 @@
 //! backwards ends the stream: the frames still waiting for their look-ahead are labelled
 //! from the last window, then the state starts over.
 
+use crate::params::{ParamSpec, ParamValue, Range};
+use crate::setup::{Direction, model_spec, qos_specs};
 use crate::transport::NodeError;
 use m2v_learn::policy::{FrameLabel, Online};
 use m2v_learn::segmenter::Segmenter;
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
 use motion2vec_msgs::std_msgs::Header;
+use motion2vec_msgs::topics;
 use std::path::Path;
 
 /// A loaded segmenter part and what it needs to know about the model.
@@ -252,4 +255,46 @@ impl<'a> SegmentCore<'a> {
         self.online = Online::new(&self.model.seg, look_ahead)?;
         Ok(out)
     }
+}
+
+/// The node's parameters (declared, with ranges; `--help` lists them).
+pub fn param_specs() -> Vec<ParamSpec> {
+    let mut s = vec![
+        model_spec(),
+        ParamSpec::new(
+            "look_ahead",
+            ParamValue::Integer(0),
+            Range::Integer { min: 0, max: 63 },
+            "future frames each label waits for (0 = causal); a change flushes the stream",
+        )
+        .dynamic(),
+        ParamSpec::new(
+            "max_gap_s",
+            ParamValue::Double(2.0),
+            Range::Double {
+                min: 0.001,
+                max: 86_400.0,
+            },
+            "a larger step between stamps (or one going backwards) ends the stream and starts over",
+        ),
+        ParamSpec::new(
+            "flush_after_s",
+            ParamValue::Double(1.0),
+            Range::Double {
+                min: 0.01,
+                max: 3600.0,
+            },
+            "with no embedding for this long (wall time), label the frames still waiting",
+        ),
+        ParamSpec::new(
+            "check_model_id",
+            ParamValue::Bool(true),
+            Range::Any,
+            "drop embeddings of another embedding model (model_id)",
+        ),
+    ];
+    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
+    s.extend(qos_specs(topics::SEGMENT, Direction::Publisher));
+    s.extend(qos_specs(topics::SEGMENT_NAME, Direction::Publisher));
+    s
 }

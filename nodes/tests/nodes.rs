@@ -411,3 +411,18 @@ fn bad_starts_are_refused_with_their_cause() {
         "{help}"
     );
 }
+
+#[test]
+fn the_sample_params_file_parses_for_every_node() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../launch_scripts/suite_params.yaml");
+    for (name, specs) in [
+        ("/motion2vec/embedder", m2v_nodes::embedder::param_specs()),
+        ("/motion2vec/segmenter", m2v_nodes::segmenter::param_specs()),
+        ("/motion2vec/pose", m2v_nodes::pose::param_specs()),
+    ] {
+        let p = m2v_nodes::params::Params::resolve(specs.clone(), &[file.clone()], &[], name)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // the file states the defaults
+        assert_eq!(p, m2v_nodes::params::Params::defaults(specs), "{name}");
+    }
+}

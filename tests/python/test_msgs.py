@@ -51,4 +51,6 @@ def test_every_schema_text_parses_and_matches_the_ros2_definition(m2v):
 
 def test_launch_file_compiles():
     import py_compile
-    py_compile.compile(str(ROOT / "launch_scripts/motion2vec_replay.launch.py"), doraise=True)
+    for f in ["launch_scripts/motion2vec_replay.launch.py", "launch_scripts/motion2vec_suite.launch.py",
+              "viz/live.py"]:
+        py_compile.compile(str(ROOT / f), doraise=True)

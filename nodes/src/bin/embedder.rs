@@ -3,8 +3,8 @@
 
 use anyhow::Context as _;
 use m2v_nodes::embedder::{Backlog, EmbedCore, Fusion, ImageFault, PairQueue, StereoRgb, to_rgb};
-use m2v_nodes::params::{ParamSpec, ParamValue, Range};
-use m2v_nodes::setup::{Direction, Faults, NodeSetup, model_spec, node_main, qos_specs};
+use m2v_nodes::params::ParamValue;
+use m2v_nodes::setup::{Faults, NodeSetup, node_main};
 use m2v_nodes::stereo::{RateGate, Side, StereoPairer};
 use m2v_nodes::transport::spawn_spinner;
 use m2v_nodes::typed::Incoming;
@@ -16,79 +16,6 @@ use std::time::{Duration, Instant};
 
 const ABOUT: &str = "embedder: pairs the stereo endoscope images by stamp, subsamples them to the \
 model's rate, embeds each pair with the Motion2Vec network and publishes /motion2vec/embedding.";
-
-fn specs() -> Vec<ParamSpec> {
-    let mut s = vec![
-        model_spec(),
-        ParamSpec::new(
-            "slop_s",
-            ParamValue::Double(0.0),
-            Range::Double { min: 0.0, max: 1.0 },
-            "pair left and right stamps within this many seconds (0 = exactly equal)",
-        )
-        .dynamic(),
-        ParamSpec::new(
-            "rate_hz",
-            ParamValue::Double(0.0),
-            Range::Double {
-                min: 0.0,
-                max: 1000.0,
-            },
-            "embed one pair per 1/rate_hz of stamp time (0 = the model's rate)",
-        ),
-        ParamSpec::new(
-            "fusion",
-            ParamValue::String("mean".into()),
-            Range::Choice(vec!["mean", "left", "right"]),
-            "mean of the two unit vectors renormalised, or one camera",
-        )
-        .dynamic(),
-        ParamSpec::new(
-            "when_behind",
-            ParamValue::String("batch".into()),
-            Range::Choice(vec!["batch", "newest"]),
-            "embed the waiting pairs together, or only the newest (dropping the rest)",
-        ),
-        ParamSpec::new(
-            "max_batch",
-            ParamValue::Integer(16),
-            Range::Integer { min: 1, max: 256 },
-            "pairs per forward pass when behind",
-        ),
-        ParamSpec::new(
-            "max_queue",
-            ParamValue::Integer(64),
-            Range::Integer { min: 1, max: 4096 },
-            "pairs waiting at most; beyond, the oldest is dropped (counted)",
-        ),
-        ParamSpec::new(
-            "max_image_side",
-            ParamValue::Integer(8192),
-            Range::Integer { min: 1, max: 65535 },
-            "images wider or taller than this are dropped as absurd",
-        ),
-        ParamSpec::new(
-            "missing_camera_s",
-            ParamValue::Double(3.0),
-            Range::Double {
-                min: 0.1,
-                max: 3600.0,
-            },
-            "report a missing camera after this long with images on one side only",
-        ),
-        ParamSpec::new(
-            "torch_threads",
-            ParamValue::Integer(0),
-            Range::Integer { min: 0, max: 256 },
-            "libtorch intra-op threads (0 = libtorch's default)",
-        ),
-    ];
-    for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
-        s.extend(qos_specs(t, Direction::Subscription));
-    }
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Publisher));
-    s
-}
 
 struct Shared {
     queue: PairQueue,
@@ -104,7 +31,7 @@ struct Done {
 }
 
 fn main() -> std::process::ExitCode {
-    node_main("embedder", ABOUT, specs(), serve)
+    node_main("embedder", ABOUT, m2v_nodes::embedder::param_specs(), serve)
 }
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {

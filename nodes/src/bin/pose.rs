@@ -3,9 +3,8 @@
 //! `m2v_nodes::pose`.
 
 use m2v_learn::imitation::ARMS;
-use m2v_nodes::params::{ParamSpec, ParamValue, Range};
 use m2v_nodes::pose::PoseCore;
-use m2v_nodes::setup::{Direction, Faults, NodeSetup, model_spec, node_main, qos_specs};
+use m2v_nodes::setup::{Faults, NodeSetup, node_main};
 use m2v_nodes::transport::spawn_spinner;
 use m2v_nodes::typed::Incoming;
 use motion2vec_msgs::geometry_msgs::PoseStamped;
@@ -17,42 +16,8 @@ const ABOUT: &str = "pose: decodes each embedding to both PSMs' tool-tip poses w
 pose network, solves the da Vinci IK (warm-started, within joint limits) and publishes the \
 dVRK CRTK commands and /joint_states.";
 
-fn out_topics() -> Vec<String> {
-    let mut t = Vec::new();
-    for arm in ARMS {
-        t.push(topics::psm(arm, "servo_cp"));
-        t.push(topics::psm(arm, "servo_jp"));
-        t.push(topics::psm(arm, "jaw/servo_jp"));
-    }
-    t.push(topics::JOINT_STATES.to_owned());
-    t
-}
-
-fn specs() -> Vec<ParamSpec> {
-    let mut s = vec![
-        model_spec(),
-        ParamSpec::new(
-            "surgeon",
-            ParamValue::String(String::new()),
-            Range::Any,
-            "the per-surgeon pose network of this surgeon (\"\" = the all-surgeon one)",
-        ),
-        ParamSpec::new(
-            "frame_id",
-            ParamValue::String(topics::ECM_FRAME.into()),
-            Range::Any,
-            "URDF frame the decoded poses are in (the kinematics files' frame)",
-        ),
-    ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
-    for t in out_topics() {
-        s.extend(qos_specs(&t, Direction::Publisher));
-    }
-    s
-}
-
 fn main() -> std::process::ExitCode {
-    node_main("pose", ABOUT, specs(), serve)
+    node_main("pose", ABOUT, m2v_nodes::pose::param_specs(), serve)
 }
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
@@ -83,7 +48,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
             p.str("surgeon")
         },
         model_dir.display(),
-        out_topics().join(", ")
+        m2v_nodes::pose::out_topics().join(", ")
     ));
     let mut faults = Faults::default();
     let (mut received, mut published, mut unreached) = (0u64, 0u64, [0u64; 2]);

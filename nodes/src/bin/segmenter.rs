@@ -1,9 +1,9 @@
 //! The segmenter node: `/motion2vec/embedding` -> `/motion2vec/segment` and
 //! `/motion2vec/segment_name`. Thin: wiring only; the logic is `m2v_nodes::segmenter`.
 
-use m2v_nodes::params::{ParamSpec, ParamValue, Range};
+use m2v_nodes::params::ParamValue;
 use m2v_nodes::segmenter::{SegmentCore, SegmenterModel};
-use m2v_nodes::setup::{Direction, Faults, NodeSetup, model_spec, node_main, qos_specs};
+use m2v_nodes::setup::{Faults, NodeSetup, node_main};
 use m2v_nodes::transport::spawn_spinner;
 use m2v_nodes::typed::{Incoming, TypedPublisher};
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
@@ -15,49 +15,13 @@ const ABOUT: &str = "segmenter: labels the embedding stream online with the Moti
 (look_ahead frames of future context, 0 = causal) and publishes /motion2vec/segment and \
 /motion2vec/segment_name.";
 
-fn specs() -> Vec<ParamSpec> {
-    let mut s = vec![
-        model_spec(),
-        ParamSpec::new(
-            "look_ahead",
-            ParamValue::Integer(0),
-            Range::Integer { min: 0, max: 63 },
-            "future frames each label waits for (0 = causal); a change flushes the stream",
-        )
-        .dynamic(),
-        ParamSpec::new(
-            "max_gap_s",
-            ParamValue::Double(2.0),
-            Range::Double {
-                min: 0.001,
-                max: 86_400.0,
-            },
-            "a larger step between stamps (or one going backwards) ends the stream and starts over",
-        ),
-        ParamSpec::new(
-            "flush_after_s",
-            ParamValue::Double(1.0),
-            Range::Double {
-                min: 0.01,
-                max: 3600.0,
-            },
-            "with no embedding for this long (wall time), label the frames still waiting",
-        ),
-        ParamSpec::new(
-            "check_model_id",
-            ParamValue::Bool(true),
-            Range::Any,
-            "drop embeddings of another embedding model (model_id)",
-        ),
-    ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
-    s.extend(qos_specs(topics::SEGMENT, Direction::Publisher));
-    s.extend(qos_specs(topics::SEGMENT_NAME, Direction::Publisher));
-    s
-}
-
 fn main() -> std::process::ExitCode {
-    node_main("segmenter", ABOUT, specs(), serve)
+    node_main(
+        "segmenter",
+        ABOUT,
+        m2v_nodes::segmenter::param_specs(),
+        serve,
+    )
 }
 
 struct Outputs {

@@ -1,0 +1,57 @@
+"""ROS 2 launch: the Motion2Vec online suite (embedder, segmenter, pose) with
+launch_scripts/suite_params.yaml, robot_state_publisher with urdf/davinci.urdf, and
+optionally a bag played into it.
+
+    ros2 launch launch_scripts/motion2vec_suite.launch.py [bag:=bags/suturing_B001_3fps.mcap] \
+        [look_ahead:=8] [model:=models/suturing-quick] [bin_dir:=<cargo target>/debug]
+
+The nodes are this repository's binaries (not an ament package): bin_dir defaults to
+$M2V_CACHE/target/debug (scripts/setup.sh's cargo target). They join every interface
+(ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET) so that ROS 2 nodes on this host see them;
+rmw_cyclonedds' `ros2 param` cannot reach their parameter services (ros2-client serves
+them with the Enhanced service mapping): set parameters in the YAML file or with
+`-p name:=value` instead.
+"""
+import os
+from pathlib import Path
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, SetEnvironmentVariable
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch_ros.actions import Node
+
+ROOT = Path(__file__).resolve().parents[1]
+CACHE = Path(os.environ.get("M2V_CACHE", Path.home() / ".cache" / "motion2vec"))
+
+
+def suite_node(name, extra=()):
+    exe = PythonExpression(["'", LaunchConfiguration("bin_dir"), f"/{name}'"])
+    return ExecuteProcess(
+        cmd=[exe, "--ros-args", "--params-file", LaunchConfiguration("params"),
+             "-p", ["model:=", LaunchConfiguration("model")], *extra],
+        name=name, output="screen")
+
+
+def generate_launch_description():
+    urdf = (ROOT / "urdf" / "davinci.urdf").read_text()
+    return LaunchDescription([
+        DeclareLaunchArgument("bag", default_value=""),
+        DeclareLaunchArgument("rate", default_value="1.0"),
+        DeclareLaunchArgument("look_ahead", default_value="0"),
+        DeclareLaunchArgument("model", default_value=str(ROOT / "models" / "suturing-quick")),
+        DeclareLaunchArgument("params", default_value=str(ROOT / "launch_scripts" / "suite_params.yaml")),
+        DeclareLaunchArgument("bin_dir", default_value=str(CACHE / "target" / "debug")),
+        SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET"),
+        Node(package="robot_state_publisher", executable="robot_state_publisher",
+             parameters=[{"robot_description": urdf}]),
+        suite_node("embedder"),
+        suite_node("segmenter", ["-p", ["look_ahead:=", LaunchConfiguration("look_ahead")]]),
+        suite_node("pose"),
+        ExecuteProcess(
+            cmd=[PythonExpression(["'", LaunchConfiguration("bin_dir"), "/m2v'"]), "bag", "play",
+                 LaunchConfiguration("bag"), "--rate", LaunchConfiguration("rate"),
+                 "--dds-network", "all", "--wait-for-subscribers", "30"],
+            condition=IfCondition(PythonExpression(["'", LaunchConfiguration("bag"), "' != ''"])),
+            output="screen"),
+    ])
