@@ -158,7 +158,7 @@ fn the_embedder_drops_malformed_images_keeps_running_and_reports_a_missing_camer
             )
         };
         let mut k = 0u64;
-        let mut send_pair = |l: Image, r: Image| {
+        let send_pair = |l: Image, r: Image| {
             left.publish(l).unwrap();
             right.publish(r).unwrap();
         };
@@ -420,9 +420,87 @@ fn the_sample_params_file_parses_for_every_node() {
         ("/motion2vec/segmenter", m2v_nodes::segmenter::param_specs()),
         ("/motion2vec/pose", m2v_nodes::pose::param_specs()),
     ] {
-        let p = m2v_nodes::params::Params::resolve(specs.clone(), &[file.clone()], &[], name)
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let p = m2v_nodes::params::Params::resolve(
+            specs.clone(),
+            std::slice::from_ref(&file),
+            &[],
+            name,
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
         // the file states the defaults
         assert_eq!(p, m2v_nodes::params::Params::defaults(specs), "{name}");
     }
+}
+
+#[test]
+fn parameters_set_through_the_parameter_services_are_validated() {
+    use ros2_client::parameters::{ParameterValue, raw};
+    use ros2_client::rcl_interfaces::{SetParametersRequest, SetParametersResponse};
+    use ros2_client::{Name, ServiceMapping, ServiceTypeName};
+    let domain = 84;
+    let tmp = tempfile::tempdir().unwrap();
+    let arg = format!("model:={}", model_dir().display());
+    let node = NodeProc::start(
+        env!("CARGO_BIN_EXE_segmenter"),
+        &["-p", &arg],
+        domain,
+        tmp.path().join("seg.log"),
+    );
+    node.wait_for("ready:", 60);
+    let rt = runtime();
+    let results = rt.block_on(async {
+        let dds = DdsConfig {
+            domain_id: domain,
+            loopback_only: true,
+        };
+        let ctx = transport::context(&dds).unwrap();
+        let mut n = transport::node(&ctx, "test_param_client").unwrap();
+        let _spin = transport::spawn_spinner(&mut n).unwrap();
+        let qos = ros2_client::QosProfile::publisher_default()
+            .history(ros2_client::qos::History::KeepLast { depth: 1 });
+        let client = n
+            .create_client::<SetParametersRequest, SetParametersResponse>(
+                ServiceMapping::Enhanced,
+                &Name::new("/motion2vec/segmenter", "set_parameters").unwrap(),
+                &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+                qos.clone(),
+                qos,
+            )
+            .unwrap();
+        tokio::time::timeout(Duration::from_secs(20), client.wait_for_service(&n))
+            .await
+            .expect("the segmenter's set_parameters service");
+        let mut out = Vec::new();
+        for (name, value) in [
+            ("look_ahead", ParameterValue::Integer(99)),
+            ("max_gap_s", ParameterValue::Double(5.0)),
+            ("look_ahead", ParameterValue::Integer(4)),
+        ] {
+            let req = SetParametersRequest {
+                parameter: vec![raw::Parameter {
+                    name: name.into(),
+                    value: value.into(),
+                }],
+            };
+            let resp =
+                tokio::time::timeout(Duration::from_secs(10), client.async_call_service(req))
+                    .await
+                    .expect("a response")
+                    .expect("the call");
+            out.push(resp.results[0].clone());
+        }
+        out
+    });
+    assert!(
+        !results[0].successful && results[0].reason.contains("0..=63"),
+        "{:?}",
+        results[0]
+    );
+    assert!(
+        !results[1].successful && results[1].reason.contains("read-only"),
+        "{:?}",
+        results[1]
+    );
+    assert!(results[2].successful, "{:?}", results[2]);
+    node.wait_for("look-ahead now 4 frames", 5);
 }

@@ -22,6 +22,8 @@ pub enum Command {
     Demo(crate::commands::demo::Args),
     /// Run the three nodes on a bag: play, echo the labels, record, score (launch_scripts/suite.sh).
     Suite(crate::commands::suite::Args),
+    /// Benchmark: node latency and throughput against the bare model, and the look-ahead table.
+    SuiteBench(crate::commands::suite_bench::Args),
     /// Bags: info, play, record, recover.
     Bag(crate::commands::bag::Args),
     /// The da Vinci model: forward and inverse kinematics (JSON on stdin and stdout).

@@ -9,7 +9,6 @@ use std::path::Path;
 mod common;
 
 use common::{m2v, m2v_ok};
-use motion2vec_msgs::RosMessage as _;
 
 fn repo(p: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))

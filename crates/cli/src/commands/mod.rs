@@ -11,6 +11,7 @@ pub mod model;
 pub mod msgs;
 pub mod predict;
 pub mod suite;
+pub mod suite_bench;
 pub mod synth;
 pub mod train;
 
@@ -31,6 +32,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Learn(args) => learn::run(&args),
         Command::Predict(args) => predict::run(&args),
         Command::Suite(args) => suite::run(&args),
+        Command::SuiteBench(args) => suite_bench::run(&args),
     }
 }
 

@@ -213,7 +213,7 @@ pub fn played_topics(recording: bool) -> Vec<String> {
 }
 
 /// A node process of the suite.
-struct NodeProc {
+pub(crate) struct NodeProc {
     name: &'static str,
     child: tokio::process::Child,
     log: PathBuf,
@@ -226,7 +226,7 @@ fn tail(path: &Path, n: usize) -> String {
     lines[lines.len().saturating_sub(n)..].join("\n")
 }
 
-fn spawn_node(
+pub(crate) fn spawn_node(
     dir: &Path,
     name: &'static str,
     ros_args: &[String],
@@ -276,7 +276,7 @@ fn spawn_node(
     })
 }
 
-async fn wait_ready(nodes: &mut [NodeProc]) -> anyhow::Result<()> {
+pub(crate) async fn wait_ready(nodes: &mut [NodeProc]) -> anyhow::Result<()> {
     let deadline = Instant::now() + Duration::from_secs(120);
     for n in nodes.iter_mut() {
         let Some(mut rx) = n.ready.take() else {
@@ -308,7 +308,7 @@ async fn wait_ready(nodes: &mut [NodeProc]) -> anyhow::Result<()> {
     Ok(())
 }
 
-async fn stop_nodes(nodes: &mut [NodeProc]) {
+pub(crate) async fn stop_nodes(nodes: &mut [NodeProc]) {
     for n in nodes.iter() {
         if let Some(pid) = n.child.id() {
             let _ = std::process::Command::new("kill")
@@ -347,7 +347,8 @@ pub fn nodes_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
     })
 }
 
-async fn run_suite(args: &Args) -> anyhow::Result<Summary> {
+/// Runs the suite once (nodes, player, monitor, recorder) and returns its summary.
+pub async fn run_suite(args: &Args) -> anyhow::Result<Summary> {
     let bag = std::fs::canonicalize(&args.bag)
         .with_context(|| format!("the bag {}", args.bag.display()))?;
     let model = std::fs::canonicalize(&args.model)
