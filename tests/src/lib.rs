@@ -4,8 +4,16 @@
 use std::path::{Path, PathBuf};
 
 /// The repository root.
+///
+/// Cargo sets `CARGO_MANIFEST_DIR` when it runs a test, so the checkout is found at run
+/// time: a test binary built by another clone into the shared target dir (and reused by
+/// cargo, whose fingerprints use paths relative to the workspace) still reads this
+/// clone's files.
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")))
+        .join("..")
 }
 
 /// The Python of the project venv (`M2V_PYTHON`, set by scripts/setup.sh's cargo config).
