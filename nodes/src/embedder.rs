@@ -112,6 +112,34 @@ pub struct Rgb {
 
 /// Checks an image (sizes, step, data length, encoding) and converts it to rgb8.
 pub fn to_rgb(img: &Image, max_side: u32) -> Result<Rgb, ImageFault> {
+    to_rgb_checks(img, max_side)?;
+    let data = img
+        .to_rgb8()
+        .map_err(|e| ImageFault::Layout(e.to_string()))?;
+    Ok(Rgb {
+        data,
+        width: img.width,
+        height: img.height,
+        frame_id: img.header.frame_id.clone(),
+    })
+}
+
+/// [`to_rgb`] taking the message: a packed rgb8 image gives up its buffer (no copy).
+pub fn into_rgb(img: Image, max_side: u32) -> Result<Rgb, ImageFault> {
+    if img.encoding == "rgb8" && img.step == img.width.saturating_mul(3) {
+        // the checks of to_rgb, without the conversion
+        to_rgb_checks(&img, max_side)?;
+        return Ok(Rgb {
+            width: img.width,
+            height: img.height,
+            frame_id: img.header.frame_id,
+            data: img.data,
+        });
+    }
+    to_rgb(&img, max_side)
+}
+
+fn to_rgb_checks(img: &Image, max_side: u32) -> Result<(), ImageFault> {
     if img.width == 0 || img.height == 0 {
         return Err(ImageFault::Empty {
             width: img.width,
@@ -132,16 +160,7 @@ pub fn to_rgb(img: &Image, max_side: u32) -> Result<Rgb, ImageFault> {
         )));
     }
     img.validate()
-        .map_err(|e| ImageFault::Layout(e.to_string()))?;
-    let data = img
-        .to_rgb8()
-        .map_err(|e| ImageFault::Layout(e.to_string()))?;
-    Ok(Rgb {
-        data,
-        width: img.width,
-        height: img.height,
-        frame_id: img.header.frame_id.clone(),
-    })
+        .map_err(|e| ImageFault::Layout(e.to_string()))
 }
 
 /// A stereo pair ready to embed.
@@ -434,6 +453,9 @@ mod tests {
     #[test]
     fn malformed_images_have_a_cause_each() {
         assert!(to_rgb(&img(4, 2, "rgb8", 24), 8192).is_ok());
+        let moved = into_rgb(img(4, 2, "rgb8", 24), 8192).map(|r| r.data.len());
+        assert_eq!(moved, Ok(24));
+        assert!(into_rgb(img(4, 2, "rgb8", 23), 8192).is_err());
         let mono = to_rgb(&img(4, 2, "mono8", 8), 8192).map(|r| r.data.len());
         assert_eq!(mono, Ok(24));
         let cause = |i: &Image| to_rgb(i, 8192).err().map(|e| e.cause());

@@ -1,7 +1,7 @@
 //! Helpers for the end-to-end tests in `tests/tests/`: the golden message values
 //! and the project's Python tools.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The repository root.
 ///

@@ -2,7 +2,7 @@
 //! Thin: wiring only; the logic is `m2v_nodes::{stereo, embedder}`.
 
 use anyhow::Context as _;
-use m2v_nodes::embedder::{Backlog, EmbedCore, Fusion, ImageFault, PairQueue, StereoRgb, to_rgb};
+use m2v_nodes::embedder::{Backlog, EmbedCore, Fusion, ImageFault, PairQueue, StereoRgb, into_rgb};
 use m2v_nodes::params::ParamValue;
 use m2v_nodes::setup::{Faults, NodeSetup, node_main};
 use m2v_nodes::stereo::{RateGate, Side, StereoPairer};
@@ -181,7 +181,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                     }
                 };
                 let stamp = d.msg.header.stamp.to_nanos();
-                let rgb = match to_rgb(&d.msg, max_side) {
+                let rgb = match into_rgb(d.msg, max_side) {
                     Ok(r) => r,
                     Err(f) => {
                         faults.record(&s.log, f.cause(), &format!("{}: {f}", names[i]));

@@ -7,7 +7,8 @@
 //!    in this process with 640x480 rgb8 stereo pairs stamped with the wall clock:
 //!    image -> segment latency (publish to arrival of the label, look-ahead 0) and
 //!    throughput, at 3 Hz and 30 Hz (embedding at the model's rate and at every pair),
-//!    and saturated (offered 1.5x the bare forward rate).
+//!    and in a closed loop (the next pair as soon as one of two in flight is embedded:
+//!    the node's throughput, set against the bare forward rate).
 //! 3. **Look-ahead**: the whole suite on the shipped bag for each look-ahead value,
 //!    latency and frame accuracy.
 //!
@@ -132,20 +133,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         pairs_per_s: 1e3 / mean,
     };
     let rt = m2v_nodes::runtime::runtime()?;
-    let saturate = (bare.pairs_per_s * 1.5).max(1.0);
     let plan = [
         ("3 Hz stereo, embed every pair", 3.0, 0.0),
         ("30 Hz stereo, embed at the model's 3 Hz", 30.0, 0.0),
         ("30 Hz stereo, embed every pair", 30.0, 1000.0),
-        (
-            "saturated: 1.5x bare rate, embed every pair",
-            saturate,
-            1000.0,
-        ),
+        ("closed loop: 2 pairs in flight, embed every pair", 0.0, 1000.0),
     ];
     let mut scenarios = Vec::new();
     for (name, hz, embed_rate) in plan {
         eprintln!("nodes: {name} ({hz:.1} Hz for {} s)", args.seconds);
+        // 0 Hz: a closed loop
         scenarios.push(rt.block_on(scenario(args, name, hz, embed_rate))?);
     }
     let mut rows = Vec::new();
@@ -306,7 +303,12 @@ async fn measure(
     let (mut to_emb, mut to_seg) = (Vec::new(), Vec::new());
     let (mut n_emb, mut n_seg) = (0u64, 0u64);
     let (mut first_emb, mut last_emb): (Option<u64>, u64) = (None, 0);
-    let period = Duration::from_secs_f64(1.0 / hz);
+    let closed_loop = hz <= 0.0;
+    let period = if closed_loop {
+        Duration::ZERO
+    } else {
+        Duration::from_secs_f64(1.0 / hz)
+    };
     let t0 = tokio::time::Instant::now();
     let end = t0 + Duration::from_secs_f64(args.seconds);
     let mut next = t0;
@@ -321,7 +323,7 @@ async fn measure(
             }
         }
         tokio::select! {
-            _ = tokio::time::sleep_until(next), if publishing => {
+            _ = tokio::time::sleep_until(next), if publishing && (!closed_loop || k < n_emb + 2) => {
                 let stamp = now_ns();
                 let f = &frames[(k % 8) as usize];
                 let img = |data: &Vec<u8>, frame: &str| Image {
@@ -368,7 +370,11 @@ async fn measure(
     let span_s = first_emb.map_or(0.0, |f| last_emb.saturating_sub(f) as f64 / 1e9);
     Ok(Scenario {
         name: name.to_owned(),
-        offered_hz: hz,
+        offered_hz: if closed_loop {
+            k as f64 / args.seconds
+        } else {
+            hz
+        },
         embed_rate_hz: embed_rate,
         published_pairs: k,
         embeddings: n_emb,
