@@ -137,7 +137,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ("3 Hz stereo, embed every pair", 3.0, 0.0),
         ("30 Hz stereo, embed at the model's 3 Hz", 30.0, 0.0),
         ("30 Hz stereo, embed every pair", 30.0, 1000.0),
-        ("closed loop: 2 pairs in flight, embed every pair", 0.0, 1000.0),
+        (
+            "closed loop: 2 pairs in flight, embed every pair",
+            0.0,
+            1000.0,
+        ),
     ];
     let mut scenarios = Vec::new();
     for (name, hz, embed_rate) in plan {
