@@ -26,7 +26,11 @@ fn check<M: RosMessage + PartialEq + std::fmt::Debug>(case: &str, fields: &Value
 
 #[test]
 fn cdr_matches_rosbags_for_every_type() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    let dir = Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("tests/golden");
     let values: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("values.json")).unwrap()).unwrap();
     let mut seen = std::collections::BTreeSet::new();

@@ -70,11 +70,27 @@ pub async fn play(
     cfg: &PlayConfig,
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<PlayReport, NodeError> {
-    if !(cfg.rate > 0.0 && cfg.rate.is_finite()) {
-        return Err(NodeError::BadTopic {
-            topic: "--rate".into(),
-            detail: format!("must be > 0, got {}", cfg.rate),
-        });
+    for (what, v, ok) in [
+        ("rate", cfg.rate, cfg.rate > 0.0),
+        (
+            "start offset",
+            cfg.start_offset_s,
+            cfg.start_offset_s >= 0.0,
+        ),
+        ("clock rate", cfg.clock_hz, cfg.clock_hz > 0.0),
+        ("delay", cfg.delay_s, cfg.delay_s >= 0.0),
+        (
+            "wait for subscribers",
+            cfg.wait_for_subscribers_s.unwrap_or(0.0),
+            cfg.wait_for_subscribers_s.unwrap_or(0.0) >= 0.0,
+        ),
+    ] {
+        if !(ok && v.is_finite()) {
+            return Err(NodeError::Input {
+                what: format!("bag play: {what}"),
+                detail: format!("{v} is not a finite number in range"),
+            });
+        }
     }
     let file = BagFile::open(&cfg.bag)?;
     let bag = file.bag()?;
@@ -147,6 +163,19 @@ pub async fn play(
         return Ok(report);
     };
     let from_ns = bag_start + (cfg.start_offset_s.max(0.0) * 1e9) as u64;
+    if let Some((_, bag_end)) = bag.time_range_ns()
+        && from_ns > bag_end
+    {
+        // nothing would ever play (with --loop: a busy loop)
+        return Err(NodeError::Input {
+            what: format!("{}: start offset", bag.name()),
+            detail: format!(
+                "{} s is past the bag's end ({:.3} s after its start)",
+                cfg.start_offset_s,
+                (bag_end - bag_start) as f64 / 1e9
+            ),
+        });
+    }
     let wall_start = Instant::now();
     let mut stop = std::pin::pin!(stop);
     let mut last_clock: Option<Instant> = None;

@@ -18,7 +18,11 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn model_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/suturing-quick")
+    Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("../models/suturing-quick")
 }
 
 /// A node process, killed when dropped; its stderr goes to a file.
@@ -414,7 +418,11 @@ fn bad_starts_are_refused_with_their_cause() {
 
 #[test]
 fn the_sample_params_file_parses_for_every_node() {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../launch_scripts/suite_params.yaml");
+    let file = Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("../launch_scripts/suite_params.yaml");
     for (name, specs) in [
         ("/motion2vec/embedder", m2v_nodes::embedder::param_specs()),
         ("/motion2vec/segmenter", m2v_nodes::segmenter::param_specs()),

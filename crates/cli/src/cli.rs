@@ -30,7 +30,7 @@ pub enum Command {
     Kin(crate::commands::kin::Args),
     /// The message types: list them, show their schema text.
     Msgs(crate::commands::msgs::Args),
-    /// Train a model directory (today the embedding stage).
+    /// Train a model directory: embedding, segmenter, semi-supervised rounds, pose.
     Train(crate::commands::train::Args),
     /// Model directories: info.
     Model(crate::commands::model::Args),

@@ -5,7 +5,19 @@ mod commands;
 
 use clap::Parser;
 
+/// Dies of SIGPIPE on a closed pipe (`m2v msgs json | true`), quietly, as Unix tools do:
+/// Rust ignores SIGPIPE, and `println!` then panics with "Broken pipe".
+#[allow(unsafe_code)]
+fn default_sigpipe() {
+    // SAFETY: setting a signal's disposition to SIG_DFL at the start of main, before
+    // any thread is spawned, has no memory-safety preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> std::process::ExitCode {
+    default_sigpipe();
     let args = cli::Cli::parse();
     env_logger::Builder::from_env(
         env_logger::Env::default()

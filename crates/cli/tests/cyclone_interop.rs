@@ -53,12 +53,13 @@ fn cyclone_dds_receives_our_segments_and_strings() {
 
     let domain = (std::process::id() % 100 + 10).to_string();
     let python = std::env::var("M2V_PYTHON").unwrap_or_else(|_| "python3".into());
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/python/dds_echo.py"
+    let script = format!(
+        "{}/../../tests/python/dds_echo.py",
+        std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned())
     );
     let mut echo = Command::new(python)
-        .args([script, &domain, &(2 * n).to_string(), "60"])
+        .args([script.as_str(), &domain, &(2 * n).to_string(), "60"])
         .args([
             "/motion2vec/segment:motion2vec_msgs/msg/Segment",
             "/motion2vec/segment_name:std_msgs/msg/String",

@@ -47,7 +47,11 @@ fn shipped_bags_are_current() {
         "--seed",
         "2020",
     ]);
-    let bags = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bags");
+    let bags = Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("../../bags");
     for (trial, size, name) in [
         ("Suturing_B001", "160x120", "suturing_B001_3fps.mcap"),
         ("Suturing_C001", "96x72", "suturing_C001_3fps"),

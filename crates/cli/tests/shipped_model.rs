@@ -11,12 +11,15 @@ mod common;
 use common::m2v_ok as m2v;
 
 fn repo(p: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(p)
-        .to_str()
-        .unwrap()
-        .to_owned()
+    Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("../..")
+    .join(p)
+    .to_str()
+    .unwrap()
+    .to_owned()
 }
 
 /// (frame, gesture) rows of a predictions CSV.

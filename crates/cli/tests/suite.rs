@@ -11,12 +11,15 @@ mod common;
 use common::{m2v, m2v_ok};
 
 fn repo(p: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(p)
-        .to_str()
-        .unwrap()
-        .to_owned()
+    Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("../..")
+    .join(p)
+    .to_str()
+    .unwrap()
+    .to_owned()
 }
 
 /// The gesture column of a predictions CSV.

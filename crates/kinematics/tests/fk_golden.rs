@@ -22,7 +22,11 @@ fn pose(v: &Value) -> Isometry3<f64> {
 
 #[test]
 fn fk_matches_yourdfpy_to_1e_9() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/fk_expected.json");
+    let path = &format!(
+        "{}/tests/golden/fk_expected.json",
+        std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned())
+    );
     let data: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let dv = DaVinci::default_model().unwrap();
     let cases = data["cases"].as_array().unwrap();

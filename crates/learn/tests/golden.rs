@@ -13,9 +13,12 @@ use std::path::Path;
 use tch::{Device, Kind, Tensor};
 
 fn fixture(name: &str) -> BTreeMap<String, Tensor> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/golden")
-        .join(name);
+    let p = Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("tests/golden")
+    .join(name);
     Tensor::read_safetensors(&p).unwrap().into_iter().collect()
 }
 

@@ -11,7 +11,11 @@ use std::path::Path;
 use tch::{Device, Kind, Tensor};
 
 fn fixture() -> BTreeMap<String, Tensor> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/sequence_pose.safetensors");
+    let p = Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("tests/golden/sequence_pose.safetensors");
     Tensor::read_safetensors(&p).unwrap().into_iter().collect()
 }
 

@@ -21,7 +21,7 @@ pub struct Args {
     #[arg(long)]
     root: PathBuf,
     /// Rate of the evaluation.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, value_parser = super::frame_rate)]
     fps: f64,
     /// Write the figures as JSON here.
     #[arg(long)]

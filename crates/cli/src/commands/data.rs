@@ -39,7 +39,7 @@ enum Cmd {
         #[arg(long, default_value = "all")]
         split: String,
         /// Frame rate of the cache (the paper: 3).
-        #[arg(long, default_value_t = 3.0)]
+        #[arg(long, default_value_t = 3.0, value_parser = super::frame_rate)]
         fps: f64,
         /// Frame size WxH.
         #[arg(long, default_value = "160x120", value_parser = crate::commands::parse_size)]
@@ -54,7 +54,7 @@ enum Cmd {
         #[arg(long)]
         video: PathBuf,
         /// Resampling rate.
-        #[arg(long, default_value_t = 3.0)]
+        #[arg(long, default_value_t = 3.0, value_parser = super::frame_rate)]
         fps: f64,
         /// Output size WxH.
         #[arg(long, default_value = "160x120", value_parser = crate::commands::parse_size)]

@@ -15,7 +15,7 @@ pub struct Args {
     #[arg(long, default_value = SHIPPED_BAG)]
     bag: PathBuf,
     /// Playback speed factor.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = super::positive)]
     rate: f64,
     /// ROS_DOMAIN_ID for the demo (loopback only).
     #[arg(long, default_value_t = 57, value_parser = clap::value_parser!(u16).range(0..=232))]

@@ -36,6 +36,31 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// Clap value parser: a finite number > 0 (NaN, infinities, zero and negatives refused
+/// at parse time, with the flag named by clap).
+pub fn positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?}: must be a finite number > 0")),
+    }
+}
+
+/// Clap value parser: a finite number >= 0.
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s:?}: must be a finite number >= 0")),
+    }
+}
+
+/// Clap value parser: a frame rate in (0, 240] frames per second.
+pub fn frame_rate(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 240.0 => Ok(v),
+        _ => Err(format!("{s:?}: must be a frame rate in (0, 240] fps")),
+    }
+}
+
 /// Parses `WxH`, e.g. `320x240`.
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s

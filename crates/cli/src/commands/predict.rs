@@ -48,7 +48,7 @@ pub struct Args {
     #[arg(long)]
     surgeon: Option<char>,
     /// Source frame rate of a bag's stamps.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = super::frame_rate)]
     source_fps: f64,
     /// Frame cache directory (with --root).
     #[arg(long)]

@@ -28,12 +28,7 @@ pub const SHIPPED_BAG: &str = concat!(
 /// The shipped model.
 pub const SHIPPED_MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/suturing-quick");
 
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?}: must be a finite number > 0")),
-    }
-}
+use super::positive;
 
 /// Arguments of `m2v suite`.
 #[derive(Debug, Clone, clap::Args)]

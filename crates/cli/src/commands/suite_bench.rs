@@ -38,13 +38,13 @@ pub struct Args {
     #[arg(long, default_value = SHIPPED_MODEL)]
     model: PathBuf,
     /// Seconds of stream per node scenario.
-    #[arg(long, default_value_t = 15.0)]
+    #[arg(long, default_value_t = 15.0, value_parser = super::positive)]
     seconds: f64,
     /// Image size of the synthetic stream.
     #[arg(long, default_value = "640x480", value_parser = super::parse_size)]
     size: (u32, u32),
     /// Pairs for the bare forward timing.
-    #[arg(long, default_value_t = 60)]
+    #[arg(long, default_value_t = 60, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pairs: usize,
     /// Look-ahead values for the accuracy/latency table (empty: skip it).
     #[arg(long, value_delimiter = ',', default_value = "0,2,4,8,16,32", num_args = 0..)]
@@ -53,7 +53,7 @@ pub struct Args {
     #[arg(long, default_value = SHIPPED_BAG)]
     bag: PathBuf,
     /// Playback rate of the look-ahead runs (1 = real time, so latencies are real).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::positive)]
     bag_rate: f64,
     /// ROS_DOMAIN_ID of the runs.
     #[arg(long, default_value_t = 58, value_parser = clap::value_parser!(u16).range(0..=232))]

@@ -12,13 +12,13 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Surgeons (letters B, C, ...).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     surgeons: usize,
     /// Trials per surgeon.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     trials: usize,
     /// Stitches per trial (~15 s each).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     stitches: usize,
     /// Video size WxH (JIGSAWS: 640x480).
     #[arg(long, default_value = "320x240", value_parser = crate::commands::parse_size)]

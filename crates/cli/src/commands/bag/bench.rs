@@ -11,7 +11,7 @@ use std::time::Instant;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Frames of 640x480 rgb8.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u64).range(1..))]
     frames: u64,
     /// Python with rosbags (default: $M2V_PYTHON, then python3); `none` skips the rosbags column.
     #[arg(long)]

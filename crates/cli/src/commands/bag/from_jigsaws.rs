@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long, conflicts_with = "trial")]
     all: bool,
     /// Output rate (the paper: 3 fps; JIGSAWS is 30).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, value_parser = super::super::frame_rate)]
     fps: f64,
     /// Image size WxH (default: the video's).
     #[arg(long, value_parser = crate::commands::parse_size)]

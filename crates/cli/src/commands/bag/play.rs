@@ -9,13 +9,13 @@ pub struct Args {
     /// A `.mcap` file or a rosbag2 directory.
     bag: PathBuf,
     /// Playback speed factor.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::super::positive)]
     rate: f64,
     /// Play again from the start at the end, until interrupted.
     #[arg(long = "loop")]
     loop_playback: bool,
     /// Start this many seconds into the bag.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::super::non_negative)]
     start_offset: f64,
     /// Only these topics.
     #[arg(long, num_args = 1..)]
@@ -24,13 +24,13 @@ pub struct Args {
     #[arg(long)]
     clock: bool,
     /// /clock rate in Hz.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, value_parser = super::super::positive)]
     clock_hz: f64,
     /// Seconds to wait after creating the publishers (discovery) before playing.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = super::super::non_negative)]
     delay: f64,
     /// Wait up to this many seconds for every topic to have a subscriber first.
-    #[arg(long)]
+    #[arg(long, value_parser = super::super::non_negative)]
     wait_for_subscribers: Option<f64>,
     #[command(flatten)]
     dds: DdsArgs,

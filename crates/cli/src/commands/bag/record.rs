@@ -19,7 +19,7 @@ pub struct Args {
     #[arg(long, default_value = "zstd")]
     compression: Compression,
     /// Stop after this many seconds (default: until SIGINT/SIGTERM).
-    #[arg(long)]
+    #[arg(long, value_parser = super::super::positive)]
     duration: Option<f64>,
     #[command(flatten)]
     dds: DdsArgs,

@@ -1,0 +1,211 @@
+//! Every numeric flag of every subcommand refuses NaN, infinities and negatives (and zero
+//! where zero makes no sense) at parse time: a clean clap error within 5 s, never a panic,
+//! a hang or a run on a nonsense value. The subcommands and flags are read from `--help`,
+//! so a new flag is covered the day it is added.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+mod common;
+
+/// Placeholders of numeric flags that have no numeric default in `--help`.
+const NUMERIC: &[&str] = &[
+    "DURATION",
+    "WAIT_FOR_SUBSCRIBERS",
+    "DOMAIN_ID",
+    "EPOCHS",
+    "BATCH",
+    "STEPS_PER_EPOCH",
+    "SEED",
+    "STOP_AFTER_EPOCHS",
+    "ROUNDS",
+    "STEPS",
+    "THREADS",
+];
+
+/// Zero is a meaningful value of these flags.
+const ZERO_OK: &[&str] = &[
+    "--look-ahead",
+    "--start-offset",
+    "--delay",
+    "--wait-for-subscribers",
+    "--seed",
+    "--domain-id",
+];
+
+fn help(path: &[String]) -> String {
+    let out = Command::new(common::M2V)
+        .args(path)
+        .arg("--help")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{path:?} --help");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn section<'a>(text: &'a str, title: &str) -> Vec<&'a str> {
+    text.lines()
+        .skip_while(|l| !l.starts_with(title))
+        .skip(1)
+        .take_while(|l| !l.is_empty())
+        .collect()
+}
+
+/// Every leaf subcommand, as its path of names.
+fn leaves(path: Vec<String>, out: &mut Vec<Vec<String>>) {
+    let h = help(&path);
+    let subs: Vec<String> = section(&h, "Commands:")
+        .iter()
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|n| *n != "help")
+        .map(str::to_owned)
+        .collect();
+    if subs.is_empty() {
+        out.push(path);
+    } else {
+        for s in subs {
+            let mut p = path.clone();
+            p.push(s);
+            leaves(p, out);
+        }
+    }
+}
+
+/// `(flag, placeholder)` of the numeric flags in a subcommand's help.
+fn numeric_flags(h: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let lines: Vec<&str> = h.lines().collect();
+    for (i, l) in lines.iter().enumerate() {
+        let t = l.trim_start();
+        let t = t
+            .split_once(", ")
+            .filter(|(s, _)| s.len() == 2)
+            .map_or(t, |(_, r)| r);
+        let Some(rest) = t.strip_prefix("--") else {
+            continue;
+        };
+        let mut it = rest.split_whitespace();
+        let (Some(flag), Some(ph)) = (it.next(), it.next()) else {
+            continue;
+        };
+        let Some(ph) = ph.strip_prefix('<').and_then(|p| p.split('>').next()) else {
+            continue;
+        };
+        // the description (and `[default: ..]`) may run on over the next lines
+        let mut desc = l.to_string();
+        for next in &lines[i + 1..] {
+            if next.trim_start().starts_with('-') || next.trim().is_empty() {
+                break;
+            }
+            desc.push_str(next);
+        }
+        let default_numeric = desc
+            .split("[default: ")
+            .nth(1)
+            .and_then(|d| d.split(']').next())
+            .is_some_and(|d| d.parse::<f64>().is_ok());
+        if default_numeric || NUMERIC.contains(&ph) {
+            out.push((format!("--{flag}"), ph.to_owned()));
+        }
+    }
+    out
+}
+
+fn run_limited(args: &[String]) -> (Option<i32>, String, Duration) {
+    let t0 = Instant::now();
+    let mut child = Command::new(common::M2V)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read as _;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            return (st.code(), err, t0.elapsed());
+        }
+        if t0.elapsed() > Duration::from_secs(5) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("m2v {args:?} still running after 5 s");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[test]
+fn every_numeric_flag_refuses_nan_inf_negative_and_meaningless_zero() {
+    let mut cmds = Vec::new();
+    leaves(Vec::new(), &mut cmds);
+    assert!(cmds.len() > 20, "{cmds:?}");
+    let mut checked = 0;
+    let mut failures = Vec::new();
+    for path in &cmds {
+        for (flag, ph) in numeric_flags(&help(path)) {
+            for value in ["nan", "inf", "-1", "0"] {
+                let mut args = path.clone();
+                args.push(format!("{flag}={value}"));
+                // an unknown flag after it: a value clap accepts ends in that error, not in a run
+                args.push("--no-such-flag-zz".into());
+                let (code, err, _) = run_limited(&args);
+                checked += 1;
+                let named = err.contains("invalid value") && err.contains(&flag);
+                let accepted = err.contains("--no-such-flag-zz");
+                let ok = code == Some(2)
+                    && !err.contains("panicked")
+                    && if value == "0" && ZERO_OK.contains(&flag.as_str()) {
+                        named || accepted
+                    } else {
+                        named
+                    };
+                if !ok {
+                    failures.push(format!(
+                        "m2v {} ({ph}): {code:?} {}",
+                        args.join(" "),
+                        err.lines().next().unwrap_or("")
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        checked > 100,
+        "only {checked} checks: is the help parsing broken?"
+    );
+    assert!(
+        failures.is_empty(),
+        "{} of {checked}:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    // `m2v msgs json | head -c1`: the reader goes away after one byte
+    let mut child = Command::new(common::M2V)
+        .args(["msgs", "json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = child.stdout.take().unwrap();
+    let mut one = [0u8; 1];
+    use std::io::Read as _;
+    out.read_exact(&mut one).unwrap();
+    drop(out);
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains("panicked") && !err.contains("Broken pipe"),
+        "{err}"
+    );
+}
