@@ -95,6 +95,8 @@ pub struct TopicInfo {
     pub count: u64,
     /// Offered QoS.
     pub qos: Vec<Qos>,
+    /// The channel's message encoding (`cdr` for rosbag2 bags).
+    pub message_encoding: String,
 }
 
 #[derive(Debug, Clone)]
@@ -487,6 +489,7 @@ impl<'a> Bag<'a> {
                 type_name: ch.type_name.clone(),
                 count: counts.get(&ch.id).copied().unwrap_or(0),
                 qos: ch.qos.clone(),
+                message_encoding: ch.message_encoding.clone(),
             })
             .collect()
     }

@@ -144,3 +144,73 @@ fn synth_info_calibrate_and_bags() {
     let (ok, _, err) = m2v(&["synth", "--out", "y", "--size", "63x48"]);
     assert!(!ok && err.contains("even"), "{err}");
 }
+
+#[test]
+fn from_jigsaws_all_is_resumable_and_bad_trials_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    let r = root.to_str().unwrap();
+    common::synth(&root, 1, 3, "64x48", 5);
+    // one trial's kinematics emptied: skipped and named, the others converted
+    let kin = root.join("Suturing/kinematics/AllGestures/Suturing_B002.txt");
+    std::fs::write(&kin, "").unwrap();
+    let out = tmp.path().join("bags");
+    let o = out.to_str().unwrap();
+    let (ok, stdout, err) = m2v(&["bag", "from-jigsaws", "--root", r, "--all", "--out", o]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        err.contains("1 trial(s) not converted")
+            && err.contains("Suturing_B002")
+            && err.contains("no kinematics rows"),
+        "{err}"
+    );
+    assert!(
+        out.join("Suturing_B001.mcap").is_file() && out.join("Suturing_B003.mcap").is_file(),
+        "{stdout}\n{err}\n{:?}",
+        std::fs::read_dir(&out).map(|d| d.map(|e| e.map(|e| e.file_name())).collect::<Vec<_>>())
+    );
+    assert!(
+        !out.join("Suturing_B002.mcap").exists()
+            && !out.join("Suturing_B002.partial.mcap").exists()
+    );
+    // a partial output of an interrupted run is redone, complete ones are kept
+    std::fs::write(out.join("Suturing_B002.partial.mcap"), b"cut short").unwrap();
+    let before = std::fs::metadata(out.join("Suturing_B001.mcap"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let (ok, stdout, err) = m2v(&["bag", "from-jigsaws", "--root", r, "--all", "--out", o]);
+    assert!(!ok);
+    assert!(
+        stdout.contains("Suturing_B001.mcap exists: kept"),
+        "{stdout}"
+    );
+    assert!(!out.join("Suturing_B002.partial.mcap").exists(), "{err}");
+    let after = std::fs::metadata(out.join("Suturing_B001.mcap"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(before, after);
+    // one trial onto an existing output: refused before anything is decoded
+    let (ok, _, err) = m2v(&[
+        "bag",
+        "from-jigsaws",
+        "--root",
+        r,
+        "--trial",
+        "Suturing_B001",
+        "--out",
+        out.join("Suturing_B003.mcap").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("already exists") && err.contains("nothing was decoded"),
+        "{err}"
+    );
+    // info prints the channel's own message encoding
+    let (ok, info, _) = m2v(&[
+        "bag",
+        "info",
+        out.join("Suturing_B001.mcap").to_str().unwrap(),
+    ]);
+    assert!(ok && info.contains("Serialization Format: cdr"), "{info}");
+}

@@ -79,7 +79,7 @@ impl DaVinci {
             "PSM1" => Ok(&self.psm1),
             "PSM2" => Ok(&self.psm2),
             _ => Err(KinError::Unknown {
-                what: "arm",
+                what: "arm (the arms are PSM1 and PSM2)",
                 name: name.to_owned(),
             }),
         }

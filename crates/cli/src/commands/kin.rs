@@ -28,9 +28,9 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 enum Cmd {
-    /// Forward kinematics. stdin: {"joints": [6 values], "jaw": rad}
+    /// Forward kinematics. stdin: {"joints": [6 values], "jaw": rad} (a missing "jaw" is 0 rad: closed)
     Fk,
-    /// Inverse kinematics. stdin: {"position_m": [x,y,z], "orientation_xyzw": [x,y,z,w], "jaw": rad, "seed": [6]}
+    /// Inverse kinematics. stdin: {"position_m": [x,y,z], "orientation_xyzw": [x,y,z,w], "jaw": rad, "seed": [6]} (a missing "jaw" is 0 rad: closed; "seed" is optional)
     Ik,
 }
 

@@ -99,7 +99,19 @@ pub fn convert(
     compression: Compression,
     out: &Path,
 ) -> anyhow::Result<usize> {
+    if out.exists() {
+        bail!(
+            "{}: already exists (refusing to overwrite; nothing was decoded)",
+            out.display()
+        );
+    }
     let data = ds.load(t)?;
+    if data.kinematics.is_empty() {
+        bail!(
+            "{}: no kinematics rows: nothing to convert",
+            t.kinematics.display()
+        );
+    }
     let info = [probe(&t.video[0])?, probe(&t.video[1])?];
     let n = aligned_len(
         &t.name,
@@ -218,22 +230,58 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .with_context(|| format!("creating {}", args.out.display()))?;
     }
     let bar = indicatif::ProgressBar::new(trials.len() as u64);
+    let mut failed: Vec<String> = Vec::new();
     for t in trials {
-        let out = if args.all {
-            args.out.join(format!("{}.mcap", t.name))
-        } else {
-            args.out.clone()
-        };
-        let n = convert(&ds, t, args.fps, args.size, args.compression, &out)
-            .with_context(|| format!("converting {}", t.name))?;
         bar.inc(1);
-        println!(
-            "{}: {n} frames at {} fps -> {}",
-            t.name,
-            args.fps,
-            out.display()
-        );
+        if !args.all {
+            let n = convert(&ds, t, args.fps, args.size, args.compression, &args.out)
+                .with_context(|| format!("converting {}", t.name))?;
+            println!(
+                "{}: {n} frames at {} fps -> {}",
+                t.name,
+                args.fps,
+                args.out.display()
+            );
+            continue;
+        }
+        // --all is resumable: a trial's bag is written as NAME.partial.mcap and renamed when
+        // complete, so NAME.mcap is always complete (kept) and a .partial is redone
+        let out = args.out.join(format!("{}.mcap", t.name));
+        if out.exists() {
+            println!("{}: {} exists: kept", t.name, out.display());
+            continue;
+        }
+        let partial = args.out.join(format!("{}.partial.mcap", t.name));
+        if partial.exists() {
+            std::fs::remove_file(&partial)
+                .with_context(|| format!("removing the partial {}", partial.display()))?;
+        }
+        match convert(&ds, t, args.fps, args.size, args.compression, &partial) {
+            Ok(n) => {
+                std::fs::rename(&partial, &out).with_context(|| {
+                    format!("renaming {} to {}", partial.display(), out.display())
+                })?;
+                println!(
+                    "{}: {n} frames at {} fps -> {}",
+                    t.name,
+                    args.fps,
+                    out.display()
+                );
+            }
+            Err(e) => {
+                let _ = std::fs::remove_file(&partial);
+                log::error!("{}: skipped: {e:#}", t.name);
+                failed.push(format!("{}: {e:#}", t.name));
+            }
+        }
     }
     bar.finish_and_clear();
+    if !failed.is_empty() {
+        bail!(
+            "{} trial(s) not converted (the others are complete; run again to retry):\n  {}",
+            failed.len(),
+            failed.join("\n  ")
+        );
+    }
     Ok(())
 }

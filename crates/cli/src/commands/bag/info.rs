@@ -60,7 +60,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "chunks": bag.chunk_count(),
             "compression": bag.compression(),
             "topics": topics.iter().map(|t| serde_json::json!({
-                "topic": t.topic, "type": t.type_name, "count": t.count, "serialization_format": "cdr",
+                "topic": t.topic, "type": t.type_name, "count": t.count, "serialization_format": t.message_encoding,
             })).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -96,8 +96,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "                   "
         };
         println!(
-            "{lead}Topic: {:width$} | Type: {} | Count: {} | Serialization Format: cdr",
-            t.topic, t.type_name, t.count
+            "{lead}Topic: {:width$} | Type: {} | Count: {} | Serialization Format: {}",
+            t.topic, t.type_name, t.count, t.message_encoding
         );
     }
     Ok(())
