@@ -151,10 +151,7 @@ impl<'a> SegmentCore<'a> {
     }
 
     fn emitted(&self) -> usize {
-        self.online
-            .pushed()
-            .saturating_sub(self.online.look_ahead())
-            .min(self.frames.len())
+        self.online.emitted().min(self.frames.len())
     }
 
     fn segment(&self, l: &FrameLabel) -> Segment {
@@ -247,6 +244,14 @@ impl<'a> SegmentCore<'a> {
         self.frames.clear();
         self.last_stamp_ns = None;
         Ok(out)
+    }
+
+    /// Labels the frames still waiting for their look-ahead from the last window, without
+    /// ending the stream (the node's idle flush: if the stream goes on, the next frames are
+    /// labelled as usual and none twice).
+    pub fn flush_pending(&mut self) -> Result<Vec<Segment>, NodeError> {
+        let rest = self.online.finish()?;
+        Ok(rest.iter().map(|l| self.segment(l)).collect())
     }
 
     /// Changes the look-ahead: the stream is flushed first (its labels returned).

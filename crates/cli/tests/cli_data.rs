@@ -117,17 +117,30 @@ fn synth_info_calibrate_and_bags() {
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
     let (ok, _, err) = m2v(&["bag", "info", cut.to_str().unwrap()]);
     assert!(!ok && err.contains("cut.mcap: at byte offset"), "{err}");
+    // this cut leaves no complete chunk (the bag is one chunk): recover says so, exits
+    // non-zero and leaves no output, so that a retry does not meet "already exists"
     let fixed = tmp.path().join("fixed.mcap");
-    let (ok, out, err) = m2v(&[
+    let (ok, _, err) = m2v(&[
         "bag",
         "recover",
         cut.to_str().unwrap(),
         fixed.to_str().unwrap(),
     ]);
-    assert!(ok, "{err}");
-    assert!(out.starts_with("recovered "), "{out}");
-    let (ok, _, err) = m2v(&["bag", "info", fixed.to_str().unwrap()]);
-    assert!(ok, "{err}");
+    assert!(
+        !ok && err.contains("no message could be recovered"),
+        "{err}"
+    );
+    assert!(!fixed.exists());
+    // an existing output is refused and kept
+    std::fs::write(&fixed, b"mine").unwrap();
+    let (ok, _, err) = m2v(&[
+        "bag",
+        "recover",
+        cut.to_str().unwrap(),
+        fixed.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("already exists"), "{err}");
+    assert_eq!(std::fs::read(&fixed).unwrap(), b"mine");
 
     // unknown trial and a bad size are clear errors
     let (ok, _, err) = m2v(&[

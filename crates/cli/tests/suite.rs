@@ -50,9 +50,19 @@ fn suite_matches_predict(look_ahead: u64, domain: u16) {
     let rec = tmp.path().join("suite.mcap");
     let json = tmp.path().join("summary.json");
     let la = look_ahead.to_string();
+    // a loaded machine may stall the stream for a second: the idle flush then labels
+    // frames early (with less look-ahead); give it room
+    let params = tmp.path().join("params.yaml");
+    std::fs::write(
+        &params,
+        "/motion2vec/segmenter:\n  ros__parameters:\n    flush_after_s: 5.0\n",
+    )
+    .unwrap();
     let out = m2v_ok(&[
         "suite",
         &bag,
+        "--params-file",
+        params.to_str().unwrap(),
         "--model",
         &model,
         "--rate",

@@ -87,6 +87,11 @@ impl<'a> Online<'a> {
         self.look_ahead
     }
 
+    /// Frames labelled since the start or the last reset.
+    pub fn emitted(&self) -> usize {
+        self.emitted
+    }
+
     /// Frames pushed since the start or the last reset.
     pub fn pushed(&self) -> usize {
         self.pushed
@@ -127,6 +132,10 @@ impl<'a> Online<'a> {
             return Ok(None);
         }
         let t = newest - self.look_ahead;
+        if t < self.emitted {
+            // already labelled by an early `finish` (a stalled stream that went on)
+            return Ok(None);
+        }
         let start = self.pushed - self.window.len();
         let probs = self.window_probs()?;
         self.emitted = t + 1;

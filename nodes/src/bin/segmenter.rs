@@ -93,7 +93,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                     s.log.info(&format!("look-ahead now {l} frames (stream flushed)"));
                 }
                 if core.waiting() > 0 && last_msg.elapsed() >= flush_after {
-                    let flushed = core.flush()?;
+                    let flushed = core.flush_pending()?;
                     out.send(flushed, &s);
                 }
             }

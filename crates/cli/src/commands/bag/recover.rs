@@ -26,14 +26,50 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.input.clone()
     };
     let data = std::fs::read(&input).with_context(|| format!("reading {}", input.display()))?;
+    if args.output.exists() {
+        anyhow::bail!(
+            "{}: already exists (refusing to overwrite)",
+            args.output.display()
+        );
+    }
+    // the output is ours until it holds something: a failed recovery leaves nothing
+    // behind, so that a retry does not meet "already exists"
+    let remove_output = || {
+        let _ = if args.output.is_dir() {
+            std::fs::remove_dir_all(&args.output)
+        } else {
+            std::fs::remove_file(&args.output)
+        };
+    };
     let cfg = WriteConfig::default();
     let mut out = if args.output.extension().is_some_and(|e| e == "mcap") {
         BagWriter::create_file(&args.output, cfg)?
     } else {
         BagWriter::create_dir(&args.output, cfg)?
     };
-    let report = m2v_bag::recover(&data, &input.display().to_string(), &mut out)?;
-    out.finish()?;
+    let report = match m2v_bag::recover(&data, &input.display().to_string(), &mut out) {
+        Ok(r) => r,
+        Err(e) => {
+            drop(out);
+            remove_output();
+            return Err(e.into());
+        }
+    };
+    if let Err(e) = out.finish() {
+        remove_output();
+        return Err(e.into());
+    }
+    if report.messages == 0 {
+        remove_output();
+        let mut why = String::new();
+        if let Some((offset, w)) = &report.stopped_at {
+            why = format!(" (readable records end at byte offset {offset}: {w})");
+        }
+        anyhow::bail!(
+            "{}: no message could be recovered{why}; nothing written",
+            input.display()
+        );
+    }
     println!(
         "recovered {} messages from {} chunks into {}",
         report.messages,
