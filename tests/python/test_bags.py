@@ -45,3 +45,30 @@ def test_shipped_bag_decodes_everywhere(bag, m2v):
     mcap_file = bag if bag.suffix == ".mcap" else next(bag.glob("*.mcap"))
     seen2 = Counter(m.channel.topic for m in ros2_messages(mcap_file))
     assert dict(seen2) == want
+
+
+def _cdr_string(text):
+    import struct
+    b = text.encode() + b"\0"
+    return b"\x00\x01\x00\x00" + struct.pack("<I", len(b)) + b
+
+
+@pytest.mark.parametrize("repeat", [False, True], ids=["data-section-only", "repeated"])
+def test_channels_declared_only_in_the_data_section_are_read(tmp_path, m2v, repeat):
+    """A valid MCAP whose summary does not repeat channels and schemas (the mcap
+    library's Writer(repeat_channels=False, repeat_schemas=False)) reads in full."""
+    from mcap.writer import Writer
+
+    path = tmp_path / "bare.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f, repeat_channels=repeat, repeat_schemas=repeat, chunk_size=256)
+        w.start(profile="ros2", library="test")
+        sid = w.register_schema(name="std_msgs/msg/String", encoding="ros2msg", data=b"string data")
+        cid = w.register_channel(topic="/chatter", message_encoding="cdr", schema_id=sid)
+        for i in range(40):
+            w.add_message(channel_id=cid, log_time=i * 1000, publish_time=i * 1000, sequence=i,
+                          data=_cdr_string(f"hello {i}"))
+        w.finish()
+    info = json.loads(m2v("bag", "info", str(path), "--json"))
+    assert info["message_count"] == 40
+    assert [(t["topic"], t["type"], t["count"]) for t in info["topics"]] == [("/chatter", "std_msgs/msg/String", 40)]

@@ -416,7 +416,45 @@ impl<'a> Bag<'a> {
                 ));
             }
         }
+        bag.discover_chunk_channels();
         Ok(bag)
+    }
+
+    /// A valid MCAP need not repeat its channels and schemas in the summary (the mcap
+    /// Python library's `Writer(repeat_channels=False, repeat_schemas=False)`): when the
+    /// summary declares none, or fewer than the statistics count messages for, the
+    /// channels are read from the chunks, where they were first declared.
+    fn discover_chunk_channels(&self) {
+        let known: std::collections::BTreeSet<u16> =
+            self.channels.borrow().keys().copied().collect();
+        let missing = match &self.statistics {
+            Some(st) => st
+                .channel_message_counts
+                .keys()
+                .any(|id| !known.contains(id)),
+            None => known.is_empty(),
+        };
+        if !missing || self.chunks.is_empty() {
+            return;
+        }
+        for c in &self.chunks {
+            let Ok(buf) = decompress_chunk(&c.header, &self.data[c.data.clone()]) else {
+                continue; // a damaged chunk: reading its messages reports it
+            };
+            let mut recs = Records { data: &buf, pos: 0 };
+            while let Ok(Some(r)) = recs.next_record("chunk") {
+                if r.opcode != op::SCHEMA && r.opcode != op::CHANNEL {
+                    continue;
+                }
+                match mcap::parse_record(r.opcode, &buf[r.body.clone()]) {
+                    Ok(Record::Schema { header, data }) => {
+                        self.add_schema(header.id, header.name, header.encoding, &data)
+                    }
+                    Ok(Record::Channel(ch)) => self.add_channel(&ch),
+                    _ => {}
+                }
+            }
+        }
     }
 
     fn add_schema(&self, id: u16, name: String, encoding: String, text: &[u8]) {
