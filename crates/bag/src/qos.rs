@@ -60,6 +60,18 @@ impl QosDuration {
         sec: 9_223_372_036,
         nsec: 854_775_807,
     };
+
+    /// Total nanoseconds, with every spelling of "no limit" as `None`: zero (the RMW
+    /// default, unset), rosbag2's RMW_DURATION_INFINITE, and the 32-bit maxima older
+    /// rosbag2 and rmw implementations write (`sec: 2147483647`, `nsec: 4294967295`).
+    pub fn limit_ns(&self) -> Option<i128> {
+        let ns = i128::from(self.sec) * 1_000_000_000 + i128::from(self.nsec);
+        if ns <= 0 || self.sec >= i64::from(i32::MAX) || *self == Self::INFINITE {
+            None
+        } else {
+            Some(ns)
+        }
+    }
 }
 
 /// One offered QoS profile, fields in rosbag2's order.
@@ -83,6 +95,25 @@ pub struct Qos {
     pub liveliness_lease_duration: QosDuration,
     /// Whether the topic name skips ROS conventions.
     pub avoid_ros_namespace_conventions: bool,
+}
+
+impl Qos {
+    /// Whether two profiles mean the same: durations compared by value with every
+    /// notation of "infinite" equal, the depth ignored under keep_all, and `system_default`
+    /// policies equal to each other. Two notations of one profile (rosbag2's metadata.yaml
+    /// and its MCAP channel metadata of different versions) are then equal.
+    pub fn same_meaning(&self, o: &Self) -> bool {
+        let depth_matters = !matches!(self.history, History::KeepAll);
+        self.history == o.history
+            && (!depth_matters || self.depth == o.depth)
+            && self.reliability == o.reliability
+            && self.durability == o.durability
+            && self.deadline.limit_ns() == o.deadline.limit_ns()
+            && self.lifespan.limit_ns() == o.lifespan.limit_ns()
+            && self.liveliness == o.liveliness
+            && self.liveliness_lease_duration.limit_ns() == o.liveliness_lease_duration.limit_ns()
+            && self.avoid_ros_namespace_conventions == o.avoid_ros_namespace_conventions
+    }
 }
 
 /// Liveliness policy.
@@ -260,6 +291,30 @@ fn enum_name<T: Serialize>(v: &T) -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn one_profile_in_two_notations_has_the_same_meaning() {
+        let a = Qos::default();
+        let mut b = a;
+        b.deadline = QosDuration {
+            sec: 2_147_483_647,
+            nsec: 4_294_967_295,
+        };
+        b.lifespan = QosDuration { sec: 0, nsec: 0 };
+        b.liveliness_lease_duration = QosDuration::INFINITE;
+        assert!(a.same_meaning(&b), "{a:?} {b:?}");
+        let mut all = a;
+        all.history = History::KeepAll;
+        let mut all0 = all;
+        all0.depth = 0;
+        assert!(all.same_meaning(&all0));
+        let mut c = a;
+        c.reliability = Reliability::BestEffort;
+        assert!(!a.same_meaning(&c));
+        let mut d = a;
+        d.deadline = QosDuration { sec: 1, nsec: 0 };
+        assert!(!a.same_meaning(&d));
+    }
+
     use super::*;
 
     #[test]

@@ -866,10 +866,14 @@ impl BagFile {
                     path: "metadata.yaml".into(),
                     detail,
                 })?;
-                if yaml_qos != ch.qos {
+                let same = yaml_qos.len() == ch.qos.len()
+                    && yaml_qos.iter().zip(&ch.qos).all(|(a, b)| a.same_meaning(b));
+                if !same {
                     log::warn!(
-                        "metadata.yaml: topic {}: QoS differ from the MCAP channel's",
-                        tm.name
+                        "metadata.yaml: topic {}: QoS differ from the MCAP channel's: {:?} against {:?}",
+                        tm.name,
+                        yaml_qos,
+                        ch.qos
                     );
                 }
                 if tm.type_name != ch.type_name {

@@ -227,3 +227,21 @@ fn from_jigsaws_all_is_resumable_and_bad_trials_are_named() {
     ]);
     assert!(ok && info.contains("Serialization Format: cdr"), "{info}");
 }
+
+#[test]
+fn data_info_says_undecodable_with_ffprobes_reason() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 1, 1, "64x48", 3);
+    let video = root.join("Suturing/video/Suturing_B001_capture1.avi");
+    std::fs::write(&video, "not a video").unwrap();
+    let (ok, out, err) = m2v(&["data", "info", "--root", root.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("undecodable (") && out.contains("ffprobe cannot read it"),
+        "{out}"
+    );
+    std::fs::remove_file(&video).unwrap();
+    let (_, out, _) = m2v(&["data", "info", "--root", root.to_str().unwrap()]);
+    assert!(out.contains("missing"), "{out}");
+}

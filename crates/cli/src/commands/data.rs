@@ -97,7 +97,9 @@ fn info(root: &std::path::Path, task: &str, json: bool) -> anyhow::Result<()> {
             .iter()
             .map(|v| match m2v_data::video::probe(v) {
                 Ok(i) => format!("{}x{} {} frames", i.width, i.height, i.frames),
-                Err(_) => "missing".into(),
+                Err(_) if !v.is_file() => "missing".into(),
+                // an empty, text or random file: say so, with ffprobe's reason
+                Err(e) => format!("undecodable ({e})"),
             })
             .collect();
         rows.push((
