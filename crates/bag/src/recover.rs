@@ -56,6 +56,10 @@ pub fn recover<W: Write + Seek>(
                 );
             }
             Record::Channel(ch) => {
+                if channels.contains_key(&ch.id) {
+                    // declared again (the summary repeats the data section's channels)
+                    return Ok(());
+                }
                 let info = channel_info(&ch, schemas, name);
                 let id =
                     out.add_topic_raw(&info.topic, &info.type_name, &info.schema_text, &info.qos)?;
@@ -73,7 +77,44 @@ pub fn recover<W: Write + Seek>(
         Ok(())
     };
 
+    // Copies one chunk at `offset` if it is intact (sizes, decompression, CRC).
+    let chunk_at = |offset: usize| -> Result<Vec<Record<'static>>, String> {
+        let mut at = Records { data, pos: offset };
+        let r = match at.next_record(name) {
+            Ok(Some(r)) if r.opcode == op::CHUNK => r,
+            Ok(_) => return Err("no chunk record here".into()),
+            Err(e) => return Err(e.to_string()),
+        };
+        let Ok(Record::Chunk {
+            header,
+            data: cdata,
+        }) = mcap::parse_record(r.opcode, &data[r.body])
+        else {
+            return Err("unreadable chunk header".into());
+        };
+        let buf = decompress_chunk(&header, &cdata)?;
+        let recs = chunk_records(&buf)?;
+        // the records borrow the decompressed buffer: own them
+        Ok(recs.into_iter().map(Record::into_owned).collect())
+    };
+
+    // 1. An intact summary (its CRC checked) declares every schema and channel: messages
+    //    of intact chunks keep their channel even when it was declared in a damaged one.
+    if let Some(declarations) = summary_declarations(data, name) {
+        for rec in declarations {
+            handle(rec, &mut schemas, &mut report, out)?;
+        }
+    }
+
+    // 2. Walk the records; after a damaged one, resynchronise on the next intact chunk
+    //    instead of stopping (a damaged length would otherwise hide the chunks after it).
+    // the start of the record before the current one: a damaged length there is what
+    // sends the walk astray, so resynchronisation searches from just after it
+    let mut prev_start: usize;
+    let mut this_start = 8usize;
     loop {
+        prev_start = this_start;
+        this_start = recs.pos;
         let r = match recs.next_record(name) {
             Ok(Some(r)) => r,
             Ok(None) => {
@@ -82,8 +123,20 @@ pub fn recover<W: Write + Seek>(
                 break;
             }
             Err(e) => {
-                report.stopped_at = Some((recs.pos as u64, e.to_string()));
-                break;
+                let at = recs.pos as u64;
+                match resync(data, prev_start + 1, &chunk_at) {
+                    Some(next) => {
+                        report
+                            .chunks_bad
+                            .push((at, format!("{e}; resynchronised at byte offset {next}")));
+                        recs.pos = next;
+                        continue;
+                    }
+                    None => {
+                        report.stopped_at = Some((at, e.to_string()));
+                        break;
+                    }
+                }
             }
         };
         let body = &data[r.body.clone()];
@@ -91,38 +144,33 @@ pub fn recover<W: Write + Seek>(
             op::FOOTER => break,
             op::SCHEMA | op::CHANNEL | op::MESSAGE => match mcap::parse_record(r.opcode, body) {
                 Ok(rec) => handle(rec, &mut schemas, &mut report, out)?,
+                Err(e) => match resync(data, prev_start + 1, &chunk_at) {
+                    Some(next) => {
+                        report.chunks_bad.push((
+                            r.offset,
+                            format!("garbage record: {e}; resynchronised at byte offset {next}"),
+                        ));
+                        recs.pos = next;
+                    }
+                    None => {
+                        report.stopped_at = Some((r.offset, format!("garbage record: {e}")));
+                        break;
+                    }
+                },
+            },
+            op::CHUNK => match chunk_at(r.offset as usize) {
+                Ok(list) => {
+                    for rec in list {
+                        handle(rec, &mut schemas, &mut report, out)?;
+                    }
+                    report.chunks_ok += 1;
+                }
                 Err(e) => {
-                    report.stopped_at = Some((r.offset, format!("garbage record: {e}")));
-                    break;
+                    report.chunks_bad.push((r.offset, e));
+                    // its length may be what is damaged: look for the next chunk from here
+                    recs.pos = resync(data, prev_start + 1, &chunk_at).unwrap_or(data.len());
                 }
             },
-            op::CHUNK => {
-                let Ok(Record::Chunk {
-                    header,
-                    data: cdata,
-                }) = mcap::parse_record(r.opcode, body)
-                else {
-                    report
-                        .chunks_bad
-                        .push((r.offset, "unreadable chunk header".into()));
-                    continue;
-                };
-                // check sizes, decompress and check the CRC before copying anything out of it
-                let buf = decompress_chunk(&header, &cdata);
-                let recs_in = buf
-                    .as_deref()
-                    .map_err(Clone::clone)
-                    .and_then(|b| chunk_records(b));
-                match recs_in {
-                    Ok(list) => {
-                        for rec in list {
-                            handle(rec, &mut schemas, &mut report, out)?;
-                        }
-                        report.chunks_ok += 1;
-                    }
-                    Err(e) => report.chunks_bad.push((r.offset, e)),
-                }
-            }
             op::HEADER
             | op::MESSAGE_INDEX
             | op::CHUNK_INDEX
@@ -136,15 +184,75 @@ pub fn recover<W: Write + Seek>(
             other => {
                 // opcodes 0x80.. are private records; anything else here is garbage
                 if other < 0x80 {
-                    report.stopped_at = Some((
-                        r.offset,
-                        format!("unknown record opcode 0x{other:02x}: garbage"),
-                    ));
-                    break;
+                    match resync(data, prev_start + 1, &chunk_at) {
+                        Some(next) => {
+                            report.chunks_bad.push((r.offset, format!("unknown record opcode 0x{other:02x}: garbage; resynchronised at byte offset {next}")));
+                            recs.pos = next;
+                        }
+                        None => {
+                            report.stopped_at = Some((
+                                r.offset,
+                                format!("unknown record opcode 0x{other:02x}: garbage"),
+                            ));
+                            break;
+                        }
+                    }
                 }
             }
         }
     }
     report.per_topic = out.counts().into_iter().collect();
     Ok(report)
+}
+
+/// The offset of the next intact chunk at or after `from`, if any.
+fn resync(
+    data: &[u8],
+    from: usize,
+    chunk_at: &dyn Fn(usize) -> Result<Vec<Record<'static>>, String>,
+) -> Option<usize> {
+    (from..data.len().saturating_sub(9))
+        .filter(|&q| data[q] == op::CHUNK)
+        .find(|&q| chunk_at(q).is_ok())
+}
+
+/// The schema and channel records of the summary section, when the footer, every
+/// summary record and the summary CRC (when written) are intact.
+fn summary_declarations(data: &[u8], name: &str) -> Option<Vec<Record<'static>>> {
+    // footer: opcode 0x02, length 20, summary_start u64, summary_offset_start u64, crc u32
+    const FOOTER_LEN: usize = 1 + 8 + 20;
+    let n = data.len();
+    if n < 8 + FOOTER_LEN + 8 || &data[n - 8..] != crate::read::MAGIC {
+        return None;
+    }
+    let f = n - 8 - FOOTER_LEN;
+    if data[f] != op::FOOTER {
+        return None;
+    }
+    let Ok(Record::Footer(footer)) = mcap::parse_record(data[f], &data[f + 9..n - 8]) else {
+        return None;
+    };
+    let start = usize::try_from(footer.summary_start).ok()?;
+    if start == 0 || start >= f {
+        return None;
+    }
+    // the CRC covers the summary section and the footer up to the CRC field
+    if footer.summary_crc != 0 && crc32fast::hash(&data[start..n - 8 - 4]) != footer.summary_crc {
+        return None;
+    }
+    let mut recs = Records {
+        data: &data[..f],
+        pos: start,
+    };
+    let mut out = Vec::new();
+    while let Some(r) = recs.next_record(name).ok()? {
+        if r.opcode == op::SCHEMA || r.opcode == op::CHANNEL {
+            out.push(
+                mcap::parse_record(r.opcode, &data[r.body.clone()])
+                    .ok()?
+                    .into_owned(),
+            );
+        }
+    }
+    Some(out)
 }

@@ -204,3 +204,77 @@ fn a_sigkilled_writer_loses_at_most_the_open_chunk() {
         );
     }
 }
+
+/// `(start, end, messages)` of every chunk of an intact MCAP, by the mcap crate.
+fn chunk_layout(bytes: &[u8]) -> Vec<(usize, usize, u64)> {
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    summary
+        .chunk_indexes
+        .iter()
+        .map(|ci| {
+            let n = summary.stream_chunk(bytes, ci).unwrap().count() as u64;
+            let start = ci.chunk_start_offset as usize;
+            (start, start + ci.chunk_length as usize, n)
+        })
+        .collect()
+}
+
+fn multi_chunk() -> (Vec<u8>, u64) {
+    common::sample_bytes(
+        40,
+        WriteConfig {
+            chunk_size_bytes: 2048,
+            ..WriteConfig::default()
+        },
+    )
+}
+
+#[test]
+fn a_bad_first_chunk_loses_only_its_own_messages() {
+    let (mut bytes, n) = multi_chunk();
+    let layout = chunk_layout(&bytes);
+    assert!(layout.len() > 5, "{layout:?}");
+    let (s, e, first) = layout[0];
+    bytes[(s + e) / 2] ^= 0x01;
+    let (report, rec) = recover_bytes(&bytes);
+    assert_eq!(report.messages, n - first, "{report:?}");
+    assert_eq!(report.chunks_bad.len(), 1, "{report:?}");
+    assert_eq!(read_all(&rec).unwrap() as u64, n - first);
+}
+
+#[test]
+fn a_damaged_chunk_length_does_not_hide_the_chunks_after_it() {
+    let (mut bytes, n) = multi_chunk();
+    let layout = chunk_layout(&bytes);
+    let (s, _, lost) = layout[1];
+    // the record length (u64 after the opcode) of the second chunk, made absurd
+    bytes[s + 1 + 6] ^= 0x40;
+    let (report, _) = recover_bytes(&bytes);
+    assert_eq!(report.messages, n - lost, "{report:?}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// One flipped bit anywhere, or a cut anywhere: recover never panics and keeps every
+    /// message of every chunk the damage did not touch.
+    #[test]
+    fn recover_keeps_every_message_of_every_intact_chunk(pos in 8usize..1_000_000, bit in 0u8..8, cut in any::<bool>()) {
+        let (orig, _) = multi_chunk();
+        let layout = chunk_layout(&orig);
+        let pos = 8 + pos % (orig.len() - 8);
+        let (bytes, intact): (Vec<u8>, u64) = if cut {
+            let kept = layout.iter().filter(|c| c.1 <= pos).map(|c| c.2).sum();
+            (orig[..pos].to_vec(), kept)
+        } else {
+            let mut b = orig;
+            b[pos] ^= 1 << bit;
+            let kept = layout.iter().filter(|c| !(c.0..c.1).contains(&pos)).map(|c| c.2).sum();
+            (b, kept)
+        };
+        let _ = read_all(&bytes);
+        let (report, rec) = recover_bytes(&bytes);
+        prop_assert!(report.messages >= intact, "pos {pos} cut {cut}: {} < {intact}: {report:?}", report.messages);
+        prop_assert_eq!(read_all(&rec).unwrap() as u64, report.messages);
+    }
+}
