@@ -799,7 +799,23 @@ impl BagFile {
         };
         if path.is_dir() {
             let meta_path = path.join("metadata.yaml");
-            let text = std::fs::read_to_string(&meta_path).map_err(|e| io(&meta_path, e))?;
+            let text = std::fs::read_to_string(&meta_path).map_err(|e| {
+                let has_mcap = std::fs::read_dir(path).is_ok_and(|d| {
+                    d.filter_map(Result::ok)
+                        .any(|f| f.path().extension().is_some_and(|x| x == "mcap"))
+                });
+                if e.kind() == std::io::ErrorKind::NotFound && has_mcap {
+                    BagError::Metadata {
+                        path: meta_path.display().to_string(),
+                        detail: format!(
+                            "missing, but the directory holds .mcap files (a recording killed before it finished?): `m2v bag reindex {}` rebuilds it",
+                            path.display()
+                        ),
+                    }
+                } else {
+                    io(&meta_path, e)
+                }
+            })?;
             let md = BagMetadata::from_file_yaml(&text).map_err(|e| BagError::Metadata {
                 path: meta_path.display().to_string(),
                 detail: e.to_string(),

@@ -245,3 +245,55 @@ fn data_info_says_undecodable_with_ffprobes_reason() {
     let (_, out, _) = m2v(&["data", "info", "--root", root.to_str().unwrap()]);
     assert!(out.contains("missing"), "{out}");
 }
+
+#[test]
+fn a_recording_without_metadata_is_named_and_reindexed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 1, 1, "160x120", 4);
+    let dir = tmp.path().join("rec");
+    let d = dir.to_str().unwrap();
+    let (ok, _, err) = m2v(&[
+        "bag",
+        "from-jigsaws",
+        "--root",
+        root.to_str().unwrap(),
+        "--trial",
+        "Suturing_B001",
+        "--out",
+        d,
+    ]);
+    assert!(ok, "{err}");
+    let (_, info_before, _) = m2v(&["bag", "info", d, "--json"]);
+    let before: serde_json::Value = serde_json::from_str(&info_before).unwrap();
+    // a complete storage file whose metadata.yaml is gone: indexed as it is
+    std::fs::remove_file(dir.join("metadata.yaml")).unwrap();
+    let (ok, _, err) = m2v(&["bag", "info", d]);
+    assert!(!ok && err.contains("m2v bag reindex"), "{err}");
+    let (ok, out, err) = m2v(&["bag", "reindex", d]);
+    assert!(ok && out.contains("wrote"), "{err}");
+    let (ok, info, err) = m2v(&["bag", "info", d, "--json"]);
+    assert!(ok, "{err}");
+    let after: serde_json::Value = serde_json::from_str(&info).unwrap();
+    assert_eq!(after["message_count"], before["message_count"]);
+    let (ok, _, err) = m2v(&["bag", "reindex", d]);
+    assert!(!ok && err.contains("already exists"), "{err}");
+
+    // SIGKILLed: no metadata.yaml, the storage file cut short: the complete chunks are
+    // recovered beside it (the original is kept) and indexed
+    std::fs::remove_file(dir.join("metadata.yaml")).unwrap();
+    let mcap = dir.join("rec.mcap");
+    let bytes = std::fs::read(&mcap).unwrap();
+    std::fs::write(&mcap, &bytes[..bytes.len() * 3 / 4]).unwrap();
+    let (ok, out, err) = m2v(&["bag", "reindex", d]);
+    assert!(ok && out.contains("unfinished; recovered"), "{out}{err}");
+    assert!(dir.join("rec.reindexed.mcap").is_file() && mcap.is_file());
+    let (ok, info, err) = m2v(&["bag", "info", d, "--json"]);
+    assert!(ok, "{err}");
+    let cut: serde_json::Value = serde_json::from_str(&info).unwrap();
+    let n = cut["message_count"].as_u64().unwrap();
+    assert!(
+        n > 0 && n < before["message_count"].as_u64().unwrap(),
+        "{info}"
+    );
+}

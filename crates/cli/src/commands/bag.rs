@@ -6,6 +6,7 @@ mod info;
 mod play;
 mod record;
 mod recover;
+mod reindex;
 
 /// Arguments of `m2v bag`.
 #[derive(Debug, clap::Args)]
@@ -28,6 +29,8 @@ enum Cmd {
     Bench(bench::Args),
     /// Restore every complete chunk of a truncated or damaged bag into a new one.
     Recover(recover::Args),
+    /// Rebuild a rosbag2 directory's metadata.yaml (a recording killed before writing it).
+    Reindex(reindex::Args),
 }
 
 /// Runs `m2v bag`.
@@ -39,6 +42,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Cmd::Play(a) => play::run(a),
         Cmd::Record(a) => record::run(a),
         Cmd::Recover(a) => recover::run(a),
+        Cmd::Reindex(a) => reindex::run(a),
     }
 }
 
