@@ -60,7 +60,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let name = file.display().to_string();
     let complete = Bag::parse(&bytes, &name)
         .ok()
-        .and_then(|b| b.rosbag2.clone());
+        .and_then(|b| b.rosbag2);
     let (storage, mut md): (PathBuf, BagMetadata) = match complete {
         Some(md) => (file.clone(), md),
         None => {
