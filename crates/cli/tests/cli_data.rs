@@ -86,6 +86,29 @@ fn synth_info_calibrate_and_bags() {
     ]);
     assert!(ok, "{err}");
     assert!(out.contains("wrote 8 cache files"), "{out}");
+    // again: every cache is current and kept; one cut to 100 bytes is rebuilt; another
+    // size onto the same directory is refused, naming the file, and overwrites nothing
+    let first = std::fs::read_dir(&cache)
+        .unwrap()
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "m2vc"))
+        .unwrap();
+    let bytes = std::fs::read(&first).unwrap();
+    std::fs::write(&first, &bytes[..100]).unwrap();
+    let c = cache.to_str().unwrap();
+    let (ok, out, err) = m2v(&["data", "cache", "--root", r, "--size", "32x24", "--out", c]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("wrote 1 cache files (1 of them replacing damaged ones), kept 7"),
+        "{out}"
+    );
+    assert_eq!(std::fs::read(&first).unwrap(), bytes);
+    let (ok, _, err) = m2v(&["data", "cache", "--root", r, "--size", "64x48", "--out", c]);
+    assert!(
+        !ok && err.contains("built at 32x24") && err.contains("nothing was overwritten"),
+        "{err}"
+    );
 
     let bag = tmp.path().join("b001.mcap");
     let (ok, out, err) = m2v(&[

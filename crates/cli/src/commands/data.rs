@@ -191,15 +191,49 @@ fn cache(
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let bar = indicatif::ProgressBar::new((names.len() * 2) as u64);
-    let mut written = 0;
+    let (mut written, mut kept, mut rebuilt) = (0, 0, 0);
     for n in &names {
         let t = ds.trial(n)?;
         for cam in 0..2 {
             let path = out.join(format!("{n}_capture{}.m2vc", cam + 1));
             bar.inc(1);
             if path.exists() {
-                log::info!("{} exists: kept", path.display());
-                continue;
+                // an existing cache is kept only if it is what was asked for
+                match m2v_data::cache::CacheFile::open(&path) {
+                    Ok(c) => {
+                        let h = &c.header;
+                        let camera = format!("capture{}", cam + 1);
+                        if h.trial != *n || h.camera != camera {
+                            bail!(
+                                "{}: holds {} {}, not {n} {camera}: remove it or choose another --out",
+                                path.display(),
+                                h.trial,
+                                h.camera
+                            );
+                        }
+                        if (h.width, h.height) != size || (h.fps - fps).abs() > 1e-9 {
+                            bail!(
+                                "{}: built at {}x{} and {} fps, but --size {}x{} --fps {fps} was asked: remove it or choose another --out (nothing was overwritten)",
+                                path.display(),
+                                h.width,
+                                h.height,
+                                h.fps,
+                                size.0,
+                                size.1
+                            );
+                        }
+                        kept += 1;
+                        log::info!("{} is current: kept", path.display());
+                        continue;
+                    }
+                    Err(e) => {
+                        // damaged (cut short, not a cache of this version): ours to rebuild
+                        log::warn!("{e}: rebuilding it");
+                        std::fs::remove_file(&path)
+                            .with_context(|| format!("removing {}", path.display()))?;
+                        rebuilt += 1;
+                    }
+                }
             }
             let h = m2v_data::cache::build(&ds, t, cam, fps, size, &path)?;
             written += 1;
@@ -222,7 +256,7 @@ fn cache(
             .with_context(|| format!("writing {}", mapping.display()))?,
     }
     println!(
-        "wrote {written} cache files for {} trials to {}",
+        "wrote {written} cache files ({rebuilt} of them replacing damaged ones), kept {kept} current ones, for {} trials in {}",
         names.len(),
         out.display()
     );

@@ -58,9 +58,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
     let name = file.display().to_string();
-    let complete = Bag::parse(&bytes, &name)
-        .ok()
-        .and_then(|b| b.rosbag2);
+    let complete = Bag::parse(&bytes, &name).ok().and_then(|b| b.rosbag2);
     let (storage, mut md): (PathBuf, BagMetadata) = match complete {
         Some(md) => (file.clone(), md),
         None => {
