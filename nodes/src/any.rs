@@ -170,3 +170,95 @@ async fn forward<M: RosMessage + 'static>(
         }
     }
 }
+
+/// A serialised message body passed through untouched: the CDR bytes after the 4-byte
+/// encapsulation header, written back byte for byte (a CDR tuple of `u8` has neither
+/// length nor padding), so `m2v bag play` carries any type whose schema the bag holds,
+/// as `ros2 bag play` does.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RawCdr(pub Vec<u8>);
+
+impl serde::Serialize for RawCdr {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple as _;
+        let mut t = s.serialize_tuple(self.0.len())?;
+        for b in &self.0 {
+            t.serialize_element(b)?;
+        }
+        t.end()
+    }
+}
+
+/// A publisher of [`RawCdr`] bodies under any ROS type name.
+pub struct RawPublisher {
+    type_name: String,
+    publisher: Publisher<RawCdr>,
+}
+
+impl std::fmt::Debug for RawPublisher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "RawPublisher({})", self.type_name)
+    }
+}
+
+impl RawPublisher {
+    /// A publisher on `topic` for `type_name` (`pkg/msg/Type`).
+    pub fn new(
+        node: &mut Node,
+        topic: &str,
+        type_name: &str,
+        qos: QosProfile,
+    ) -> Result<Self, NodeError> {
+        let mut parts = type_name.split('/');
+        let (Some(pkg), Some("msg"), Some(name), None) =
+            (parts.next(), parts.next(), parts.next(), parts.next())
+        else {
+            return Err(NodeError::UnknownType {
+                topic: topic.to_owned(),
+                type_name: type_name.to_owned(),
+            });
+        };
+        let t = node
+            .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, name), &qos)
+            .map_err(|e| create_err(topic, e))?;
+        let publisher = node
+            .create_publisher::<RawCdr>(&t, Some(qos))
+            .map_err(|e| create_err(topic, e))?;
+        Ok(Self {
+            type_name: type_name.to_owned(),
+            publisher,
+        })
+    }
+
+    /// Publishes a bag's CDR payload (encapsulation header included) as it is. Only
+    /// little-endian CDR is passed through (the middleware writes its own header).
+    pub async fn publish_cdr(&self, topic: &str, cdr: &[u8]) -> Result<(), NodeError> {
+        let err = |detail: String| NodeError::Publish {
+            topic: topic.to_owned(),
+            detail,
+        };
+        match cdr.get(..4) {
+            Some([0, 1, _, _]) => {}
+            Some(h) => {
+                return Err(err(format!(
+                    "CDR encapsulation {h:02x?}: only little-endian CDR (00 01) is passed through"
+                )));
+            }
+            None => {
+                return Err(err(format!(
+                    "payload of {} bytes has no CDR header",
+                    cdr.len()
+                )));
+            }
+        }
+        self.publisher
+            .async_publish(RawCdr(cdr[4..].to_vec()))
+            .await
+            .map_err(|e| err(format!("{e:?}")))
+    }
+
+    /// Matched subscriptions.
+    pub fn subscription_count(&self, node: &Node) -> usize {
+        self.publisher.get_subscription_count(node)
+    }
+}

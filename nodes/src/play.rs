@@ -1,6 +1,6 @@
 //! `m2v bag play`: publish a bag's messages on DDS with the timing of their log times.
 
-use crate::any::AnyPublisher;
+use crate::any::{AnyPublisher, RawPublisher};
 use crate::transport::{self, DdsConfig, NodeError};
 use m2v_bag::BagFile;
 use motion2vec_msgs::{RosMessage, builtin_interfaces::Time, rosgraph_msgs::Clock};
@@ -50,13 +50,38 @@ impl Default for PlayConfig {
     }
 }
 
+/// A publisher of one bag channel: through our types, or raw CDR for any other.
+#[derive(Debug)]
+enum PlayPublisher {
+    Typed(AnyPublisher),
+    Raw(RawPublisher),
+}
+
+impl PlayPublisher {
+    async fn publish_cdr(&self, topic: &str, cdr: &[u8]) -> Result<(), NodeError> {
+        match self {
+            Self::Typed(p) => p.publish_cdr(topic, cdr).await,
+            Self::Raw(p) => p.publish_cdr(topic, cdr).await,
+        }
+    }
+
+    fn subscription_count(&self, node: &ros2_client::Node) -> usize {
+        match self {
+            Self::Typed(p) => p.subscription_count(node),
+            Self::Raw(p) => p.subscription_count(node),
+        }
+    }
+}
+
 /// What was played.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlayReport {
     /// Messages published per topic.
     pub published: BTreeMap<String, u64>,
-    /// Topics skipped because their type is unknown to the suite: topic -> type.
+    /// Topics skipped (neither a suite type nor CDR): topic -> type.
     pub skipped_topics: BTreeMap<String, String>,
+    /// Topics of types the suite does not define, their CDR passed through: topic -> type.
+    pub passed_through: BTreeMap<String, String>,
     /// Messages that failed to decode or publish (logged, then skipped).
     pub failed: u64,
     /// `/clock` messages published.
@@ -99,7 +124,7 @@ pub async fn play(
     let spin = transport::spawn_spinner(&mut node)?;
 
     let mut report = PlayReport::default();
-    let mut pubs: BTreeMap<u16, (String, AnyPublisher)> = BTreeMap::new();
+    let mut pubs: BTreeMap<u16, (String, PlayPublisher)> = BTreeMap::new();
     for ch in bag.channels() {
         if !cfg.topics.is_empty() && !cfg.topics.contains(&ch.topic) {
             continue;
@@ -109,17 +134,36 @@ pub async fn play(
             .first()
             .map(|q| crate::qos::TopicQos::from(q).to_ros())
             .unwrap_or_else(transport::stream_qos);
-        match AnyPublisher::new(&mut node, &ch.topic, &ch.type_name, qos)? {
+        match AnyPublisher::new(&mut node, &ch.topic, &ch.type_name, qos.clone())? {
             Some(p) => {
                 report.published.insert(ch.topic.clone(), 0);
-                pubs.insert(ch.id, (ch.topic.clone(), p));
+                pubs.insert(ch.id, (ch.topic.clone(), PlayPublisher::Typed(p)));
+            }
+            // a type the suite does not define: its CDR passes through untouched
+            None if ch.message_encoding == "cdr" => {
+                match RawPublisher::new(&mut node, &ch.topic, &ch.type_name, qos) {
+                    Ok(p) => {
+                        report.published.insert(ch.topic.clone(), 0);
+                        report
+                            .passed_through
+                            .insert(ch.topic.clone(), ch.type_name.clone());
+                        pubs.insert(ch.id, (ch.topic.clone(), PlayPublisher::Raw(p)));
+                    }
+                    Err(e) => {
+                        log::warn!("{}: topic {}: {e}: skipped", bag.name(), ch.topic);
+                        report
+                            .skipped_topics
+                            .insert(ch.topic.clone(), ch.type_name.clone());
+                    }
+                }
             }
             None => {
                 log::warn!(
-                    "{}: topic {} has type {:?}, unknown to the suite: skipped",
+                    "{}: topic {} has type {:?} in encoding {:?}, neither a suite type nor CDR: skipped",
                     bag.name(),
                     ch.topic,
-                    ch.type_name
+                    ch.type_name,
+                    ch.message_encoding
                 );
                 report
                     .skipped_topics

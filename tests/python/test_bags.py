@@ -72,3 +72,66 @@ def test_channels_declared_only_in_the_data_section_are_read(tmp_path, m2v, repe
     info = json.loads(m2v("bag", "info", str(path), "--json"))
     assert info["message_count"] == 40
     assert [(t["topic"], t["type"], t["count"]) for t in info["topics"]] == [("/chatter", "std_msgs/msg/String", 40)]
+
+
+def test_play_passes_any_cdr_type_through_to_cyclone(tmp_path):
+    """A type the suite does not define (foo_msgs/msg/Bar) is played byte for byte: an
+    independent DDS subscriber with that type decodes the values."""
+    import os
+    import subprocess
+    import time
+    from dataclasses import dataclass
+
+    import ros_types  # noqa: F401  (loopback Cyclone configuration)
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.idl import IdlStruct
+    from cyclonedds.idl.types import float64, int32, sequence
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+    from mcap.writer import Writer
+    import struct
+
+    from conftest import m2v_bin
+
+    @dataclass
+    class Bar(IdlStruct, typename="foo_msgs::msg::dds_::Bar_"):
+        x: int32
+        name: str
+        values: sequence[float64]
+
+    path = tmp_path / "alien.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="test")
+        sid = w.register_schema(name="foo_msgs/msg/Bar", encoding="ros2msg",
+                                data=b"int32 x\nstring name\nfloat64[] values")
+        cid = w.register_channel(topic="/alien", message_encoding="cdr", schema_id=sid)
+        for i in range(6):
+            name = f"bar{i}".encode() + b"\0"
+            body = struct.pack("<i", i * 7) + struct.pack("<I", len(name)) + name
+            body += b"\0" * (-len(body) % 4)  # align the sequence length (from the body's start)
+            body += struct.pack("<I", 2)
+            body += b"\0" * (-len(body) % 8)  # align the float64s
+            body += struct.pack("<2d", i * 0.5, -1.0)
+            w.add_message(channel_id=cid, log_time=(i + 1) * 10**8, publish_time=(i + 1) * 10**8,
+                          sequence=i, data=b"\x00\x01\x00\x00" + body)
+        w.finish()
+    domain = 93
+    dp = DomainParticipant(domain)
+    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+              Policy.History.KeepLast(100))
+    reader = DataReader(dp, Topic(dp, "rt/alien", Bar, qos=qos), qos=qos)
+    out = subprocess.run([str(m2v_bin()), "bag", "play", str(path), "--domain-id", str(domain),
+                          "--wait-for-subscribers", "15", "--delay", "1"],
+                         capture_output=True, text=True, timeout=60,
+                         env=dict(os.environ, ROS_DOMAIN_ID=str(domain)))
+    assert out.returncode == 0, out.stderr
+    assert "passed through untouched" in out.stdout, out.stdout
+    got, deadline = [], time.time() + 10
+    while len(got) < 6 and time.time() < deadline:
+        got.extend(reader.take(N=100))
+        time.sleep(0.05)
+    assert [(b.x, b.name, list(b.values)) for b in got] == \
+        [(i * 7, f"bar{i}", [i * 0.5, -1.0]) for i in range(6)]

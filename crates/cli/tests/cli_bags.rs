@@ -1,4 +1,4 @@
-//! Bags with a schema unknown to the suite: reported and skipped, not fatal.
+//! Bags with a schema unknown to the suite: reported, and played as raw CDR.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -9,7 +9,7 @@ use std::process::Command;
 const M2V: &str = env!("CARGO_BIN_EXE_m2v");
 
 #[test]
-fn an_unknown_schema_is_reported_and_skipped() {
+fn an_unknown_schema_is_reported_and_passed_through() {
     let tmp = tempfile::tempdir().unwrap();
     let bag = tmp.path().join("mixed.mcap");
     let mut w = BagWriter::create_file(&bag, WriteConfig::default()).unwrap();
@@ -62,9 +62,9 @@ fn an_unknown_schema_is_reported_and_skipped() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(text.contains("published 5 messages"), "{text}");
+    assert!(text.contains("published 10 messages"), "{text}");
     assert!(
-        text.contains("skipped /alien: type foo_msgs/msg/Bar unknown to the suite"),
+        text.contains("/alien: type foo_msgs/msg/Bar is not a suite type: its CDR was passed through untouched"),
         "{text}"
     );
 }

@@ -59,8 +59,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if report.clock_messages > 0 {
         println!("  /clock: {}", report.clock_messages);
     }
+    for (topic, ty) in &report.passed_through {
+        println!("  {topic}: type {ty} is not a suite type: its CDR was passed through untouched");
+    }
     for (topic, ty) in &report.skipped_topics {
-        println!("  skipped {topic}: type {ty} unknown to the suite");
+        println!("  skipped {topic}: type {ty} is neither a suite type nor CDR");
     }
     if report.failed > 0 {
         println!(
