@@ -111,14 +111,16 @@ any_types! {
     Segment => motion2vec::Segment,
 }
 
-fn create_err(topic: &str, e: impl std::fmt::Debug) -> NodeError {
+/// The error of creating an endpoint on `topic`.
+pub(crate) fn create_err(topic: &str, e: impl std::fmt::Debug) -> NodeError {
     NodeError::Create {
         what: format!("endpoint on {topic}"),
         detail: format!("{e:?}"),
     }
 }
 
-fn create_topic<M: RosMessage>(
+/// The DDS topic of `M` on ROS topic `topic` (`rt/...`, `pkg::msg::dds_::Type_`).
+pub(crate) fn create_topic<M: RosMessage>(
     node: &Node,
     topic: &str,
     qos: &QosProfile,

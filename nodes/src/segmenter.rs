@@ -235,8 +235,7 @@ impl<'a> SegmentCore<'a> {
 
     /// Ends the stream: labels the frames still waiting (from the last window) and starts over.
     pub fn flush(&mut self) -> Result<Vec<Segment>, NodeError> {
-        let rest = self.online.finish()?;
-        let out = rest.iter().map(|l| self.segment(l)).collect();
+        let out = self.flush_pending()?;
         if !self.frames.is_empty() {
             self.resets += 1;
         }

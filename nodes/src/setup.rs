@@ -83,9 +83,15 @@ impl Direction {
     }
 }
 
+/// The name of one QoS-override parameter, as rclcpp spells it
+/// (`qos_overrides./topic.publisher.depth`).
+fn qos_param(topic: &str, dir: Direction, leaf: &str) -> String {
+    format!("qos_overrides.{topic}.{}.{leaf}", dir.key())
+}
+
 /// The QoS-override parameters of one endpoint (`qos_overrides./topic.publisher.*`).
 pub fn qos_specs(topic: &str, dir: Direction) -> Vec<ParamSpec> {
-    let p = |leaf: &str| format!("qos_overrides.{topic}.{}.{leaf}", dir.key());
+    let p = |leaf: &str| qos_param(topic, dir, leaf);
     vec![
         ParamSpec::new(
             &p("reliability"),
@@ -239,7 +245,7 @@ impl NodeSetup {
 
     /// The QoS of an endpoint from its override parameters (declared with [`qos_specs`]).
     pub fn qos(&self, topic: &str, dir: Direction) -> Result<TopicQos, SetupError> {
-        let p = |leaf: &str| format!("qos_overrides.{topic}.{}.{leaf}", dir.key());
+        let p = |leaf: &str| qos_param(topic, dir, leaf);
         let get = |leaf: &str| self.params.get(&p(leaf)).cloned();
         let s = |v: Option<ParamValue>| match v {
             Some(ParamValue::String(s)) => Some(s),

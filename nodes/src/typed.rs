@@ -1,11 +1,12 @@
 //! Typed publishers and subscriptions: messages go to and come from DDS as our serde
 //! structs, decoded once (no CDR round trip in between).
 
+use crate::any::{create_err, create_topic};
 use crate::qos::TopicQos;
-use crate::transport::{NodeError, topic_name};
+use crate::transport::NodeError;
 use futures::StreamExt as _;
 use motion2vec_msgs::RosMessage;
-use ros2_client::{MessageTypeName, Node, Publisher};
+use ros2_client::{Node, Publisher};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -29,26 +30,6 @@ pub enum Incoming<M> {
     Malformed(String),
 }
 
-fn create_err(topic: &str, e: impl std::fmt::Debug) -> NodeError {
-    NodeError::Create {
-        what: format!("endpoint on {topic}"),
-        detail: format!("{e:?}"),
-    }
-}
-
-fn create_topic<M: RosMessage>(
-    node: &Node,
-    topic: &str,
-    qos: &TopicQos,
-) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
-    node.create_topic(
-        &topic_name(topic)?,
-        MessageTypeName::new(M::PACKAGE, M::NAME),
-        &qos.to_ros(),
-    )
-    .map_err(|e| create_err(topic, e))
-}
-
 /// A publisher of `M` on one topic.
 pub struct TypedPublisher<M: RosMessage> {
     topic: String,
@@ -64,7 +45,7 @@ impl<M: RosMessage> std::fmt::Debug for TypedPublisher<M> {
 impl<M: RosMessage + Serialize + std::fmt::Debug + 'static> TypedPublisher<M> {
     /// A publisher on `topic` with `qos`.
     pub fn new(node: &mut Node, topic: &str, qos: &TopicQos) -> Result<Self, NodeError> {
-        let t = create_topic::<M>(node, topic, qos)?;
+        let t = create_topic::<M>(node, topic, &qos.to_ros())?;
         let publisher = node
             .create_publisher::<M>(&t, Some(qos.to_ros()))
             .map_err(|e| create_err(topic, e))?;
@@ -118,7 +99,7 @@ where
     M: RosMessage + DeserializeOwned + Send + Sync + 'static,
     T: Clone + Send + 'static,
 {
-    let t = create_topic::<M>(node, topic, qos)?;
+    let t = create_topic::<M>(node, topic, &qos.to_ros())?;
     let sub: ros2_client::Subscription<M> = node
         .create_subscription(&t, Some(qos.to_ros()))
         .map_err(|e| create_err(topic, e))?;

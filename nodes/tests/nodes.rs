@@ -106,6 +106,25 @@ fn image(stamp_ns: u64, w: u32, h: u32, encoding: &str, len: usize, frame: &str)
     }
 }
 
+/// A node of this test on `domain` (loopback) with its spinner; call inside the runtime.
+fn test_node(
+    domain: u16,
+    name: &str,
+) -> (
+    ros2_client::Context,
+    ros2_client::Node,
+    tokio::task::JoinHandle<()>,
+) {
+    let dds = DdsConfig {
+        domain_id: domain,
+        loopback_only: true,
+    };
+    let ctx = transport::context(&dds).unwrap();
+    let mut n = transport::node(&ctx, name).unwrap();
+    let spin = transport::spawn_spinner(&mut n).unwrap();
+    (ctx, n, spin)
+}
+
 fn runtime() -> tokio::runtime::Runtime {
     m2v_nodes::runtime::runtime().unwrap()
 }
@@ -141,13 +160,7 @@ fn the_embedder_drops_malformed_images_keeps_running_and_reports_a_missing_camer
     node.wait_for("ready:", 60);
     let rt = runtime();
     rt.block_on(async {
-        let dds = DdsConfig {
-            domain_id: domain,
-            loopback_only: true,
-        };
-        let ctx = transport::context(&dds).unwrap();
-        let mut n = transport::node(&ctx, "test_camera").unwrap();
-        let _spin = transport::spawn_spinner(&mut n).unwrap();
+        let (_ctx, mut n, _spin) = test_node(domain, "test_camera");
         let q = TopicQos::default();
         let left = TypedPublisher::<Image>::new(&mut n, topics::LEFT_IMAGE, &q).unwrap();
         let right = TypedPublisher::<Image>::new(&mut n, topics::RIGHT_IMAGE, &q).unwrap();
@@ -271,13 +284,7 @@ fn the_segmenter_counts_bad_embeddings_and_recovers_when_restarted_mid_stream() 
     node.wait_for("ready:", 60);
     let rt = runtime();
     rt.block_on(async {
-        let dds = DdsConfig {
-            domain_id: domain,
-            loopback_only: true,
-        };
-        let ctx = transport::context(&dds).unwrap();
-        let mut n = transport::node(&ctx, "test_embedder").unwrap();
-        let _spin = transport::spawn_spinner(&mut n).unwrap();
+        let (_ctx, mut n, _spin) = test_node(domain, "test_embedder");
         let q = TopicQos::default();
         let publ = TypedPublisher::<Embedding>::new(&mut n, topics::EMBEDDING, &q).unwrap();
         let (tx, mut rx) = tokio::sync::mpsc::channel(256);
@@ -457,13 +464,7 @@ fn parameters_set_through_the_parameter_services_are_validated() {
     node.wait_for("ready:", 60);
     let rt = runtime();
     let results = rt.block_on(async {
-        let dds = DdsConfig {
-            domain_id: domain,
-            loopback_only: true,
-        };
-        let ctx = transport::context(&dds).unwrap();
-        let mut n = transport::node(&ctx, "test_param_client").unwrap();
-        let _spin = transport::spawn_spinner(&mut n).unwrap();
+        let (_ctx, mut n, _spin) = test_node(domain, "test_param_client");
         let qos = ros2_client::QosProfile::publisher_default()
             .history(ros2_client::qos::History::KeepLast { depth: 1 });
         let client = n

@@ -12,51 +12,19 @@ import json
 import os
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 
-os.environ["CYCLONEDDS_URI"] = (
-    "<CycloneDDS><Domain id='any'><General><Interfaces><NetworkInterface name='lo'/></Interfaces>"
-    "</General><Discovery><ParticipantIndex>auto</ParticipantIndex><Peers><Peer address='127.0.0.1'/>"
-    "</Peers></Discovery></Domain></CycloneDDS>"
-)
+# loopback only, whatever the caller's environment says (ros_types sets it when unset)
+os.environ.pop("CYCLONEDDS_URI", None)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from ros_types import Segment, String  # noqa: E402
 
 from cyclonedds.core import Policy, Qos  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
-from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import float32, int32, sequence, uint32, uint64  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
-
-
-@dataclass
-class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-    sec: int32
-    nanosec: uint32
-
-
-@dataclass
-class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-    stamp: Time
-    frame_id: str
-
-
-@dataclass
-class Segment(IdlStruct, typename="motion2vec_msgs::msg::dds_::Segment_"):
-    header: Header
-    frame_index: uint64
-    label_index: int32
-    surgeme: str
-    gesture: str
-    confidence: float32
-    probabilities: sequence[float32]
-    future_frames: uint32
-
-
-@dataclass
-class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
-    data: str
-
 
 TYPES = {"motion2vec_msgs/msg/Segment": Segment, "std_msgs/msg/String": String}
 

@@ -8,19 +8,9 @@
 use std::path::Path;
 mod common;
 
-use common::{m2v, m2v_ok};
+use common::repo;
 
-fn repo(p: &str) -> String {
-    Path::new(
-        &std::env::var("CARGO_MANIFEST_DIR")
-            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
-    )
-    .join("../..")
-    .join(p)
-    .to_str()
-    .unwrap()
-    .to_owned()
-}
+use common::{m2v, m2v_ok};
 
 /// The gesture column of a predictions CSV.
 fn csv_gestures(csv: &Path) -> Vec<String> {

@@ -8,6 +8,19 @@ use std::process::Command;
 /// The binary under test.
 pub const M2V: &str = env!("CARGO_BIN_EXE_m2v");
 
+/// A path of this checkout, found at run time (cargo sets `CARGO_MANIFEST_DIR` for a test).
+pub fn repo(p: &str) -> String {
+    Path::new(
+        &std::env::var("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_owned()),
+    )
+    .join("../..")
+    .join(p)
+    .to_str()
+    .unwrap()
+    .to_owned()
+}
+
 /// Runs `m2v args`: (success, stdout, stderr).
 pub fn m2v(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(M2V).args(args).output().unwrap();

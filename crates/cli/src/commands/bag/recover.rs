@@ -1,8 +1,8 @@
 //! `m2v bag recover IN OUT`.
 
 use anyhow::Context as _;
-use m2v_bag::{BagWriter, WriteConfig};
-use std::path::PathBuf;
+use m2v_bag::{BagSummary, BagWriter, RecoverReport, WriteConfig};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `m2v bag recover`.
 #[derive(Debug, clap::Args)]
@@ -26,50 +26,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.input.clone()
     };
     let data = std::fs::read(&input).with_context(|| format!("reading {}", input.display()))?;
-    if args.output.exists() {
-        anyhow::bail!(
-            "{}: already exists (refusing to overwrite)",
-            args.output.display()
-        );
-    }
-    // the output is ours until it holds something: a failed recovery leaves nothing
-    // behind, so that a retry does not meet "already exists"
-    let remove_output = || {
-        let _ = if args.output.is_dir() {
-            std::fs::remove_dir_all(&args.output)
-        } else {
-            std::fs::remove_file(&args.output)
-        };
-    };
-    let cfg = WriteConfig::default();
-    let mut out = if args.output.extension().is_some_and(|e| e == "mcap") {
-        BagWriter::create_file(&args.output, cfg)?
-    } else {
-        BagWriter::create_dir(&args.output, cfg)?
-    };
-    let report = match m2v_bag::recover(&data, &input.display().to_string(), &mut out) {
-        Ok(r) => r,
-        Err(e) => {
-            drop(out);
-            remove_output();
-            return Err(e.into());
-        }
-    };
-    if let Err(e) = out.finish() {
-        remove_output();
-        return Err(e.into());
-    }
-    if report.messages == 0 {
-        remove_output();
-        let mut why = String::new();
-        if let Some((offset, w)) = &report.stopped_at {
-            why = format!(" (readable records end at byte offset {offset}: {w})");
-        }
-        anyhow::bail!(
-            "{}: no message could be recovered{why}; nothing written",
-            input.display()
-        );
-    }
+    let (report, _) = recover_into(&data, &input.display().to_string(), &args.output)?;
     println!(
         "recovered {} messages from {} chunks into {}",
         report.messages,
@@ -92,4 +49,58 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Recovers `data` (the file `name`) into a new bag at `output` (`*.mcap` for a bare file,
+/// otherwise a rosbag2 directory; an existing one is refused). The output is ours until it
+/// holds something: a failed recovery, or one that recovers no message, leaves nothing
+/// behind, so that a retry does not meet "already exists".
+pub(super) fn recover_into(
+    data: &[u8],
+    name: &str,
+    output: &Path,
+) -> anyhow::Result<(RecoverReport, BagSummary)> {
+    if output.exists() {
+        anyhow::bail!(
+            "{}: already exists (refusing to overwrite)",
+            output.display()
+        );
+    }
+    let remove_output = || {
+        let _ = if output.is_dir() {
+            std::fs::remove_dir_all(output)
+        } else {
+            std::fs::remove_file(output)
+        };
+    };
+    let cfg = WriteConfig::default();
+    let mut out = if output.extension().is_some_and(|e| e == "mcap") {
+        BagWriter::create_file(output, cfg)?
+    } else {
+        BagWriter::create_dir(output, cfg)?
+    };
+    let report = match m2v_bag::recover(data, name, &mut out) {
+        Ok(r) => r,
+        Err(e) => {
+            drop(out);
+            remove_output();
+            return Err(e.into());
+        }
+    };
+    let summary = match out.finish() {
+        Ok(s) => s,
+        Err(e) => {
+            remove_output();
+            return Err(e.into());
+        }
+    };
+    if report.messages == 0 {
+        remove_output();
+        let mut why = String::new();
+        if let Some((offset, w)) = &report.stopped_at {
+            why = format!(" (readable records end at byte offset {offset}: {w})");
+        }
+        anyhow::bail!("{name}: no message could be recovered{why}; nothing written");
+    }
+    Ok((report, summary))
 }

@@ -5,7 +5,7 @@
 //! beside it: the original file is never changed.
 
 use anyhow::{Context as _, bail};
-use m2v_bag::{Bag, BagMetadata, BagWriter, WriteConfig};
+use m2v_bag::{Bag, BagMetadata};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `m2v bag reindex`.
@@ -65,24 +65,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             // unfinished (or without our metadata record): recover it into a new file
             let stem = file_name(file).trim_end_matches(".mcap").to_owned();
             let out_path = dir.join(format!("{stem}.reindexed.mcap"));
-            let mut out = BagWriter::create_file(&out_path, WriteConfig::default())?;
-            let report = match m2v_bag::recover(&bytes, &name, &mut out) {
-                Ok(r) => r,
-                Err(e) => {
-                    drop(out);
-                    let _ = std::fs::remove_file(&out_path);
-                    return Err(e.into());
-                }
-            };
-            if report.messages == 0 {
-                drop(out);
-                let _ = std::fs::remove_file(&out_path);
-                bail!(
-                    "{}: no message could be recovered: nothing to index",
-                    file.display()
-                );
-            }
-            let summary = out.finish()?;
+            let (report, summary) = super::recover::recover_into(&bytes, &name, &out_path)?;
             println!(
                 "{}: unfinished; recovered {} messages from {} chunks into {}",
                 file.display(),
