@@ -211,17 +211,9 @@ impl RawPublisher {
         type_name: &str,
         qos: QosProfile,
     ) -> Result<Self, NodeError> {
-        let mut parts = type_name.split('/');
-        let (Some(pkg), Some("msg"), Some(name), None) =
-            (parts.next(), parts.next(), parts.next(), parts.next())
-        else {
-            return Err(NodeError::UnknownType {
-                topic: topic.to_owned(),
-                type_name: type_name.to_owned(),
-            });
-        };
+        let (pkg, name) = split_type(topic, type_name)?;
         let t = node
-            .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, name), &qos)
+            .create_topic(&topic_name(topic)?, MessageTypeName::new(&pkg, &name), &qos)
             .map_err(|e| create_err(topic, e))?;
         let publisher = node
             .create_publisher::<RawCdr>(&t, Some(qos))
@@ -263,4 +255,152 @@ impl RawPublisher {
     pub fn subscription_count(&self, node: &Node) -> usize {
         self.publisher.get_subscription_count(node)
     }
+}
+
+/// A received sample exactly as the writer serialised it: the bytes after the 4-byte
+/// encapsulation header, and whether they are big-endian CDR.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RawSample {
+    /// The serialised body.
+    pub body: Vec<u8>,
+    /// Big-endian (`00 00`) rather than little-endian (`00 01`) CDR.
+    pub big_endian: bool,
+}
+
+impl RawSample {
+    /// The payload as a bag stores it: the encapsulation header, then the body.
+    pub fn to_cdr(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.body.len() + 4);
+        out.extend_from_slice(&[0, u8::from(!self.big_endian), 0, 0]);
+        out.extend_from_slice(&self.body);
+        out
+    }
+}
+
+mod raw_adapter {
+    use super::RawSample;
+    use ros2_client::dds::rustdds::RepresentationIdentifier as Rep;
+    use ros2_client::dds::rustdds::no_key::{Decode, DefaultDecoder, DeserializerAdapter};
+
+    /// Deserialises nothing: keeps the sample's bytes.
+    pub struct RawAdapter;
+
+    const ENCODINGS: [Rep; 2] = [Rep::CDR_LE, Rep::CDR_BE];
+
+    impl DeserializerAdapter<RawSample> for RawAdapter {
+        type Error = std::convert::Infallible;
+        type Decoded = RawSample;
+        fn supported_encodings() -> &'static [Rep] {
+            &ENCODINGS
+        }
+        fn transform_decoded(decoded: RawSample) -> RawSample {
+            decoded
+        }
+    }
+
+    #[derive(Clone)]
+    pub struct RawDecoder;
+
+    impl<'de> Decode<'de, RawSample> for RawDecoder {
+        type Error = std::convert::Infallible;
+        fn decode_bytes(self, bytes: &'de [u8], encoding: Rep) -> Result<RawSample, Self::Error> {
+            Ok(RawSample {
+                body: bytes.to_vec(),
+                big_endian: encoding == Rep::CDR_BE,
+            })
+        }
+    }
+
+    impl DefaultDecoder<RawSample> for RawAdapter {
+        type Decoder = RawDecoder;
+        const DECODER: RawDecoder = RawDecoder;
+    }
+}
+
+/// `pkg/msg/Type` as `(pkg, Type)`.
+fn split_type(topic: &str, type_name: &str) -> Result<(String, String), NodeError> {
+    let mut parts = type_name.split('/');
+    match (parts.next(), parts.next(), parts.next(), parts.next()) {
+        (Some(pkg), Some("msg"), Some(name), None) if !pkg.is_empty() && !name.is_empty() => {
+            Ok((pkg.to_owned(), name.to_owned()))
+        }
+        _ => Err(NodeError::UnknownType {
+            topic: topic.to_owned(),
+            type_name: type_name.to_owned(),
+        }),
+    }
+}
+
+/// The ROS type of a DDS type name (`pkg::msg::dds_::Type_` -> `pkg/msg/Type`), as the
+/// DDS graph announces ROS 2 topics.
+pub fn ros_type_of_dds(dds_type: &str) -> Option<String> {
+    let (pkg, rest) = dds_type.split_once("::msg::dds_::")?;
+    let name = rest.strip_suffix('_')?;
+    (!pkg.is_empty() && !name.is_empty() && !name.contains("::"))
+        .then(|| format!("{pkg}/msg/{name}"))
+}
+
+/// The ROS type of `topic` as the DDS graph announces it, if a participant has.
+pub fn discovered_type(ctx: &ros2_client::Context, topic: &str) -> Option<String> {
+    let dds_name = format!("rt{topic}");
+    ctx.discovered_topics()
+        .into_iter()
+        .find(|t| t.name == dds_name)
+        .and_then(|t| ros_type_of_dds(&t.type_name))
+}
+
+/// Subscribes to `topic` as `type_name` (any type, defined by us or not) and forwards
+/// every sample's bytes untouched, encapsulation header included, to `tx` until the
+/// channel closes: what `ros2 bag record` stores.
+pub fn spawn_raw_forwarder(
+    ctx: &ros2_client::Context,
+    node: &Node,
+    index: usize,
+    topic: &str,
+    type_name: &str,
+    qos: QosProfile,
+    tx: tokio::sync::mpsc::Sender<Received>,
+) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+    let (pkg, name) = split_type(topic, type_name)?;
+    let t = node
+        .create_topic(&topic_name(topic)?, MessageTypeName::new(&pkg, &name), &qos)
+        .map_err(|e| create_err(topic, e))?;
+    let policies = ros2_client::dds::rustdds::QosPolicies::from(qos);
+    let subscriber = ctx
+        .domain_participant()
+        .create_subscriber(&policies)
+        .map_err(|e| create_err(topic, e))?;
+    let reader = subscriber
+        .create_simple_datareader_no_key::<RawSample, raw_adapter::RawAdapter>(&t, Some(policies))
+        .map_err(|e| create_err(topic, e))?;
+    let topic = topic.to_owned();
+    Ok(tokio::spawn(async move {
+        // the subscriber must live as long as its reader
+        let _subscriber = subscriber;
+        let mut stream = std::pin::pin!(reader.as_async_stream());
+        let mut bad = 0u64;
+        while let Some(item) = stream.next().await {
+            match item {
+                Ok(dcc) => {
+                    let source_ns = dcc
+                        .source_timestamp()
+                        .and_then(|t| ros2_client::ROSTime::try_from(t).ok())
+                        .and_then(|t| u64::try_from(t.to_nanos()).ok());
+                    let r = Received {
+                        index,
+                        cdr: dcc.sample.to_cdr(),
+                        received_ns: crate::transport::now_ns(),
+                        source_ns,
+                    };
+                    if tx.send(r).await.is_err() {
+                        return;
+                    }
+                }
+                Err(e) => {
+                    bad += 1;
+                    log::warn!("{topic}: sample {bad} skipped: {e:?}");
+                }
+            }
+        }
+    }))
 }

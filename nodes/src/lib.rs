@@ -37,6 +37,7 @@
 
 pub mod any;
 pub mod embedder;
+pub mod msgdef;
 pub mod params;
 pub mod play;
 pub mod pose;

@@ -1,9 +1,15 @@
 //! `m2v bag record`: subscribe to topics on DDS and write what arrives to a bag,
 //! flushing a chunk at least every second, finishing cleanly on SIGINT/SIGTERM.
+//!
+//! The suite's types are recorded through their serde structs; any other type is
+//! recorded byte for byte as the publisher serialised it (as `ros2 bag record` does),
+//! with its definition from `share/<pkg>/msg/` under `AMENT_PREFIX_PATH` when there is
+//! one. A topic given without a type takes the type the DDS graph announces for it,
+//! and is subscribed as soon as a publisher of it is discovered.
 
-use crate::any::{Received, spawn_forwarder};
+use crate::any::{Received, discovered_type, spawn_forwarder, spawn_raw_forwarder};
 use crate::transport::{self, DdsConfig, NodeError};
-use m2v_bag::{BagWriter, ChannelId, Compression, Qos, WriteConfig};
+use m2v_bag::{BagWriter, ChannelId, Compression, Qos, SplitLimits, WriteConfig};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -34,12 +40,15 @@ pub fn known_topic_type(topic: &str) -> Option<&'static str> {
 pub struct RecordConfig {
     /// Output: `*.mcap` for a bare file, anything else a rosbag2 directory. Never overwritten.
     pub out: PathBuf,
-    /// Topics with their ROS types.
-    pub topics: Vec<(String, String)>,
+    /// Topics with their ROS types; `None`: the type the DDS graph announces.
+    pub topics: Vec<(String, Option<String>)>,
     /// Chunk compression.
     pub compression: Compression,
     /// Stop after this long (s); until a signal when `None`.
     pub duration_s: Option<f64>,
+    /// Split a directory bag into several storage files (rosbag2's `--max-bag-size`,
+    /// `--max-bag-duration`).
+    pub split: SplitLimits,
     /// DDS domain and interfaces.
     pub dds: DdsConfig,
 }
@@ -51,6 +60,32 @@ pub struct RecordReport {
     pub recorded: BTreeMap<String, u64>,
     /// Where the bag is.
     pub out: PathBuf,
+    /// Its storage files, in order.
+    pub files: Vec<PathBuf>,
+    /// Topics recorded as raw CDR (types the suite does not define), with their types.
+    pub raw: BTreeMap<String, String>,
+    /// Topics never seen on the DDS graph (given without a type): nothing recorded.
+    pub undiscovered: Vec<String>,
+}
+
+/// The schema text for `type_name`: ours, or the `.msg` files under
+/// `AMENT_PREFIX_PATH`, or empty (with a warning) when neither has it.
+fn schema_for(topic: &str, type_name: &str) -> String {
+    if let Some((_, s)) = motion2vec_msgs::known_types()
+        .into_iter()
+        .find(|(n, _)| *n == type_name)
+    {
+        return s;
+    }
+    match crate::msgdef::definition_from_env(type_name) {
+        Ok(s) => s,
+        Err(e) => {
+            log::warn!(
+                "{topic}: {e}: its messages are recorded byte for byte, but the bag has no definition of {type_name} (readers such as rosbags need one)"
+            );
+            String::new()
+        }
+    }
 }
 
 /// Records until `stop` resolves (or `duration_s` passes), then finishes the bag.
@@ -61,6 +96,7 @@ pub async fn record(
     let wcfg = WriteConfig {
         compression: cfg.compression,
         flush_interval: Some(Duration::from_secs(1)),
+        split: cfg.split,
         ..Default::default()
     };
     let is_file = cfg.out.extension().and_then(|e| e.to_str()) == Some("mcap");
@@ -74,35 +110,41 @@ pub async fn record(
     let spin = transport::spawn_spinner(&mut node)?;
 
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Received>(4096);
-    let mut channels: Vec<(String, ChannelId)> = Vec::new();
+    let mut channels: Vec<Option<ChannelId>> = vec![None; cfg.topics.len()];
+    let mut raw = BTreeMap::new();
     let mut tasks = Vec::new();
-    for (i, (topic, type_name)) in cfg.topics.iter().enumerate() {
-        let schema = motion2vec_msgs::known_types()
-            .into_iter()
-            .find(|(n, _)| n == type_name)
-            .map(|(_, s)| s)
-            .ok_or_else(|| NodeError::UnknownType {
-                topic: topic.clone(),
-                type_name: type_name.clone(),
-            })?;
-        let qos = Qos::default();
-        channels.push((
-            topic.clone(),
-            writer.add_topic_raw(topic, type_name, &schema, &[qos])?,
-        ));
-        tasks.push(spawn_forwarder(
-            &mut node,
-            i,
-            topic,
-            type_name,
-            crate::qos::TopicQos::from(&qos).to_ros(),
-            tx.clone(),
-        )?);
+    let qos = Qos::default();
+    let ros_qos = crate::qos::TopicQos::from(&qos).to_ros();
+    // subscribes topic `i` as `type_name`
+    let mut start = |i: usize,
+                     type_name: &str,
+                     writer: &mut BagWriter<_>,
+                     node: &mut ros2_client::Node|
+     -> Result<ChannelId, NodeError> {
+        let topic = &cfg.topics[i].0;
+        let schema = schema_for(topic, type_name);
+        let ch = writer.add_topic_raw(topic, type_name, &schema, &[qos])?;
+        let known = motion2vec_msgs::known_types()
+            .iter()
+            .any(|(n, _)| *n == type_name);
+        let task = if known {
+            spawn_forwarder(node, i, topic, type_name, ros_qos.clone(), tx.clone())?
+        } else {
+            raw.insert(topic.clone(), type_name.to_owned());
+            spawn_raw_forwarder(&ctx, node, i, topic, type_name, ros_qos.clone(), tx.clone())?
+        };
+        tasks.push(task);
+        log::info!("{topic}: recording {type_name}");
+        Ok(ch)
+    };
+    for (i, (_, ty)) in cfg.topics.iter().enumerate() {
+        if let Some(ty) = ty {
+            channels[i] = Some(start(i, ty, &mut writer, &mut node)?);
+        }
     }
-    drop(tx);
     log::info!(
         "recording {} topics to {}",
-        channels.len(),
+        cfg.topics.len(),
         cfg.out.display()
     );
 
@@ -111,6 +153,7 @@ pub async fn record(
         .duration_s
         .map(|s| tokio::time::Instant::now() + Duration::from_secs_f64(s));
     let mut flush_tick = tokio::time::interval(Duration::from_secs(1));
+    let mut discovery_tick = tokio::time::interval(Duration::from_millis(100));
     let mut dirty = false;
     loop {
         let until_deadline = async {
@@ -122,12 +165,22 @@ pub async fn record(
         tokio::select! {
             r = rx.recv() => match r {
                 Some(r) => {
-                    let (_, ch) = &channels[r.index];
-                    writer.write_raw(*ch, r.received_ns, r.source_ns.unwrap_or(r.received_ns), &r.cdr)?;
-                    dirty = true;
+                    if let Some(ch) = channels[r.index] {
+                        writer.write_raw(ch, r.received_ns, r.source_ns.unwrap_or(r.received_ns), &r.cdr)?;
+                        dirty = true;
+                    }
                 }
                 None => break,
             },
+            _ = discovery_tick.tick(), if channels.iter().any(Option::is_none) => {
+                for (i, ch) in channels.iter_mut().enumerate() {
+                    if ch.is_none()
+                        && let Some(ty) = discovered_type(&ctx, &cfg.topics[i].0)
+                    {
+                        *ch = Some(start(i, &ty, &mut writer, &mut node)?);
+                    }
+                }
+            }
             _ = flush_tick.tick() => {
                 if dirty {
                     writer.flush()?;
@@ -143,20 +196,34 @@ pub async fn record(
     }
     // what already arrived is written too
     while let Ok(r) = rx.try_recv() {
-        let (_, ch) = &channels[r.index];
-        writer.write_raw(
-            *ch,
-            r.received_ns,
-            r.source_ns.unwrap_or(r.received_ns),
-            &r.cdr,
-        )?;
+        if let Some(ch) = channels[r.index] {
+            writer.write_raw(
+                ch,
+                r.received_ns,
+                r.source_ns.unwrap_or(r.received_ns),
+                &r.cdr,
+            )?;
+        }
+    }
+    let undiscovered: Vec<String> = cfg
+        .topics
+        .iter()
+        .zip(&channels)
+        .filter(|(_, c)| c.is_none())
+        .map(|((t, _), _)| t.clone())
+        .collect();
+    for t in &undiscovered {
+        log::warn!("{t}: no publisher was discovered: nothing recorded");
     }
     let recorded = writer.counts().into_iter().collect();
-    writer.finish()?;
+    let files = writer.finish()?.mcap_paths;
     spin.abort();
     drop(node);
     Ok(RecordReport {
         recorded,
         out: cfg.out.clone(),
+        files,
+        raw,
+        undiscovered,
     })
 }

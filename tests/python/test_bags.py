@@ -135,3 +135,74 @@ def test_play_passes_any_cdr_type_through_to_cyclone(tmp_path):
         time.sleep(0.05)
     assert [(b.x, b.name, list(b.values)) for b in got] == \
         [(i * 7, f"bar{i}", [i * 0.5, -1.0]) for i in range(6)]
+
+
+def test_record_discovers_a_foreign_type_and_splits_for_rosbags(tmp_path):
+    """`m2v bag record -o OUT /alien --max-bag-duration 1`, with no type given: the type
+    is taken from the DDS graph (a Cyclone publisher of foo_msgs/msg/Bar, a type we do not
+    define), its samples are stored byte for byte with the definition found under
+    AMENT_PREFIX_PATH, in several storage files that rosbags reads as one bag, and
+    `m2v bag info` counts as one."""
+    import os
+    import signal
+    import subprocess
+    import time
+    from dataclasses import dataclass
+
+    import ros_types  # noqa: F401  (loopback Cyclone configuration)
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.idl import IdlStruct
+    from cyclonedds.idl.types import float64, int32, sequence
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+
+    from conftest import m2v_bin
+
+    @dataclass
+    class Bar(IdlStruct, typename="foo_msgs::msg::dds_::Bar_"):
+        x: int32
+        name: str
+        values: sequence[float64]
+
+    prefix = tmp_path / "install"
+    (prefix / "share/foo_msgs/msg").mkdir(parents=True)
+    (prefix / "share/foo_msgs/msg/Bar.msg").write_text(
+        "# a type of somebody else's package\nint32 x\nstring name\nfloat64[] values\n")
+    domain = 94
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), AMENT_PREFIX_PATH=str(prefix))
+    out = tmp_path / "rec"
+    rec = subprocess.Popen([str(m2v_bin()), "bag", "record", "-o", str(out), "/alien",
+                            "--max-bag-duration", "1", "--domain-id", str(domain)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    dp = DomainParticipant(domain)
+    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+              Policy.History.KeepLast(100))
+    writer = DataWriter(dp, Topic(dp, "rt/alien", Bar, qos=qos), qos=qos)
+    deadline = time.time() + 30
+    while not writer.get_matched_subscriptions() and time.time() < deadline:
+        time.sleep(0.05)
+    assert writer.get_matched_subscriptions(), "the recorder never subscribed to /alien"
+    time.sleep(0.3)  # a reader misses the first sample right after matching
+    n = 36
+    for i in range(n):
+        writer.write(Bar(x=i * 7, name=f"bar{i}", values=[i * 0.5, -1.0]))
+        time.sleep(0.1)
+    time.sleep(1.0)
+    rec.send_signal(signal.SIGINT)
+    stdout, stderr = rec.communicate(timeout=30)
+    assert rec.returncode == 0, stderr
+    assert "passed through as CDR" in stdout, stdout
+
+    files = sorted(p.name for p in out.glob("*.mcap"))
+    assert len(files) >= 3 and "rec_0.mcap" in files and "rec_1.mcap" in files, files
+    with AnyReader([out]) as reader:
+        assert {c.msgtype for c in reader.connections} == {"foo_msgs/msg/Bar"}
+        got = [reader.deserialize(raw, c.msgtype)
+               for c, _, raw in reader.messages(connections=reader.connections)]
+    assert [(m.x, m.name, list(m.values)) for m in got] == \
+        [(i * 7, f"bar{i}", [i * 0.5, -1.0]) for i in range(n)]
+    info = json.loads(subprocess.run([str(m2v_bin()), "bag", "info", str(out), "--json"],
+                                     check=True, capture_output=True, text=True).stdout)
+    assert info["message_count"] == n and len(info["files"]) == len(files), info

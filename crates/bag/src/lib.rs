@@ -36,13 +36,15 @@ mod metadata;
 mod qos;
 mod read;
 mod recover;
+mod set;
 mod write;
 
 pub use metadata::{BagMetadata, TopicMetadata};
 pub use qos::{Durability, History, Qos, QosDuration, Reliability};
-pub use read::{Bag, BagFile, ChannelInfo, RawMessage, TopicInfo};
+pub use read::{Bag, BagFile, ChannelInfo, Messages, RawMessage, TopicInfo};
 pub use recover::{RecoverReport, recover};
-pub use write::{BagSummary, BagWriter, ChannelId, Compression, WriteConfig};
+pub use set::{BagSet, SetMessages, storage_files_in};
+pub use write::{BagSummary, BagWriter, ChannelId, Compression, FileOut, SplitLimits, WriteConfig};
 
 /// Everything that can go wrong with a bag.
 #[derive(Debug, thiserror::Error)]

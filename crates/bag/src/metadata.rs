@@ -131,6 +131,55 @@ impl BagMetadata {
         serde_yaml::from_str::<MetadataFile>(text).map(|f| f.rosbag2_bagfile_information)
     }
 
+    /// The metadata of a split bag from that of its storage files, in order: each
+    /// `(relative path, metadata of that file alone)`. Files, paths and message counts
+    /// are concatenated and summed, the time range spans them all, and each topic
+    /// keeps the first file's type and QoS. `None` for no files.
+    pub fn merge(parts: &[(String, BagMetadata)]) -> Option<BagMetadata> {
+        let (_, first) = parts.first()?;
+        let mut out = first.clone();
+        out.relative_file_paths = parts.iter().map(|(p, _)| p.clone()).collect();
+        out.files = Vec::new();
+        out.topics_with_message_count = Vec::new();
+        let mut start = u64::MAX;
+        let mut end = 0u64;
+        for (path, md) in parts {
+            let s = md.starting_time.nanoseconds_since_epoch;
+            if md.message_count > 0 {
+                start = start.min(s);
+                end = end.max(s.saturating_add(md.duration.nanoseconds));
+            }
+            out.files.push(FileInfo {
+                path: path.clone(),
+                starting_time: md.starting_time,
+                duration: md.duration,
+                message_count: md.message_count,
+            });
+            for t in &md.topics_with_message_count {
+                match out
+                    .topics_with_message_count
+                    .iter_mut()
+                    .find(|o| o.topic_metadata.name == t.topic_metadata.name)
+                {
+                    Some(o) => o.message_count += t.message_count,
+                    None => out.topics_with_message_count.push(t.clone()),
+                }
+            }
+        }
+        if start == u64::MAX {
+            start = first.starting_time.nanoseconds_since_epoch;
+            end = start;
+        }
+        out.message_count = parts.iter().map(|(_, m)| m.message_count).sum();
+        out.starting_time = SinceEpoch {
+            nanoseconds_since_epoch: start,
+        };
+        out.duration = Nanoseconds {
+            nanoseconds: end - start,
+        };
+        Some(out)
+    }
+
     /// Parses a `serialized_metadata` record (with or without the top-level key).
     pub fn from_record_yaml(text: &str) -> Result<Self, serde_yaml::Error> {
         Self::from_file_yaml(text).or_else(|_| serde_yaml::from_str(text))

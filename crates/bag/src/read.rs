@@ -2,6 +2,7 @@
 //! memory; [`BagFile`] loads a bare `.mcap` or a rosbag2 directory from disk.
 
 use crate::metadata::BagMetadata;
+use crate::set::BagSet;
 use crate::{BagError, Qos};
 use mcap::records::{Record, op};
 use motion2vec_msgs::RosMessage;
@@ -532,6 +533,57 @@ impl<'a> Bag<'a> {
             .collect()
     }
 
+    /// rosbag2 metadata describing this file alone (as storage file `rel_path` of a
+    /// directory bag), from what the file holds: its topics, their QoS and counts, its
+    /// time range. What `m2v bag reindex` writes.
+    pub fn file_metadata(&self, rel_path: &str) -> BagMetadata {
+        use crate::metadata::{FileInfo, Nanoseconds, ROSBAG2_VERSION, SinceEpoch, TopicWithCount};
+        let topics = self.topics();
+        let total: u64 = topics.iter().map(|t| t.count).sum();
+        let (start, end) = self.time_range_ns().unwrap_or((0, 0));
+        let starting_time = SinceEpoch {
+            nanoseconds_since_epoch: start,
+        };
+        let duration = Nanoseconds {
+            nanoseconds: end.saturating_sub(start),
+        };
+        BagMetadata {
+            version: ROSBAG2_VERSION,
+            storage_identifier: "mcap".into(),
+            relative_file_paths: vec![rel_path.to_owned()],
+            duration,
+            starting_time,
+            message_count: total,
+            topics_with_message_count: topics
+                .iter()
+                .map(|t| TopicWithCount {
+                    topic_metadata: crate::TopicMetadata {
+                        name: t.topic.clone(),
+                        type_name: t.type_name.clone(),
+                        serialization_format: t.message_encoding.clone(),
+                        offered_qos_profiles: serde_yaml::to_value(&t.qos)
+                            .unwrap_or(serde_yaml::Value::Null),
+                        type_description_hash: String::new(),
+                    },
+                    message_count: t.count,
+                })
+                .collect(),
+            compression_format: String::new(),
+            compression_mode: String::new(),
+            files: vec![FileInfo {
+                path: rel_path.to_owned(),
+                starting_time,
+                duration,
+                message_count: total,
+            }],
+            custom_data: None,
+            ros_distro: self
+                .rosbag2
+                .as_ref()
+                .map_or_else(|| "motion2vec".to_owned(), |m| m.ros_distro.clone()),
+        }
+    }
+
     /// Every message, in log-time order across channels (ties in file order).
     pub fn messages(&self) -> Messages<'_, 'a> {
         let mut order: Vec<usize> = (0..self.chunks.len()).collect();
@@ -763,14 +815,17 @@ impl<'a> Iterator for Messages<'_, 'a> {
     }
 }
 
-/// A bag on disk: a bare `.mcap` or a rosbag2 directory, loaded into memory.
+/// A bag on disk: a bare `.mcap` or a rosbag2 directory (one storage file or several,
+/// as `metadata.yaml` lists them), mapped into memory.
 #[derive(Debug)]
 pub struct BagFile {
-    /// The MCAP file.
+    /// The (first) MCAP file.
     pub mcap_path: PathBuf,
+    /// Every storage file, in the order metadata.yaml lists them (one for a bare file).
+    pub mcap_paths: Vec<PathBuf>,
     /// The directory's metadata.yaml, for a directory bag.
     pub metadata_yaml: Option<BagMetadata>,
-    bytes: memmap2::Mmap,
+    maps: Vec<memmap2::Mmap>,
 }
 
 /// Maps a file read-only. Bags are mapped rather than read so that large bags
@@ -829,46 +884,66 @@ impl BagFile {
                     ),
                 });
             }
-            let rel = md
-                .relative_file_paths
-                .first()
-                .ok_or_else(|| BagError::Metadata {
+            if md.relative_file_paths.is_empty() {
+                return Err(BagError::Metadata {
                     path: meta_path.display().to_string(),
                     detail: "relative_file_paths is empty".into(),
-                })?;
-            if md.relative_file_paths.len() > 1 {
-                log::warn!(
-                    "{}: {} storage files; reading only the first",
-                    meta_path.display(),
-                    md.relative_file_paths.len()
-                );
+                });
             }
-            let mcap_path = path.join(rel);
-            let bytes = map(&mcap_path)?;
+            let mut mcap_paths = Vec::new();
+            let mut maps = Vec::new();
+            for rel in &md.relative_file_paths {
+                let p = path.join(rel);
+                if !p.is_file() {
+                    return Err(BagError::Metadata {
+                        path: meta_path.display().to_string(),
+                        detail: format!(
+                            "relative_file_paths names {rel}, which is not a file in {}",
+                            path.display()
+                        ),
+                    });
+                }
+                maps.push(map(&p)?);
+                mcap_paths.push(p);
+            }
             Ok(Self {
-                mcap_path,
+                mcap_path: mcap_paths[0].clone(),
+                mcap_paths,
                 metadata_yaml: Some(md),
-                bytes,
+                maps,
             })
         } else {
             let bytes = map(path)?;
             Ok(Self {
                 mcap_path: path.to_owned(),
+                mcap_paths: vec![path.to_owned()],
                 metadata_yaml: None,
-                bytes,
+                maps: vec![bytes],
             })
         }
     }
 
-    /// The raw bytes of the MCAP.
+    /// The raw bytes of the (first) MCAP file.
     pub fn bytes(&self) -> &[u8] {
-        &self.bytes
+        &self.maps[0]
     }
 
-    /// Parses the bag; for a directory bag, checks that metadata.yaml's QoS equal
-    /// the channels' (rosbags drops every message otherwise).
-    pub fn bag(&self) -> Result<Bag<'_>, BagError> {
-        let bag = Bag::parse(&self.bytes, &self.mcap_path.display().to_string())?;
+    /// The size of every storage file together (bytes).
+    pub fn size_bytes(&self) -> u64 {
+        self.maps.iter().map(|m| m.len() as u64).sum()
+    }
+
+    /// Parses the bag, every storage file of it; for a directory bag, checks that
+    /// metadata.yaml's types and QoS equal the channels' (rosbags drops every message
+    /// otherwise).
+    pub fn bag(&self) -> Result<BagSet<'_>, BagError> {
+        let parts = self
+            .maps
+            .iter()
+            .zip(&self.mcap_paths)
+            .map(|(m, p)| Bag::parse(m, &p.display().to_string()))
+            .collect::<Result<Vec<_>, _>>()?;
+        let bag = BagSet::new(parts)?;
         if let Some(md) = &self.metadata_yaml {
             for t in &md.topics_with_message_count {
                 let tm = &t.topic_metadata;

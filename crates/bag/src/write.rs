@@ -9,6 +9,8 @@ use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Chunk compression.
@@ -47,6 +49,80 @@ pub struct WriteConfig {
     pub chunk_size_bytes: u64,
     /// Close the open chunk at least this often, so a crash loses at most this much.
     pub flush_interval: Option<Duration>,
+    /// When a directory bag starts its next storage file (none: one file).
+    pub split: SplitLimits,
+}
+
+/// When a directory bag starts a new storage file, as rosbag2's `--max-bag-size` and
+/// `--max-bag-duration` do: before a message is written, if the current file already
+/// holds `max_bytes` (the bytes written to it so far: the open chunk is counted when
+/// it is closed, so a file can pass the limit by up to one chunk), or if the message
+/// is `max_duration_ns` or more after the file's first message. A split bag's files
+/// are `NAME_0.mcap`, `NAME_1.mcap`, ..., each a complete MCAP with every channel, and
+/// `metadata.yaml` lists them all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SplitLimits {
+    /// Start a new file once the current one holds this many bytes.
+    pub max_bytes: Option<u64>,
+    /// Start a new file for a message this long after the current file's first one.
+    pub max_duration_ns: Option<u64>,
+}
+
+impl SplitLimits {
+    /// Whether any limit is set.
+    pub fn any(&self) -> bool {
+        self.max_bytes.is_some() || self.max_duration_ns.is_some()
+    }
+}
+
+/// A storage file as the writer sees it: buffered, and counting its size.
+#[derive(Debug)]
+pub struct FileOut {
+    file: BufWriter<File>,
+    pos: u64,
+    size: Arc<AtomicU64>,
+}
+
+impl FileOut {
+    fn create(path: &Path) -> Result<(Self, Arc<AtomicU64>), BagError> {
+        let size = Arc::new(AtomicU64::new(0));
+        let out = Self {
+            file: BufWriter::with_capacity(1 << 20, create_new(path)?),
+            pos: 0,
+            size: size.clone(),
+        };
+        Ok((out, size))
+    }
+}
+
+impl Write for FileOut {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.pos += n as u64;
+        self.size.fetch_max(self.pos, Ordering::Relaxed);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl Seek for FileOut {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.pos = self.file.seek(to)?;
+        Ok(self.pos)
+    }
+}
+
+/// Opens storage file number `i` of a split bag: the writer, its path, its size counter.
+type OpenNext<W> = Box<dyn FnMut(usize) -> Result<(W, PathBuf, Arc<AtomicU64>), BagError> + Send>;
+
+/// The split state of a directory bag.
+struct Splitter<W> {
+    limits: SplitLimits,
+    open: OpenNext<W>,
+    /// Finished files: relative path and that file's own metadata.
+    done: Vec<(String, BagMetadata)>,
 }
 
 impl Default for WriteConfig {
@@ -55,6 +131,7 @@ impl Default for WriteConfig {
             compression: Compression::Zstd,
             chunk_size_bytes: 4 * 1024 * 1024,
             flush_interval: None,
+            split: SplitLimits::default(),
         }
     }
 }
@@ -68,15 +145,21 @@ struct Topic {
     name: String,
     type_name: String,
     qos: Vec<Qos>,
+    schema_id: u16,
+    metadata: BTreeMap<String, String>,
     count: u64,
+    /// Messages in the current storage file.
+    file_count: u64,
     sequence: u32,
 }
 
 /// What a finished bag holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BagSummary {
-    /// The MCAP file written.
+    /// The (last) MCAP file written.
     pub mcap_path: Option<PathBuf>,
+    /// Every MCAP file written, in order (several for a split bag).
+    pub mcap_paths: Vec<PathBuf>,
     /// The rosbag2 metadata (also written as metadata.yaml for directory bags).
     pub metadata: BagMetadata,
 }
@@ -88,12 +171,19 @@ pub struct BagWriter<W: Write + Seek> {
     topics: BTreeMap<u16, Topic>,
     by_name: HashMap<String, u16>,
     schemas: HashMap<String, u16>,
+    /// Schema id -> (type name, text), to declare them again in the next file.
+    schema_texts: BTreeMap<u16, (String, String)>,
     config: WriteConfig,
     last_flush: Instant,
-    start_ns: Option<u64>,
-    end_ns: u64,
+    /// First and last log time in the current storage file.
+    file_start_ns: Option<u64>,
+    file_end_ns: u64,
     dir: Option<PathBuf>,
     mcap_path: Option<PathBuf>,
+    mcap_paths: Vec<PathBuf>,
+    /// Bytes written to the current storage file (files only).
+    size: Option<Arc<AtomicU64>>,
+    split: Option<Splitter<W>>,
     scratch: Vec<u8>,
 }
 
@@ -125,7 +215,7 @@ fn create_new(path: &Path) -> Result<File, BagError> {
         })
 }
 
-impl BagWriter<BufWriter<File>> {
+impl BagWriter<FileOut> {
     /// Creates a bare `.mcap` file; never overwrites an existing one.
     pub fn create_file(path: &Path, config: WriteConfig) -> Result<Self, BagError> {
         if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
@@ -133,18 +223,26 @@ impl BagWriter<BufWriter<File>> {
                 detail: format!("{}: a bare bag file must end in .mcap", path.display()),
             });
         }
-        let f = create_new(path)?;
-        let mut w = Self::new(
-            BufWriter::with_capacity(1 << 20, f),
-            &path.display().to_string(),
-            config,
-        )?;
+        if config.split.any() {
+            return Err(BagError::Usage {
+                detail: format!(
+                    "{}: only a directory bag can be split into several files (give a directory, not *.mcap)",
+                    path.display()
+                ),
+            });
+        }
+        let (out, size) = FileOut::create(path)?;
+        let mut w = Self::new(out, &path.display().to_string(), config)?;
         w.mcap_path = Some(path.to_owned());
+        w.mcap_paths = vec![path.to_owned()];
+        w.size = Some(size);
         Ok(w)
     }
 
     /// Creates a rosbag2 directory bag `dir/` with `dir/<dir name>.mcap`; `metadata.yaml`
     /// is written by [`finish`](Self::finish). The directory must not exist (or be empty).
+    /// With [`WriteConfig::split`] limits, the files are `dir/<dir name>_0.mcap`,
+    /// `_1.mcap`, ... as rosbag2 names them.
     pub fn create_dir(dir: &Path, config: WriteConfig) -> Result<Self, BagError> {
         let pstr = dir.display().to_string();
         if dir.exists() {
@@ -170,9 +268,29 @@ impl BagWriter<BufWriter<File>> {
             .ok_or_else(|| BagError::Usage {
                 detail: format!("{pstr}: not a usable directory name"),
             })?;
-        let file = dir.join(format!("{stem}.mcap"));
-        let mut w = Self::create_file(&file, config)?;
+        if !config.split.any() {
+            let file = dir.join(format!("{stem}.mcap"));
+            let mut w = Self::create_file(&file, config)?;
+            w.dir = Some(dir.to_owned());
+            return Ok(w);
+        }
+        let (dir_owned, stem) = (dir.to_owned(), stem.to_owned());
+        let mut open: OpenNext<FileOut> = Box::new(move |i| {
+            let path = dir_owned.join(format!("{stem}_{i}.mcap"));
+            let (out, size) = FileOut::create(&path)?;
+            Ok((out, path, size))
+        });
+        let (out, path, size) = open(0)?;
+        let mut w = Self::new(out, &path.display().to_string(), config)?;
+        w.mcap_path = Some(path.clone());
+        w.mcap_paths = vec![path];
+        w.size = Some(size);
         w.dir = Some(dir.to_owned());
+        w.split = Some(Splitter {
+            limits: config.split,
+            open,
+            done: Vec::new(),
+        });
         Ok(w)
     }
 }
@@ -180,12 +298,34 @@ impl BagWriter<BufWriter<File>> {
 impl<W: Write + Seek> BagWriter<W> {
     /// A bag over any seekable writer; `name` is used in errors.
     pub fn new(out: W, name: &str, config: WriteConfig) -> Result<Self, BagError> {
+        let inner = Self::mcap_writer(out, name, &config)?;
+        Ok(Self {
+            inner: Some(inner),
+            name: name.to_owned(),
+            topics: BTreeMap::new(),
+            by_name: HashMap::new(),
+            schemas: HashMap::new(),
+            schema_texts: BTreeMap::new(),
+            config,
+            last_flush: Instant::now(),
+            file_start_ns: None,
+            file_end_ns: 0,
+            dir: None,
+            mcap_path: None,
+            mcap_paths: Vec::new(),
+            size: None,
+            split: None,
+            scratch: Vec::with_capacity(1024),
+        })
+    }
+
+    fn mcap_writer(out: W, name: &str, config: &WriteConfig) -> Result<mcap::Writer<W>, BagError> {
         let compression = match config.compression {
             Compression::Zstd => Some(mcap::Compression::Zstd),
             Compression::Lz4 => Some(mcap::Compression::Lz4),
             Compression::None => None,
         };
-        let inner = mcap::WriteOptions::new()
+        mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!(
                 "motion2vec-ros2 m2v-bag ",
@@ -199,21 +339,7 @@ impl<W: Write + Seek> BagWriter<W> {
                 path: name.to_owned(),
                 offset: 0,
                 source: e,
-            })?;
-        Ok(Self {
-            inner: Some(inner),
-            name: name.to_owned(),
-            topics: BTreeMap::new(),
-            by_name: HashMap::new(),
-            schemas: HashMap::new(),
-            config,
-            last_flush: Instant::now(),
-            start_ns: None,
-            end_ns: 0,
-            dir: None,
-            mcap_path: None,
-            scratch: Vec::with_capacity(1024),
-        })
+            })
     }
 
     fn mcap_err(&self, e: mcap::McapError) -> BagError {
@@ -273,6 +399,8 @@ impl<W: Write + Seek> BagWriter<W> {
                     .add_schema(type_name, "ros2msg", schema_text.as_bytes())
                     .map_err(|e| self.mcap_err(e))?;
                 self.schemas.insert(type_name.to_owned(), id);
+                self.schema_texts
+                    .insert(id, (type_name.to_owned(), schema_text.to_owned()));
                 id
             }
         };
@@ -288,7 +416,10 @@ impl<W: Write + Seek> BagWriter<W> {
                 name: topic.to_owned(),
                 type_name: type_name.to_owned(),
                 qos: qos.to_vec(),
+                schema_id,
+                metadata: meta,
                 count: 0,
+                file_count: 0,
                 sequence: 0,
             },
         );
@@ -322,13 +453,19 @@ impl<W: Write + Seek> BagWriter<W> {
         publish_time_ns: u64,
         cdr: &[u8],
     ) -> Result<(), BagError> {
-        let topic = self
-            .topics
-            .get_mut(&channel.0)
-            .ok_or_else(|| BagError::Usage {
+        if !self.topics.contains_key(&channel.0) {
+            return Err(BagError::Usage {
                 detail: format!("channel {} was not added", channel.0),
-            })?;
+            });
+        }
+        if self.split_due(log_time_ns) {
+            self.next_file()?;
+        }
+        let Some(topic) = self.topics.get_mut(&channel.0) else {
+            unreachable!("checked above");
+        };
         topic.count += 1;
+        topic.file_count += 1;
         topic.sequence = topic.sequence.wrapping_add(1);
         let header = mcap::records::MessageHeader {
             channel_id: channel.0,
@@ -336,8 +473,11 @@ impl<W: Write + Seek> BagWriter<W> {
             log_time: log_time_ns,
             publish_time: publish_time_ns,
         };
-        self.start_ns = Some(self.start_ns.map_or(log_time_ns, |s| s.min(log_time_ns)));
-        self.end_ns = self.end_ns.max(log_time_ns);
+        self.file_start_ns = Some(
+            self.file_start_ns
+                .map_or(log_time_ns, |s| s.min(log_time_ns)),
+        );
+        self.file_end_ns = self.file_end_ns.max(log_time_ns);
         let flush_due = self
             .config
             .flush_interval
@@ -377,17 +517,85 @@ impl<W: Write + Seek> BagWriter<W> {
             .collect()
     }
 
-    /// The rosbag2 metadata for what was written so far.
-    pub fn metadata(&self) -> BagMetadata {
-        let start = self.start_ns.unwrap_or(0);
-        let duration = self.end_ns.saturating_sub(start);
-        let total: u64 = self.topics.values().map(|t| t.count).sum();
-        let file = self
-            .mcap_path
+    /// Whether the message about to be written at `log_time_ns` starts the next file.
+    fn split_due(&self, log_time_ns: u64) -> bool {
+        let Some(sp) = &self.split else {
+            return false;
+        };
+        let Some(file_start) = self.file_start_ns else {
+            return false; // every file gets at least one message
+        };
+        let by_time = sp
+            .limits
+            .max_duration_ns
+            .is_some_and(|d| log_time_ns.saturating_sub(file_start) >= d);
+        let by_size = sp.limits.max_bytes.is_some_and(|b| {
+            self.size
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::Relaxed) >= b)
+        });
+        by_time || by_size
+    }
+
+    /// Finishes the current storage file and opens the next, declaring every schema and
+    /// channel again under the same ids.
+    fn next_file(&mut self) -> Result<(), BagError> {
+        let index = self.mcap_paths.len();
+        let Some(sp) = self.split.as_mut() else {
+            return Ok(());
+        };
+        let (out, path, size) = (sp.open)(index)?;
+        let md = self.file_metadata();
+        let old = self.inner.take().ok_or_else(|| BagError::Usage {
+            detail: "the bag is already finished".into(),
+        })?;
+        finish_mcap(old, &md, &self.name)?;
+        let rel = self.file_name();
+        if let Some(sp) = self.split.as_mut() {
+            sp.done.push((rel, md));
+        }
+        self.name = path.display().to_string();
+        let mut inner = Self::mcap_writer(out, &self.name, &self.config)?;
+        for (id, (type_name, text)) in &self.schema_texts {
+            inner
+                .add_schema_with_id(*id, type_name, "ros2msg", text.as_bytes())
+                .map_err(|e| self.mcap_err(e))?;
+        }
+        for (id, t) in &mut self.topics {
+            inner
+                .add_channel_with_id(*id, t.schema_id, &t.name, "cdr", &t.metadata)
+                .map_err(|e| BagError::Mcap {
+                    path: self.name.clone(),
+                    offset: 0,
+                    source: e,
+                })?;
+            t.file_count = 0;
+        }
+        self.inner = Some(inner);
+        self.mcap_path = Some(path.clone());
+        self.mcap_paths.push(path);
+        self.size = Some(size);
+        self.file_start_ns = None;
+        self.file_end_ns = 0;
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+
+    /// The current storage file's name, relative to the bag directory.
+    fn file_name(&self) -> String {
+        self.mcap_path
             .as_ref()
             .and_then(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| self.name.clone());
+            .unwrap_or_else(|| self.name.clone())
+    }
+
+    /// The rosbag2 metadata of the current storage file alone.
+    fn file_metadata(&self) -> BagMetadata {
+        let start = self.file_start_ns.unwrap_or(0);
+        let duration = self.file_end_ns.saturating_sub(start);
+        let total: u64 = self.topics.values().map(|t| t.file_count).sum();
+        let file = self.file_name();
         BagMetadata {
             version: ROSBAG2_VERSION,
             storage_identifier: "mcap".into(),
@@ -411,7 +619,7 @@ impl<W: Write + Seek> BagWriter<W> {
                             .unwrap_or(serde_yaml::Value::Null),
                         type_description_hash: String::new(),
                     },
-                    message_count: t.count,
+                    message_count: t.file_count,
                 })
                 .collect(),
             compression_format: String::new(),
@@ -431,38 +639,28 @@ impl<W: Write + Seek> BagWriter<W> {
         }
     }
 
+    /// The rosbag2 metadata for what was written so far, over every storage file.
+    pub fn metadata(&self) -> BagMetadata {
+        let current = (self.file_name(), self.file_metadata());
+        match &self.split {
+            Some(sp) if !sp.done.is_empty() => {
+                let mut parts = sp.done.clone();
+                parts.push(current);
+                BagMetadata::merge(&parts).unwrap_or_else(|| self.file_metadata())
+            }
+            _ => current.1,
+        }
+    }
+
     /// Writes the `rosbag2` metadata record, the summary and the footer; for a
     /// directory bag also `metadata.yaml`.
     pub fn finish(mut self) -> Result<BagSummary, BagError> {
         let metadata = self.metadata();
-        let record = metadata.to_record_yaml().map_err(|e| BagError::Metadata {
-            path: self.name.clone(),
-            detail: e.to_string(),
-        })?;
-        let name = self.name.clone();
-        let mut inner = self.inner.take().ok_or_else(|| BagError::Usage {
+        let file_md = self.file_metadata();
+        let inner = self.inner.take().ok_or_else(|| BagError::Usage {
             detail: "the bag is already finished".into(),
         })?;
-        let mcap_err = |e| BagError::Mcap {
-            path: name.clone(),
-            offset: 0,
-            source: e,
-        };
-        let mut kv = BTreeMap::new();
-        kv.insert("serialized_metadata".to_owned(), record);
-        inner
-            .write_metadata(&mcap::records::Metadata {
-                name: "rosbag2".into(),
-                metadata: kv,
-            })
-            .map_err(mcap_err)?;
-        inner.finish().map_err(mcap_err)?;
-        let mut out = inner.into_inner();
-        out.flush().map_err(|e| BagError::Io {
-            path: name.clone(),
-            source: e,
-        })?;
-        drop(out);
+        finish_mcap(inner, &file_md, &self.name)?;
         if let Some(dir) = &self.dir {
             let path = dir.join("metadata.yaml");
             let text = metadata.to_file_yaml().map_err(|e| BagError::Metadata {
@@ -477,7 +675,39 @@ impl<W: Write + Seek> BagWriter<W> {
         }
         Ok(BagSummary {
             mcap_path: self.mcap_path.clone(),
+            mcap_paths: self.mcap_paths.clone(),
             metadata,
         })
     }
+}
+
+/// Writes the `rosbag2` metadata record `md`, the summary and the footer of one file.
+fn finish_mcap<W: Write + Seek>(
+    mut inner: mcap::Writer<W>,
+    md: &BagMetadata,
+    name: &str,
+) -> Result<(), BagError> {
+    let record = md.to_record_yaml().map_err(|e| BagError::Metadata {
+        path: name.to_owned(),
+        detail: e.to_string(),
+    })?;
+    let mcap_err = |e| BagError::Mcap {
+        path: name.to_owned(),
+        offset: 0,
+        source: e,
+    };
+    let mut kv = BTreeMap::new();
+    kv.insert("serialized_metadata".to_owned(), record);
+    inner
+        .write_metadata(&mcap::records::Metadata {
+            name: "rosbag2".into(),
+            metadata: kv,
+        })
+        .map_err(mcap_err)?;
+    inner.finish().map_err(mcap_err)?;
+    let mut out = inner.into_inner();
+    out.flush().map_err(|e| BagError::Io {
+        path: name.to_owned(),
+        source: e,
+    })
 }

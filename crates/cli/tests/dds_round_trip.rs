@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use m2v_bag::{Bag, BagFile, BagWriter, Compression, Qos, WriteConfig};
+use m2v_bag::{BagFile, BagSet, BagWriter, Compression, Qos, WriteConfig};
 use motion2vec_msgs::{builtin_interfaces::Time, sensor_msgs::Image, std_msgs::Header};
 use std::collections::BTreeMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
@@ -53,7 +53,7 @@ fn source_bag(path: &Path, seconds: u64) -> u64 {
 }
 
 /// topic -> hashes of the payloads, in order
-fn content(bag: &Bag<'_>) -> BTreeMap<String, Vec<u64>> {
+fn content(bag: &BagSet<'_>) -> BTreeMap<String, Vec<u64>> {
     let mut out: BTreeMap<String, Vec<u64>> = BTreeMap::new();
     for m in bag.messages() {
         let m = m.unwrap();

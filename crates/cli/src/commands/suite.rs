@@ -433,9 +433,13 @@ async fn drive(
     let recorder = args.record.as_ref().map(|out| {
         let cfg = m2v_nodes::record::RecordConfig {
             out: out.clone(),
-            topics: recorded_topics(),
+            topics: recorded_topics()
+                .into_iter()
+                .map(|(t, ty)| (t, Some(ty)))
+                .collect(),
             compression: m2v_bag::Compression::Zstd,
             duration_s: None,
+            split: Default::default(),
             dds: *dds,
         };
         tokio::spawn(async move {

@@ -43,10 +43,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .iter()
         .map(|(c, n)| format!("{} ({n} chunks)", if c.is_empty() { "none" } else { c }))
         .collect();
-    let size = file.bytes().len() as u64;
+    let size = file.size_bytes();
+    let files: Vec<String> = file
+        .mcap_paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
     if args.json {
         let v = serde_json::json!({
-            "files": [file.mcap_path.display().to_string()],
+            "files": files,
             "bag_size_bytes": size,
             "storage_id": "mcap",
             "profile": bag.profile,
@@ -66,7 +71,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
-    println!("Files:             {}", file.mcap_path.display());
+    for (i, f) in files.iter().enumerate() {
+        let lead = if i == 0 { "Files:" } else { "" };
+        println!("{lead:19}{f}");
+    }
     println!("Bag size:          {}", human_bytes(size));
     println!("Storage id:        mcap");
     println!(

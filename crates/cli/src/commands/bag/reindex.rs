@@ -37,57 +37,60 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             meta.display()
         );
     }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("reading {}", dir.display()))?
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| {
-            p.extension().is_some_and(|e| e == "mcap") && !file_name(p).ends_with(".reindexed.mcap")
-        })
+    let files: Vec<PathBuf> = m2v_bag::storage_files_in(dir)?
+        .into_iter()
+        .filter(|p| !file_name(p).ends_with(".reindexed.mcap"))
         .collect();
-    files.sort();
-    let Some(file) = files.first() else {
+    if files.is_empty() {
+        bail!("{}: no .mcap storage file to index", dir.display());
+    }
+    // each storage file, in split order: indexed as it is, or recovered first
+    let mut parts: Vec<(String, BagMetadata)> = Vec::new();
+    for file in &files {
+        let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+        let name = file.display().to_string();
+        let rel = file_name(file);
+        let complete = Bag::parse(&bytes, &name)
+            .ok()
+            .filter(|b| b.complete)
+            .map(|b| b.file_metadata(&rel));
+        match complete {
+            Some(md) => parts.push((rel, md)),
+            None => {
+                // unfinished (SIGKILL: no summary, no footer): recover it into a new file
+                let stem = rel.trim_end_matches(".mcap").to_owned();
+                let out_path = dir.join(format!("{stem}.reindexed.mcap"));
+                let (reports, summary) =
+                    super::recover::recover_into(&[(bytes, name.clone())], &out_path)?;
+                let (messages, chunks) = reports
+                    .iter()
+                    .fold((0, 0), |(m, c), (_, r)| (m + r.messages, c + r.chunks_ok));
+                println!(
+                    "{}: unfinished; recovered {messages} messages from {chunks} chunks into {}",
+                    file.display(),
+                    out_path.display()
+                );
+                let rel = file_name(&out_path);
+                let mut md = summary.metadata;
+                md.relative_file_paths = vec![rel.clone()];
+                for f in &mut md.files {
+                    f.path.clone_from(&rel);
+                }
+                parts.push((rel, md));
+            }
+        }
+    }
+    let Some(md) = BagMetadata::merge(&parts) else {
         bail!("{}: no .mcap storage file to index", dir.display());
     };
-    if files.len() > 1 {
-        bail!(
-            "{}: {} storage files; split bags are not supported yet (reindex one at a time)",
-            dir.display(),
-            files.len()
-        );
-    }
-    let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
-    let name = file.display().to_string();
-    let complete = Bag::parse(&bytes, &name).ok().and_then(|b| b.rosbag2);
-    let (storage, mut md): (PathBuf, BagMetadata) = match complete {
-        Some(md) => (file.clone(), md),
-        None => {
-            // unfinished (or without our metadata record): recover it into a new file
-            let stem = file_name(file).trim_end_matches(".mcap").to_owned();
-            let out_path = dir.join(format!("{stem}.reindexed.mcap"));
-            let (report, summary) = super::recover::recover_into(&bytes, &name, &out_path)?;
-            println!(
-                "{}: unfinished; recovered {} messages from {} chunks into {}",
-                file.display(),
-                report.messages,
-                report.chunks_ok,
-                out_path.display()
-            );
-            (out_path, summary.metadata)
-        }
-    };
-    let rel = file_name(&storage);
-    md.relative_file_paths = vec![rel.clone()];
-    for f in &mut md.files {
-        f.path.clone_from(&rel);
-    }
     let text = md.to_file_yaml().context("metadata.yaml")?;
     super::super::write_new(&meta, &text)?;
     println!(
-        "wrote {} ({} messages on {} topics in {rel})",
+        "wrote {} ({} messages on {} topics in {})",
         meta.display(),
         md.message_count,
-        md.topics_with_message_count.len()
+        md.topics_with_message_count.len(),
+        md.relative_file_paths.join(", ")
     );
     Ok(())
 }
