@@ -173,7 +173,7 @@ impl ClassMap {
             if line.is_empty() {
                 continue;
             }
-            let err = crate::formats::line_error(file, i + 1);
+            let err = crate::line_error(file, i + 1);
             let mut f = line.split_whitespace();
             let idx: usize = f
                 .next()

@@ -1,8 +1,8 @@
 //! Sans-io parsers of the JIGSAWS text files. Each takes the file's text and its
 //! name; every malformed line is an error naming file and line.
 
-use crate::DataError;
 use crate::classes::Gesture;
+use crate::{DataError, line_error};
 use serde::{Deserialize, Serialize};
 
 /// Columns of a kinematics row.
@@ -88,15 +88,6 @@ fn lines(text: &str) -> Vec<(usize, &str)> {
         v.pop();
     }
     v
-}
-
-/// The error for line `line` of `file`.
-pub(crate) fn line_error(file: &str, line: usize) -> impl Fn(String) -> DataError + '_ {
-    move |detail| DataError::Line {
-        file: file.to_owned(),
-        line,
-        detail,
-    }
 }
 
 /// Parses `kinematics/AllGestures/<trial>.txt`: 76 numbers per line, one line per video frame.

@@ -1,5 +1,5 @@
-//! JIGSAWS (Gao et al., 2014) read exactly as distributed, and a synthetic
-//! generator that writes the same layout.
+//! JIGSAWS (Gao et al., 2014) read exactly as distributed (the synthetic generator
+//! that writes the same layout is the `m2v-synth` crate).
 //!
 //! The parsers are sans-io: they take the text of a file and its name (for
 //! errors), so every malformed line is an error naming the file and the line.
@@ -25,7 +25,6 @@ pub mod formats;
 pub mod image;
 pub mod layout;
 pub mod resample;
-pub mod synth;
 pub mod video;
 
 /// Everything that can go wrong reading or writing data.
@@ -72,6 +71,15 @@ pub enum DataError {
         /// The path.
         path: String,
     },
+}
+
+/// The error of a malformed line `line` (1-based) of `file`.
+pub(crate) fn line_error(file: &str, line: usize) -> impl Fn(String) -> DataError + '_ {
+    move |detail| DataError::Line {
+        file: file.to_owned(),
+        line,
+        detail,
+    }
 }
 
 pub(crate) fn io_err(path: &std::path::Path) -> impl Fn(std::io::Error) -> DataError + '_ {

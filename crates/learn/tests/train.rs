@@ -16,7 +16,7 @@ fn tiny_root() -> &'static Path {
     ROOT.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap().keep();
         let root = dir.join("syn");
-        let cfg = m2v_data::synth::SynthConfig {
+        let cfg = m2v_synth::SynthConfig {
             surgeons: 2,
             trials: 2,
             stitches: 1,
@@ -24,7 +24,7 @@ fn tiny_root() -> &'static Path {
             height: 48,
             ..Default::default()
         };
-        m2v_data::synth::generate(&cfg, &root, |_, _| {}).unwrap();
+        m2v_synth::generate(&cfg, &root, |_, _| {}).unwrap();
         root
     })
 }
@@ -182,7 +182,7 @@ fn sets_that_cannot_train_are_refused_with_the_reason() {
     assert!(e.contains("1 surgeme") && e.contains("at least two"), "{e}");
     // one trial per surgeon: the paper split holds every trial out
     let root = tmp.path().join("one-trial");
-    let cfg = m2v_data::synth::SynthConfig {
+    let cfg = m2v_synth::SynthConfig {
         surgeons: 2,
         trials: 1,
         stitches: 1,
@@ -190,7 +190,7 @@ fn sets_that_cannot_train_are_refused_with_the_reason() {
         height: 48,
         ..Default::default()
     };
-    m2v_data::synth::generate(&cfg, &root, |_, _| {}).unwrap();
+    m2v_synth::generate(&cfg, &root, |_, _| {}).unwrap();
     let mut req = request(&tmp.path().join("m2"), tiny_config(&tmp.path().join("c2")));
     req.root = root;
     let e = train_embedding(&req).unwrap_err().to_string();

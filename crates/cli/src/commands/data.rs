@@ -1,4 +1,4 @@
-//! `m2v data info|cache|calibrate`: the JIGSAWS layout (real or synthetic).
+//! `m2v data info|cache|calibrate|stats`: the JIGSAWS layout (real or synthetic).
 
 use anyhow::{Context as _, bail};
 use m2v_data::classes::{ClassMap, Gesture};
@@ -62,6 +62,9 @@ enum Cmd {
     },
     /// The generator's calibration: 1-NN on raw pixels vs a simple sequence model on kinematics.
     Calibrate(crate::commands::calibrate::Args),
+    /// Label and motion statistics beside real JIGSAWS Suturing's (gestures per trial,
+    /// segment lengths, shares, transitions, tool-tip speed, gripper, classifiers).
+    Stats(crate::commands::stats::Args),
 }
 
 /// Runs `m2v data`.
@@ -77,6 +80,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             out,
         } => cache(root, task, split, *fps, *size, out),
         Cmd::Calibrate(a) => crate::commands::calibrate::run(a),
+        Cmd::Stats(a) => crate::commands::stats::run(a),
         Cmd::Bench { video, fps, size } => bench::run(video, *fps, *size),
     }
 }

@@ -10,6 +10,7 @@ pub mod learn;
 pub mod model;
 pub mod msgs;
 pub mod predict;
+pub mod stats;
 pub mod suite;
 pub mod suite_bench;
 pub mod synth;

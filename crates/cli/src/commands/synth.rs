@@ -1,8 +1,8 @@
-//! `m2v synth --out DIR`: a synthetic JIGSAWS Suturing set (see m2v_data::synth).
+//! `m2v synth --out DIR`: a synthetic JIGSAWS Suturing set (see m2v_synth).
 
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
-use m2v_data::synth::{self, SynthConfig};
+use m2v_synth::{self as synth, SynthConfig};
 use std::path::PathBuf;
 
 /// Arguments of `m2v synth`.
@@ -17,8 +17,8 @@ pub struct Args {
     /// Trials per surgeon.
     #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     trials: usize,
-    /// Stitches per trial (~15 s each).
-    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    /// Stitches per trial (JIGSAWS' task: 4; ~21 s each).
+    #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     stitches: usize,
     /// Video size WxH (JIGSAWS: 640x480).
     #[arg(long, default_value = "320x240", value_parser = crate::commands::parse_size)]
@@ -29,6 +29,9 @@ pub struct Args {
     /// Leave out one trial, as JIGSAWS lacks one (e.g. Suturing_I003).
     #[arg(long)]
     drop_trial: Option<String>,
+    /// Write kinematics, transcriptions and splits only (no video): for `m2v data stats`.
+    #[arg(long)]
+    no_video: bool,
 }
 
 /// Runs `m2v synth`.
@@ -42,6 +45,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         fps: 30.0,
         seed: args.seed,
         drop_trial: args.drop_trial.clone(),
+        video: !args.no_video,
     };
     let bar = ProgressBar::new(1);
     bar.set_style(ProgressStyle::with_template(

@@ -8,8 +8,8 @@ use m2v_data::cache::{CacheFile, Frames, build};
 use m2v_data::classes::Gesture;
 use m2v_data::formats::{Arm, ArmState, Skill};
 use m2v_data::layout::Dataset;
-use m2v_data::synth::{SynthConfig, generate};
 use m2v_data::video::{FrameWriter, probe};
+use m2v_synth::{SynthConfig, generate};
 use std::path::Path;
 
 fn kin_row(i: usize) -> String {
@@ -210,6 +210,7 @@ fn tiny() -> SynthConfig {
         fps: 30.0,
         seed: 7,
         drop_trial: None,
+        video: true,
     }
 }
 
@@ -242,10 +243,21 @@ fn the_generator_round_trips_through_the_reader_and_is_deterministic() {
                 v.display()
             );
         }
-        // the grammar: reach, move, orient, position, push, pull, ..., drop
+        // the grammar: maybe reach, move, orient; position, push, pull; ...; drop
         let seq: Vec<Gesture> = d.intervals.iter().map(|i| i.gesture).collect();
-        assert_eq!(&seq[..2], &[Gesture::G1, Gesture::G5]);
-        assert!(seq.contains(&Gesture::G3) && seq.contains(&Gesture::G6));
+        let cycle = seq
+            .iter()
+            .position(|g| *g == Gesture::G2)
+            .expect("a positioning");
+        assert!(
+            seq[..cycle]
+                .iter()
+                .all(|g| [Gesture::G1, Gesture::G5, Gesture::G8].contains(g))
+        );
+        assert_eq!(
+            &seq[cycle..cycle + 3],
+            &[Gesture::G2, Gesture::G3, Gesture::G6]
+        );
         assert_eq!(seq.last(), Some(&Gesture::G11));
         // rotation matrices are rotations
         let r = ArmState::from_row(&d.kinematics[frames / 2], Arm::PsmR).rotation;
