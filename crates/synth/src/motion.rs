@@ -233,6 +233,21 @@ impl Layout {
     }
 }
 
+/// What happens to the needle during a gesture, at which share of it: who grasps it,
+/// when it is dropped (by `holder`), when it has passed through stitch `stitch`. The
+/// generator's keyframes and the video twin of recorded kinematics both follow this.
+pub fn gesture_events(g: Gesture, stitch: usize, holder: Option<usize>) -> Vec<(f64, Event)> {
+    match g {
+        Gesture::G1 => vec![(0.9, Event::Grasp(1))],
+        Gesture::G8 => vec![(0.35, Event::Grasp(0)), (0.7, Event::Grasp(1))],
+        Gesture::G3 => vec![(0.95, Event::Passed(stitch))],
+        Gesture::G6 => vec![(0.35, Event::Grasp(0))],
+        Gesture::G4 => vec![(0.75, Event::Grasp(1))],
+        Gesture::G11 => vec![(0.38, Event::Drop(holder.unwrap_or(1)))],
+        _ => Vec::new(),
+    }
+}
+
 /// The keyframes of one segment from the arms' current targets `cur`. The working arm
 /// moves through the gesture; the other rests where it is.
 pub fn keyframes(
@@ -250,11 +265,9 @@ pub fn keyframes(
     let [l0, r0] = cur;
     let v = Vector3::new;
     let rest = |a: Key| vec![a, Key { t: 1.0, ..a }];
-    let mut events = Vec::new();
     let keys: [Vec<Key>; 2] = match seg.gesture {
         Gesture::G1 => {
             let n = needle.translation.vector;
-            events.push((0.9, Event::Grasp(1)));
             [
                 rest(l0),
                 vec![
@@ -272,8 +285,6 @@ pub fn keyframes(
         ],
         Gesture::G8 => {
             // the left hand takes the needle, the right re-grasps it turned
-            events.push((0.35, Event::Grasp(0)));
-            events.push((0.7, Event::Grasp(1)));
             let meet = r0.pos + v(-0.008, 0.0, 0.002);
             [
                 vec![
@@ -303,7 +314,6 @@ pub fn keyframes(
             ],
         ],
         Gesture::G3 => {
-            events.push((0.95, Event::Passed(seg.stitch)));
             [
                 vec![
                     l0,
@@ -322,24 +332,21 @@ pub fn keyframes(
                 ],
             ]
         }
-        Gesture::G6 => {
-            events.push((0.35, Event::Grasp(0)));
-            [
-                vec![
-                    l0,
-                    k(0.25, x + v(0.0, -0.002, 0.004), -0.2, open),
-                    k(0.35, x + v(0.0, -0.002, 0.002), -0.2, hold),
-                    k(1.0, v(-0.034, -0.022, 0.036), -0.5, hold),
-                ],
-                vec![
-                    r0,
-                    k(0.35, r0.pos, r0.roll, r0.grip),
-                    k(0.45, r0.pos, r0.roll, open),
-                    k(0.7, r0.pos + v(0.003, 0.0, 0.004), r0.roll, open),
-                    k(1.0, v(0.022, 0.006, 0.024), 0.3, closed),
-                ],
-            ]
-        }
+        Gesture::G6 => [
+            vec![
+                l0,
+                k(0.25, x + v(0.0, -0.002, 0.004), -0.2, open),
+                k(0.35, x + v(0.0, -0.002, 0.002), -0.2, hold),
+                k(1.0, v(-0.034, -0.022, 0.036), -0.5, hold),
+            ],
+            vec![
+                r0,
+                k(0.35, r0.pos, r0.roll, r0.grip),
+                k(0.45, r0.pos, r0.roll, open),
+                k(0.7, r0.pos + v(0.003, 0.0, 0.004), r0.roll, open),
+                k(1.0, v(0.022, 0.006, 0.024), 0.3, closed),
+            ],
+        ],
         Gesture::G9 => [
             rest(l0),
             vec![
@@ -360,7 +367,6 @@ pub fn keyframes(
         ],
         Gesture::G4 => {
             let c2 = v(-0.004, 0.0, 0.022);
-            events.push((0.75, Event::Grasp(1)));
             [
                 vec![
                     l0,
@@ -381,7 +387,6 @@ pub fn keyframes(
         Gesture::G11 => {
             let d = v(0.024, -0.022, 0.004);
             let h = holder.unwrap_or(1);
-            events.push((0.38, Event::Drop(h)));
             let ends = [v(-0.042, 0.026, 0.04), v(0.042, 0.026, 0.04)];
             let mut keys = [vec![l0], vec![r0]];
             let o = 1 - h;
@@ -400,7 +405,7 @@ pub fn keyframes(
     };
     SegmentPlan {
         keys,
-        events,
+        events: gesture_events(seg.gesture, seg.stitch, holder),
         pause: None,
         wander: [Vec::new(), Vec::new()],
     }
@@ -483,14 +488,18 @@ fn warp(pause: Option<(f64, f64)>, t: f64) -> f64 {
 
 /// The needle and what has happened to it.
 #[derive(Debug, Clone, Copy)]
-struct Needle {
-    lying: Isometry3<f64>,
-    holder: Option<usize>,
-    passed: usize,
+pub struct Needle {
+    /// Where it lies when no arm holds it.
+    pub lying: Isometry3<f64>,
+    /// The arm holding it.
+    pub holder: Option<usize>,
+    /// Stitches it has passed through.
+    pub passed: usize,
 }
 
 impl Needle {
-    fn apply(&mut self, e: Event, tips: Option<&[Isometry3<f64>; 2]>) {
+    /// Applies an event; `tips` (the arms' last tool tips) place a dropped needle.
+    pub fn apply(&mut self, e: Event, tips: Option<&[Isometry3<f64>; 2]>) {
         match e {
             Event::Grasp(a) => self.holder = Some(a),
             Event::Drop(_) => {
@@ -508,7 +517,8 @@ impl Needle {
         }
     }
 
-    fn pose(&self, tips: &[Isometry3<f64>; 2]) -> Isometry3<f64> {
+    /// Its pose: at the holder's tool tip, or where it lies.
+    pub fn pose(&self, tips: &[Isometry3<f64>; 2]) -> Isometry3<f64> {
         self.holder.map_or(self.lying, |h| tips[h])
     }
 }
@@ -543,6 +553,12 @@ pub fn simulate(
         holder: None,
         passed: 0,
     };
+    // a trial that does not open by reaching for the needle starts with it in the right hand
+    let first = segments.iter().find(|s| s.gesture != Gesture::Idle);
+    if first.is_some_and(|s| s.gesture != Gesture::G1) {
+        needle.holder = Some(1);
+        cur[1].grip = style.hold_grip;
+    }
     let mut tremor = [Vector3::zeros(), Vector3::zeros()];
     let mut out: Vec<SceneFrame> = Vec::new();
     for seg in segments {

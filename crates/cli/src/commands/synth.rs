@@ -32,10 +32,19 @@ pub struct Args {
     /// Write kinematics, transcriptions and splits only (no video): for `m2v data stats`.
     #[arg(long)]
     no_video: bool,
+    /// Render the video twin of this JIGSAWS-layout root instead: stereo videos of every
+    /// trial from the root's own kinematics and transcriptions (each trial's workspace
+    /// fitted into our scene), its kinematics, transcriptions, meta file and splits
+    /// copied unchanged. Uses --size and --seed only.
+    #[arg(long, value_name = "ROOT", conflicts_with_all = ["surgeons", "trials", "stitches", "drop_trial", "no_video"])]
+    motion_from: Option<PathBuf>,
 }
 
 /// Runs `m2v synth`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(root) = &args.motion_from {
+        return twin(args, root);
+    }
     let cfg = SynthConfig {
         surgeons: args.surgeons,
         trials: args.trials,
@@ -67,5 +76,62 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.out.display(),
         t0.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn twin(args: &Args, root: &std::path::Path) -> anyhow::Result<()> {
+    let bar = ProgressBar::new(1);
+    bar.set_style(ProgressStyle::with_template(
+        "{spinner} twin [{elapsed_precise}] {bar:40} {pos}/{len} frames ({eta})",
+    )?);
+    let t0 = std::time::Instant::now();
+    let report = synth::twin::twin(
+        root,
+        &args.out,
+        args.size.0,
+        args.size.1,
+        args.seed,
+        |done, total| {
+            bar.set_length(total);
+            bar.set_position(done);
+        },
+    )
+    .with_context(|| {
+        format!(
+            "writing the video twin of {} to {}",
+            root.display(),
+            args.out.display()
+        )
+    })?;
+    bar.finish_and_clear();
+    let frames: usize = report.trials.iter().map(|t| t.1).sum();
+    println!(
+        "wrote the video twin of {} trials of {} ({} stereo frames) to {} in {:.1} s",
+        report.trials.len(),
+        root.display(),
+        frames,
+        args.out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    for (name, m) in &report.maps {
+        log::info!(
+            "{name}: tool tips centred at ({:.4}, {:.4}, {:.4}) m, spread {:.1} mm, scaled by {:.3}",
+            m.source_centroid[0],
+            m.source_centroid[1],
+            m.source_centroid[2],
+            m.source_rms_m * 1000.0,
+            m.scale
+        );
+    }
+    for (name, why) in &report.skipped {
+        eprintln!("skipped {name}: {why}");
+    }
+    if !report.skipped.is_empty() {
+        anyhow::bail!(
+            "{} of {} trials skipped (named above); the others are written",
+            report.skipped.len(),
+            report.skipped.len() + report.trials.len()
+        );
+    }
     Ok(())
 }
