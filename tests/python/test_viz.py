@@ -26,11 +26,12 @@ def test_plots_from_a_suite_recording(tmp_path):
     suite = json.loads(js.read_text())
     out = tmp_path / "plots"
     summary = from_bag.main(str(rec), str(out))
-    assert summary["frames"] == suite["segments"] == 132
+    n = suite["embeddings"]
+    assert n > 50 and summary["frames"] == suite["segments"] == n
     assert abs(summary["accuracy"] - suite["accuracy"]) < 1e-12
     assert set(summary["position_rmse_cm"]) == {"PSM1", "PSM2"}
     assert all(0 < v < 5 for v in summary["position_rmse_cm"].values())
     for name in ("ribbon.png", "embedding.png", "tool_tips.png"):
         png = (out / name).read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000, name
-    assert json.loads((out / "summary.json").read_text())["frames"] == 132
+    assert json.loads((out / "summary.json").read_text())["frames"] == n

@@ -73,6 +73,54 @@ fn synth_info_calibrate_and_bags() {
     );
     assert!((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b));
 
+    // the statistics beside real JIGSAWS', as a table and as JSON
+    let (ok, out, err) = m2v(&["data", "stats", "--root", r]);
+    assert!(ok, "{err}");
+    for row in [
+        "gestures per trial",
+        "mean segment G3 (s)",
+        "share IDLE",
+        "transitions G2>G3 (per 39 trials)",
+        "tool-tip speed p50 (mm/s)",
+        "gripper angle p5 (rad)",
+        "1-NN on standardised kinematics",
+        "majority class",
+    ] {
+        assert!(out.contains(row), "{row}: {out}");
+    }
+    assert!(out.contains("statistics within their bounds"), "{out}");
+    let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["stats"]["trials"], 4);
+    assert_eq!(v["real_jigsaws"]["majority_accuracy"], 0.347);
+    assert!(v["checks"].as_array().unwrap().len() > 30);
+    // the video twin of this set
+    let twin = tmp.path().join("twin");
+    let (ok, out, err) = m2v(&[
+        "synth",
+        "--motion-from",
+        r,
+        "--out",
+        twin.to_str().unwrap(),
+        "--size",
+        "64x48",
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.starts_with("wrote the video twin of 4 trials"), "{out}");
+    let (ok, out, err) = m2v(&["data", "info", "--root", twin.to_str().unwrap()]);
+    assert!(ok && out.contains("Suturing_C002"), "{out}{err}");
+    let (ok, _, err) = m2v(&[
+        "synth",
+        "--motion-from",
+        r,
+        "--out",
+        twin.to_str().unwrap(),
+        "--trials",
+        "3",
+    ]);
+    assert!(!ok && err.contains("cannot be used with"), "{err}");
+
     let cache = tmp.path().join("cache");
     let (ok, out, err) = m2v(&[
         "data",

@@ -72,7 +72,13 @@ fn the_shipped_model_segments_the_shipped_bag() {
         .filter(|(f, g)| truth.get(f) == Some(g))
         .count();
     let acc = right as f64 / from_bag.len() as f64;
-    assert_eq!(from_bag.len(), 132);
+    // one label per stereo pair of the bag
+    let pairs = b
+        .topics()
+        .iter()
+        .find(|t| t.topic == motion2vec_msgs::topics::LEFT_IMAGE)
+        .map_or(0, |t| t.count as usize);
+    assert_eq!(from_bag.len(), pairs);
     assert!(
         acc >= FLOOR,
         "frame accuracy on the shipped bag {acc:.3} < {FLOOR}"

@@ -33,8 +33,20 @@ fn recorded<M: motion2vec_msgs::RosMessage>(bag: &Path, topic: &str) -> Vec<M> {
         .collect()
 }
 
+/// Stereo pairs in a bag: its left images.
+fn pairs_in(bag: &str) -> usize {
+    let file = m2v_bag::BagFile::open(Path::new(bag)).unwrap();
+    let b = file.bag().unwrap();
+    b.topics()
+        .iter()
+        .find(|t| t.topic == motion2vec_msgs::topics::LEFT_IMAGE)
+        .map_or(0, |t| t.count as usize)
+}
+
 fn suite_matches_predict(look_ahead: u64, domain: u16) {
     let bag = repo("bags/suturing_B001_3fps.mcap");
+    let n = pairs_in(&bag);
+    assert!(n > 50, "{n} pairs");
     let model = repo("models/suturing-quick");
     let tmp = tempfile::tempdir().unwrap();
     let rec = tmp.path().join("suite.mcap");
@@ -73,14 +85,14 @@ fn suite_matches_predict(look_ahead: u64, domain: u16) {
         .lines()
         .filter_map(|l| l.strip_prefix("data: "))
         .collect();
-    assert_eq!(echoed.len(), 132, "{out}");
+    assert_eq!(echoed.len(), n, "{out}");
     assert!(out.contains("data: PUSH-N-T\n---\n"), "{out}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(summary["complete"], true, "{summary}");
-    assert_eq!(summary["embeddings"], 132, "{summary}");
-    assert_eq!(summary["segments"], 132, "{summary}");
-    assert_eq!(summary["joint_states"], 132, "{summary}");
+    assert_eq!(summary["embeddings"], n, "{summary}");
+    assert_eq!(summary["segments"], n, "{summary}");
+    assert_eq!(summary["joint_states"], n, "{summary}");
 
     let pred = tmp.path().join("pred");
     m2v_ok(&[
@@ -117,15 +129,15 @@ fn suite_matches_predict(look_ahead: u64, domain: u16) {
             .all(|s| s.future_frames == look_ahead as u32)
     );
     let names: Vec<motion2vec_msgs::std_msgs::String> = recorded(&rec, "/motion2vec/segment_name");
-    assert_eq!(names.len(), 132);
+    assert_eq!(names.len(), n);
     // poses: both arms, commands and joint states for every frame
     for t in ["/PSM1/servo_cp", "/PSM2/servo_cp"] {
         let p: Vec<motion2vec_msgs::geometry_msgs::PoseStamped> = recorded(&rec, t);
-        assert_eq!(p.len(), 132, "{t}");
+        assert_eq!(p.len(), n, "{t}");
         assert!(p.iter().all(|p| p.header.frame_id == "ECM_tip"));
     }
     let js: Vec<motion2vec_msgs::sensor_msgs::JointState> = recorded(&rec, "/joint_states");
-    assert_eq!(js.len(), 132);
+    assert_eq!(js.len(), n);
     assert_eq!(js[0].name.len(), 14, "{:?}", js[0].name);
     let jp: Vec<motion2vec_msgs::sensor_msgs::JointState> = recorded(&rec, "/PSM1/servo_jp");
     assert_eq!(jp[0].name[0], "outer_yaw");

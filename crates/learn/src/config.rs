@@ -585,14 +585,16 @@ impl EmbedConfig {
     }
 
     /// The preset for our 2-core CPUs (`--quick`): the small backbone at 128x96 with a
-    /// narrower head (128-deep convolutions, FC 512), semi-hard triplets, 24 epochs.
+    /// narrower head (128-deep convolutions, FC 512), semi-hard triplets, 12 epochs (on the
+    /// default 4-stitch set, ~1,850 optimiser steps: what 24 epochs were on the 2-stitch set
+    /// it replaced).
     pub fn quick() -> Self {
         let mut c = Self::default();
         c.model.size = Size::new(128, 96);
         c.model.head_channels = 128;
         c.model.head_fc = 512;
         c.loss.mining = Mining::SemiHard;
-        c.train.epochs = 24;
+        c.train.epochs = 12;
         c
     }
 

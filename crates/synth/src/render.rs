@@ -214,23 +214,19 @@ impl Canvas<'_> {
     }
 }
 
-/// Draws one frame of the scene from `cam` into `rgb` (width * height * 3 bytes).
-pub fn render(
-    scene: &SceneFrame,
-    cam: &Camera,
-    bg: &[[f32; 3]],
-    style: &DemoStyle,
-    rng: &mut ChaCha8Rng,
-    rgb: &mut [u8],
-) {
-    let (w, h) = (cam.width as usize, cam.height as usize);
-    let mut px = bg.to_vec();
-    let mut cv = Canvas { px: &mut px, w, h };
+/// The thread's colour (linear RGB).
+const THREAD_RGB: [f64; 3] = [95.0, 60.0, 150.0];
+
+/// Thread width in pixels at a projected point.
+fn thread_px(cam: &Camera, a: &(f64, f64, f64)) -> f64 {
+    (0.00035 * cam.f_px / a.2).max(0.6)
+}
+
+/// Punctures of the stitches done and the thread over the top, then from the last exit
+/// (or the knot) to the needle's tail, sagging.
+fn draw_stitches_and_thread(cv: &mut Canvas<'_>, scene: &SceneFrame, cam: &Camera) {
     let scale = cam.f_px; // pixels per metre at 1 m depth
     let pr = |p: &Vector3<f64>| cam.project(p);
-    let thread_rgb = [95.0, 60.0, 150.0];
-    let thread_px = |a: &(f64, f64, f64)| (0.00035 * scale / a.2).max(0.6);
-    // stitches: punctures and the thread over the top
     let knot = Vector3::new(-0.034, 0.007, 0.0);
     let mut last = knot;
     for k in 0..scene.stitches_passed {
@@ -247,11 +243,10 @@ pub fn render(
             }
         }
         if let (Some(a), Some(b)) = (pr(&last), pr(&e)) {
-            cv.segment(a, b, thread_px(&a), thread_rgb, false);
+            cv.segment(a, b, thread_px(cam, &a), THREAD_RGB, false);
         }
         last = x;
     }
-    // thread from the last exit (or the knot) to the needle's tail, sagging
     let tail = scene.needle_in_world.translation.vector;
     let mid = (last + tail) / 2.0
         - Vector3::new(0.0, 0.0, 0.004 * ((last - tail).norm() / 0.03).min(1.0));
@@ -262,11 +257,14 @@ pub fn render(
         let p = Vector3::new(p.x, p.y, p.z.max(0.0003));
         let cur = pr(&p);
         if let (Some(a), Some(b)) = (prev, cur) {
-            cv.segment(a, b, thread_px(&a), thread_rgb, false);
+            cv.segment(a, b, thread_px(cam, &a), THREAD_RGB, false);
         }
         prev = cur;
     }
-    // the needle: a half circle from the tail, hidden where it is under the tissue
+}
+
+/// The needle: a half circle from the tail, hidden where it is under the tissue.
+fn draw_needle(cv: &mut Canvas<'_>, scene: &SceneFrame, cam: &Camera) {
     let n = &scene.needle_in_world;
     let mut prev: Option<(f64, f64, f64)> = None;
     for i in 0..=12 {
@@ -277,19 +275,29 @@ pub fn render(
             0.0,
         );
         let p = n * Point3::from(local);
-        let cur = if p.z >= -0.0002 { pr(&p.coords) } else { None };
+        let cur = if p.z >= -0.0002 {
+            cam.project(&p.coords)
+        } else {
+            None
+        };
         if let (Some(a), Some(b)) = (prev, cur) {
             cv.segment(
                 a,
                 b,
-                (0.0004 * scale / a.2).max(0.7),
+                (0.0004 * cam.f_px / a.2).max(0.7),
                 [205.0, 205.0, 215.0],
                 true,
             );
         }
         prev = cur;
     }
-    // instruments, farther first
+}
+
+/// Both instruments, the farther first: shaft, wrist-to-tip segment, two jaws opening
+/// by the jaw angle about the tip's y axis.
+fn draw_instruments(cv: &mut Canvas<'_>, scene: &SceneFrame, cam: &Camera) {
+    let scale = cam.f_px;
+    let pr = |p: &Vector3<f64>| cam.project(p);
     let mut order = [0usize, 1];
     order.sort_by(|&a, &b| {
         let da = pr(&scene.wrist_in_world[a]).map_or(0.0, |p| p.2);
@@ -300,7 +308,6 @@ pub fn render(
         let tip = scene.tip_in_world[a];
         let wrist = scene.wrist_in_world[a];
         let rcm = scene.rcm_in_world[a];
-        // shaft: from far up the shaft line down to the wrist
         let far = wrist + (rcm - wrist).normalize() * 0.12;
         if let (Some(f), Some(wp)) = (pr(&far), pr(&wrist)) {
             cv.segment(f, wp, 0.0042 * scale / wp.2, [150.0, 152.0, 160.0], true);
@@ -308,7 +315,6 @@ pub fn render(
                 cv.segment(wp, t, 0.0022 * scale / t.2, [45.0, 45.0, 48.0], true);
             }
         }
-        // jaws: two short bars opening by the jaw angle about the tip's y axis
         let half = scene.jaw[a] / 2.0;
         for sgn in [-1.0, 1.0] {
             let dir = tip.rotation * Vector3::new((sgn * half).sin(), 0.0, (sgn * half).cos());
@@ -318,25 +324,38 @@ pub fn render(
             }
         }
     }
-    // optics and sensor
-    let blurred: Vec<[f32; 3]> = if style.blur > 0 {
-        let mut b = px.clone();
-        for y in 1..h - 1 {
-            for x in 1..w - 1 {
-                let mut acc = [0.0f32; 3];
-                for (dx, dy) in [(0i64, 0i64), (-1, 0), (1, 0), (0, -1), (0, 1)] {
-                    let q = px[(y as i64 + dy) as usize * w + (x as i64 + dx) as usize];
-                    for c in 0..3 {
-                        acc[c] += q[c] / 5.0;
-                    }
+}
+
+/// The optics: a 5-point box blur when the demo has one.
+fn blur(px: Vec<[f32; 3]>, w: usize, h: usize, style: &DemoStyle) -> Vec<[f32; 3]> {
+    if style.blur == 0 {
+        return px;
+    }
+    let mut b = px.clone();
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let mut acc = [0.0f32; 3];
+            for (dx, dy) in [(0i64, 0i64), (-1, 0), (1, 0), (0, -1), (0, 1)] {
+                let q = px[(y as i64 + dy) as usize * w + (x as i64 + dx) as usize];
+                for c in 0..3 {
+                    acc[c] += q[c] / 5.0;
                 }
-                b[y * w + x] = acc;
             }
+            b[y * w + x] = acc;
         }
-        b
-    } else {
-        px
-    };
+    }
+    b
+}
+
+/// The sensor: light, colour gains with a little flicker, vignetting, noise; to bytes.
+fn expose(
+    px: &[[f32; 3]],
+    w: usize,
+    h: usize,
+    style: &DemoStyle,
+    rng: &mut ChaCha8Rng,
+    rgb: &mut [u8],
+) {
     let flicker = 1.0 + rng.random_range(-0.03..0.03);
     let gains = [style.rb_gain.0, 1.0, style.rb_gain.1].map(|g| (g * style.light * flicker) as f32);
     let (cx, cy) = (w as f32 / 2.0, h as f32 / 2.0);
@@ -345,7 +364,7 @@ pub fn render(
     for y in 0..h {
         for x in 0..w {
             let vig = 1.0 - 0.35 * (((x as f32 - cx).powi(2) + (y as f32 - cy).powi(2)) / r2);
-            let p = blurred[y * w + x];
+            let p = px[y * w + x];
             for c in 0..3 {
                 s ^= s << 13;
                 s ^= s >> 17;
@@ -356,4 +375,24 @@ pub fn render(
             }
         }
     }
+}
+
+/// Draws one frame of the scene from `cam` into `rgb` (width * height * 3 bytes): the
+/// demo's background, stitches and thread, needle, instruments, then optics and sensor.
+pub fn render(
+    scene: &SceneFrame,
+    cam: &Camera,
+    bg: &[[f32; 3]],
+    style: &DemoStyle,
+    rng: &mut ChaCha8Rng,
+    rgb: &mut [u8],
+) {
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let mut px = bg.to_vec();
+    let mut cv = Canvas { px: &mut px, w, h };
+    draw_stitches_and_thread(&mut cv, scene, cam);
+    draw_needle(&mut cv, scene, cam);
+    draw_instruments(&mut cv, scene, cam);
+    let px = blur(px, w, h, style);
+    expose(&px, w, h, style, rng, rgb);
 }

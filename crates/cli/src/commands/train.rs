@@ -28,7 +28,7 @@ pub struct Args {
     /// Print every configuration key with its default and meaning, then exit.
     #[arg(long)]
     show_default_config: bool,
-    /// The preset for 2-core CPUs (small backbone at 128x96, narrow head, semi-hard triplets, 24 epochs).
+    /// The preset for 2-core CPUs (small backbone at 128x96, narrow head, semi-hard triplets, 12 epochs).
     #[arg(long)]
     quick: bool,
     /// Continue the run in --out from its last checkpoint.
