@@ -4,10 +4,10 @@ rosbag2_bagfile_information:
   relative_file_paths:
   - suturing_C001_3fps.mcap
   duration:
-    nanoseconds: 32333333333
+    nanoseconds: 37333333333
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 1078
+  message_count: 1243
   topics_with_message_count:
   - topic_metadata:
       name: /stereo/left/image_raw
@@ -30,7 +30,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /stereo/right/image_raw
       type: sensor_msgs/msg/Image
@@ -52,7 +52,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /PSM1/measured_cp
       type: geometry_msgs/msg/PoseStamped
@@ -74,7 +74,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /PSM1/jaw/measured_js
       type: sensor_msgs/msg/JointState
@@ -96,7 +96,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /PSM2/measured_cp
       type: geometry_msgs/msg/PoseStamped
@@ -118,7 +118,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /PSM2/jaw/measured_js
       type: sensor_msgs/msg/JointState
@@ -140,7 +140,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /MTML/measured_cp
       type: geometry_msgs/msg/PoseStamped
@@ -162,7 +162,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /MTML/gripper/measured_js
       type: sensor_msgs/msg/JointState
@@ -184,7 +184,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /MTMR/measured_cp
       type: geometry_msgs/msg/PoseStamped
@@ -206,7 +206,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /MTMR/gripper/measured_js
       type: sensor_msgs/msg/JointState
@@ -228,7 +228,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   - topic_metadata:
       name: /jigsaws/gesture
       type: motion2vec_msgs/msg/Segment
@@ -250,7 +250,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 98
+    message_count: 113
   compression_format: ''
   compression_mode: ''
   files:
@@ -258,7 +258,7 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 32333333333
-    message_count: 1078
+      nanoseconds: 37333333333
+    message_count: 1243
   custom_data: null
   ros_distro: motion2vec

@@ -38,6 +38,8 @@ pub enum Command {
     Embed(crate::commands::embed::Args),
     /// Labels, probabilities, poses and embeddings per frame of trials or a bag (CSV).
     Predict(crate::commands::predict::Args),
+    /// Score prediction CSVs against a root's transcriptions (accuracy, edit, F1@k, pose).
+    Eval(crate::commands::eval::Args),
     /// The learning core: benchmarks against PyTorch.
     Learn(crate::commands::learn::Args),
 }

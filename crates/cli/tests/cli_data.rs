@@ -148,10 +148,22 @@ fn synth_info_calibrate_and_bags() {
     let (ok, out, err) = m2v(&["data", "cache", "--root", r, "--size", "32x24", "--out", c]);
     assert!(ok, "{err}");
     assert!(
-        out.contains("wrote 1 cache files (1 of them replacing damaged ones), kept 7"),
+        out.contains("wrote 1 cache files (1 of them replacing damaged or stale ones), kept 7"),
         "{out}"
     );
     assert_eq!(std::fs::read(&first).unwrap(), bytes);
+    // a trial edited (or a set regenerated) at the same path: its caches are stale, rebuilt
+    let tr = root.join("Suturing/transcriptions/Suturing_C002.txt");
+    let text = std::fs::read_to_string(&tr).unwrap();
+    let first_label = text.split_whitespace().nth(2).unwrap().to_owned();
+    let other = if first_label == "G2" { "G5" } else { "G2" };
+    std::fs::write(&tr, text.replacen(&first_label, other, 1)).unwrap();
+    let (ok, out, err) = m2v(&["data", "cache", "--root", r, "--size", "32x24", "--out", c]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("wrote 2 cache files (2 of them replacing damaged or stale ones), kept 6"),
+        "{out}"
+    );
     let (ok, _, err) = m2v(&["data", "cache", "--root", r, "--size", "64x48", "--out", c]);
     assert!(
         !ok && err.contains("built at 32x24") && err.contains("nothing was overwritten"),

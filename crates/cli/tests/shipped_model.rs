@@ -103,6 +103,58 @@ fn the_shipped_model_segments_the_shipped_bag() {
         tmp.path().join("cache").to_str().unwrap(),
     ]);
     assert_eq!(labels(&pt.join("Suturing_B001.csv")), from_bag);
+
+    // m2v eval scores the trial's CSV against its transcription: the same accuracy
+    let json = tmp.path().join("eval.json");
+    let out = m2v(&[
+        "eval",
+        "--pred",
+        pt.to_str().unwrap(),
+        "--root",
+        s,
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.starts_with("1 trials, "), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["trials"], 1);
+    assert_eq!(v["frames"], pairs);
+    assert!((v["accuracy"].as_f64().unwrap() - acc).abs() < 1e-12, "{v}");
+    let edit = v["edit"].as_f64().unwrap();
+    assert!((0.0..=100.0).contains(&edit), "{v}");
+    for k in ["f1@10", "f1@25", "f1@50"] {
+        assert!((0.0..=1.0).contains(&v[k].as_f64().unwrap()), "{k}: {v}");
+    }
+    assert!(v["f1@10"].as_f64().unwrap() >= v["f1@50"].as_f64().unwrap());
+    assert!(v["pose"]["rmse_cm"][0].as_f64().unwrap() > 0.0, "{v}");
+    assert_eq!(v["per_trial"]["Suturing_B001"]["frames"], pairs);
+
+    // bad predictions name the file and the row
+    let csv = std::fs::read_to_string(pt.join("Suturing_B001.csv")).unwrap();
+    let bad = tmp.path().join("bad");
+    std::fs::create_dir(&bad).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    std::fs::write(
+        bad.join("Suturing_B001.csv"),
+        lines[..lines.len() / 2].join("\n"),
+    )
+    .unwrap();
+    let (ok, _, err) = common::m2v(&["eval", "--pred", bad.to_str().unwrap(), "--root", s]);
+    assert!(!ok && err.contains("differ in length"), "{err}");
+    let mut far = lines.clone();
+    let last = far.len() - 1;
+    let moved = far[last].replacen(far[last].split(',').next().unwrap(), "99999", 1);
+    far[last] = &moved;
+    std::fs::write(bad.join("Suturing_B001.csv"), far.join("\n")).unwrap();
+    let (ok, _, err) = common::m2v(&["eval", "--pred", bad.to_str().unwrap(), "--root", s]);
+    assert!(
+        !ok && err.contains(&format!(
+            "Suturing_B001.csv:{}: frame 99999 is not in Suturing_B001",
+            last + 1
+        )),
+        "{err}"
+    );
 }
 
 /// Frame accuracy the shipped model must reach on the shipped bag (measured: see models/README.md).

@@ -147,6 +147,22 @@ impl CacheFile {
     }
 }
 
+/// Whether `header` (an existing cache's) is what a cache of `t`'s `camera` at `fps` and
+/// `size` built now would hold: the same trial, camera, size and rate, and the same source
+/// frames, labels and pose targets, so that a set regenerated or edited at the same path
+/// does not leave stale caches in use. Reads the trial's kinematics and transcription and
+/// probes its video.
+pub fn is_current(
+    header: &CacheHeader,
+    ds: &Dataset,
+    t: &TrialFiles,
+    camera: usize,
+    fps: f64,
+    size: (u32, u32),
+) -> Result<bool, DataError> {
+    Ok(*header == header_of(ds, t, camera, fps, size)?.0)
+}
+
 /// The header of a trial's camera at `fps` and `size` and the number of source frames.
 fn header_of(
     ds: &Dataset,

@@ -178,12 +178,17 @@ pub fn open_cache(
                     && (h.width, h.height) == size
                     && (h.fps - fps).abs() <= 1e-9
                 {
-                    return Ok(c);
+                    if cache::is_current(h, ds, t, camera, fps, size)? {
+                        return Ok(c);
+                    }
+                    "is stale: the trial's frames, labels or poses changed since it was built"
+                        .to_owned()
+                } else {
+                    format!(
+                        "holds {} {} at {} fps {}x{}",
+                        h.trial, h.camera, h.fps, h.width, h.height
+                    )
                 }
-                format!(
-                    "holds {} {} at {} fps {}x{}",
-                    h.trial, h.camera, h.fps, h.width, h.height
-                )
             }
             Err(e) => e.to_string(),
         };

@@ -8,64 +8,10 @@ use crate::optim::AdamW;
 use crate::pose::{PoseNet, PoseScale, pose_loss};
 use crate::sequences::TrialSeq;
 use rand::{Rng, SeedableRng};
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use tch::{Kind, Tensor};
 
-/// Pose errors on a set of frames.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PoseScores {
-    /// Frames scored.
-    pub frames: usize,
-    /// Position RMSE per arm (PSM1, PSM2), cm.
-    pub rmse_cm: [f64; 2],
-    /// Median quaternion distance `1 - |<q, q'>|` per arm.
-    pub median_quat_loss: [f64; 2],
-    /// Median rotation angle error per arm, degrees.
-    pub median_angle_deg: [f64; 2],
-}
-
-/// Scores decoded poses against targets.
-pub fn score(pred: &[[[f64; 8]; 2]], truth: &[[[f64; 8]; 2]]) -> PoseScores {
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        if v.is_empty() {
-            f64::NAN
-        } else {
-            v[v.len() / 2]
-        }
-    };
-    let mut rmse = [0.0; 2];
-    let mut ql = [0.0; 2];
-    let mut ang = [0.0; 2];
-    for a in 0..2 {
-        let se: f64 = pred
-            .iter()
-            .zip(truth)
-            .map(|(p, t)| (0..3).map(|k| (p[a][k] - t[a][k]).powi(2)).sum::<f64>())
-            .sum();
-        rmse[a] = (se / pred.len().max(1) as f64).sqrt() * 100.0;
-        let dots: Vec<f64> = pred
-            .iter()
-            .zip(truth)
-            .map(|(p, t)| {
-                (3..7)
-                    .map(|k| p[a][k] * t[a][k])
-                    .sum::<f64>()
-                    .abs()
-                    .min(1.0)
-            })
-            .collect();
-        ql[a] = median(dots.iter().map(|d| 1.0 - d).collect());
-        ang[a] = median(dots.iter().map(|d| 2.0 * d.acos().to_degrees()).collect());
-    }
-    PoseScores {
-        frames: pred.len(),
-        rmse_cm: rmse,
-        median_quat_loss: ql,
-        median_angle_deg: ang,
-    }
-}
+pub use m2v_eval::pose::{PoseScores, score};
 
 /// Training rows: embeddings of both cameras of every frame, with their pose targets.
 fn rows<'a>(seqs: impl Iterator<Item = &'a TrialSeq>) -> Result<(Tensor, Vec<[[f64; 8]; 2]>)> {

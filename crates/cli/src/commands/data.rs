@@ -226,9 +226,20 @@ fn cache(
                                 size.1
                             );
                         }
-                        kept += 1;
-                        log::info!("{} is current: kept", path.display());
-                        continue;
+                        if m2v_data::cache::is_current(h, &ds, t, cam, fps, size)? {
+                            kept += 1;
+                            log::info!("{} is current: kept", path.display());
+                            continue;
+                        }
+                        // derived data of an older version of this trial: ours to rebuild
+                        log::warn!(
+                            "{}: stale (the trial's frames, labels or poses changed since it was built): rebuilding it",
+                            path.display()
+                        );
+                        drop(c);
+                        std::fs::remove_file(&path)
+                            .with_context(|| format!("removing {}", path.display()))?;
+                        rebuilt += 1;
                     }
                     Err(e) => {
                         // damaged (cut short, not a cache of this version): ours to rebuild
@@ -260,7 +271,7 @@ fn cache(
             .with_context(|| format!("writing {}", mapping.display()))?,
     }
     println!(
-        "wrote {written} cache files ({rebuilt} of them replacing damaged ones), kept {kept} current ones, for {} trials in {}",
+        "wrote {written} cache files ({rebuilt} of them replacing damaged or stale ones), kept {kept} current ones, for {} trials in {}",
         names.len(),
         out.display()
     );

@@ -5,6 +5,7 @@ pub mod calibrate;
 pub mod data;
 pub mod demo;
 pub mod embed;
+pub mod eval;
 pub mod kin;
 pub mod learn;
 pub mod model;
@@ -32,6 +33,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Embed(args) => embed::run(&args),
         Command::Learn(args) => learn::run(&args),
         Command::Predict(args) => predict::run(&args),
+        Command::Eval(args) => eval::run(&args),
         Command::Suite(args) => suite::run(&args),
         Command::SuiteBench(args) => suite_bench::run(&args),
     }

@@ -1,0 +1,96 @@
+//! `m2v eval --pred PRED --root ROOT [--json OUT]`: the CSVs in PRED (`m2v predict`'s)
+//! scored against ROOT's transcriptions at the frames they name (`m2v_eval::score`):
+//! accuracy pooled over frames, MS-TCN's edit (0..100, averaged over trials) and
+//! F1@{10,25,50} (TP/FP/FN summed over trials), per trial, per class, and pose errors.
+
+use anyhow::Context as _;
+use m2v_data::classes::ClassMap;
+use m2v_data::layout::Dataset;
+use m2v_eval::score::{Predictions, evaluate, parse_predictions};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Arguments of `m2v eval`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The predictions directory (`<trial>.csv` files, as `m2v predict --out` writes).
+    #[arg(long)]
+    pred: PathBuf,
+    /// The JIGSAWS-layout root (containing Suturing/) with the transcriptions.
+    #[arg(long)]
+    root: PathBuf,
+    /// Write the scores as JSON here (never overwritten).
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+/// Runs `m2v eval`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let ds = Dataset::open(&args.root, "Suturing")?;
+    let mut csvs: Vec<PathBuf> = std::fs::read_dir(&args.pred)
+        .with_context(|| format!("reading {}", args.pred.display()))?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+        .collect();
+    csvs.sort();
+    anyhow::ensure!(
+        !csvs.is_empty(),
+        "{}: no .csv predictions",
+        args.pred.display()
+    );
+    let classes = ClassMap::suturing();
+    let mut preds: Vec<(String, String, Predictions)> = Vec::new();
+    let mut trials = BTreeMap::new();
+    for p in &csvs {
+        let file = p.display().to_string();
+        let text = std::fs::read_to_string(p).with_context(|| format!("reading {file}"))?;
+        let name = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let pred = parse_predictions(&text, &file, &classes)?;
+        let t = ds
+            .trial(&name)
+            .with_context(|| format!("{file}: the trial it names"))?;
+        trials.insert(name.clone(), ds.load(t)?);
+        preds.push((name, file, pred));
+    }
+    let r = evaluate(&preds, &trials)?;
+    println!(
+        "{} trials, {} frames: accuracy {:.3}  edit {:.1}  F1@10 {:.3}  F1@25 {:.3}  F1@50 {:.3}",
+        r.trials, r.frames, r.accuracy, r.edit, r.f1_10, r.f1_25, r.f1_50
+    );
+    println!(
+        "{:<16} {:>6} {:>8} {:>6} {:>6} {:>6} {:>6}",
+        "trial", "frames", "accuracy", "edit", "F1@10", "F1@25", "F1@50"
+    );
+    for (name, t) in &r.per_trial {
+        println!(
+            "{name:<16} {:>6} {:>8.3} {:>6.1} {:>6.3} {:>6.3} {:>6.3}",
+            t.frames, t.accuracy, t.edit, t.f1_10, t.f1_25, t.f1_50
+        );
+    }
+    let pr: Vec<String> = r
+        .per_class
+        .iter()
+        .map(|(g, (p, rc))| format!("{g} {p:.2}/{rc:.2}"))
+        .collect();
+    println!("precision/recall per class: {}", pr.join("  "));
+    if let Some(p) = &r.pose {
+        println!(
+            "pose ({} frames): position RMSE {:.2} / {:.2} cm, median quaternion loss {:.4} / {:.4}, median angle {:.1} / {:.1} deg (PSM1 / PSM2)",
+            p.frames,
+            p.rmse_cm[0],
+            p.rmse_cm[1],
+            p.median_quat_loss[0],
+            p.median_quat_loss[1],
+            p.median_angle_deg[0],
+            p.median_angle_deg[1]
+        );
+    }
+    if let Some(out) = &args.json {
+        super::write_new(out, &serde_json::to_string_pretty(&r)?)?;
+    }
+    Ok(())
+}
