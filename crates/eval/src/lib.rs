@@ -10,7 +10,9 @@
 //! assert_eq!(edit_score(&["G2", "G3"], &["G2", "G6"]), 50.0);
 //! ```
 
+pub mod crf;
 pub mod hmm;
+pub mod ipca;
 pub mod metrics;
 pub mod pose;
 pub mod score;

@@ -56,7 +56,7 @@ fn the_hmm_equals_hmmlearn() {
         let want: Vec<usize> = serde_json::from_value(g["viterbi"][i][1].clone()).unwrap();
         assert_eq!(p, want, "viterbi path {i}");
     }
-    let mut em = h.clone();
+    let mut em = h;
     em.em_step(&seqs);
     let want = model(&g["em"]);
     for k in 0..3 {
