@@ -40,6 +40,8 @@ pub enum Command {
     Predict(crate::commands::predict::Args),
     /// Score prediction CSVs against a root's transcriptions (accuracy, edit, F1@k, pose).
     Eval(crate::commands::eval::Args),
+    /// A sequence model (HMM, CRF, k-NN) on saved embeddings: train, predict test CSVs.
+    Seqmodel(crate::commands::seqmodel::Args),
     /// The learning core: benchmarks against PyTorch.
     Learn(crate::commands::learn::Args),
 }

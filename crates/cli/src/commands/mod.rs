@@ -11,6 +11,7 @@ pub mod learn;
 pub mod model;
 pub mod msgs;
 pub mod predict;
+pub mod seqmodel;
 pub mod stats;
 pub mod suite;
 pub mod suite_bench;
@@ -34,6 +35,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Learn(args) => learn::run(&args),
         Command::Predict(args) => predict::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Seqmodel(args) => seqmodel::run(&args),
         Command::Suite(args) => suite::run(&args),
         Command::SuiteBench(args) => suite_bench::run(&args),
     }

@@ -1,0 +1,86 @@
+//! Sequence models on saved embeddings at the process boundary: `m2v embed` -> `m2v
+//! seqmodel --kind hmm|crf|knn` -> `m2v eval`, and their errors.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{m2v, m2v_ok, repo};
+
+#[test]
+fn hmm_crf_and_knn_on_embeddings_are_scored_by_eval() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 2, 2, "160x120", 31);
+    let r = root.to_str().unwrap();
+    let emb = tmp.path().join("emb");
+    m2v_ok(&[
+        "embed",
+        "--model",
+        &repo("models/suturing-quick"),
+        "--root",
+        r,
+        "--trials",
+        "all",
+        "--out",
+        emb.to_str().unwrap(),
+        "--cache",
+        tmp.path().join("cache").to_str().unwrap(),
+    ]);
+    let e = emb.to_str().unwrap();
+    for (kind, extra) in [
+        ("hmm", vec!["--states", "6", "--iters", "5"]),
+        ("crf", vec!["--epochs", "3"]),
+        ("knn", vec!["--k", "3"]),
+    ] {
+        let out = tmp.path().join(kind);
+        let mut a = vec![
+            "seqmodel",
+            "--kind",
+            kind,
+            "--embed",
+            e,
+            "--root",
+            r,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend(extra);
+        let text = m2v_ok(&a);
+        assert!(
+            text.contains("on 2 training trials -> 2 test trials"),
+            "{text}"
+        );
+        let json = tmp.path().join(format!("{kind}.json"));
+        m2v_ok(&[
+            "eval",
+            "--pred",
+            out.to_str().unwrap(),
+            "--root",
+            r,
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert_eq!(v["trials"], 2, "{kind}: {v}");
+        let acc = v["accuracy"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&acc), "{kind}: {v}");
+        // the output is never overwritten
+        let (ok, _, err) = m2v(&a);
+        assert!(!ok && err.contains("already exists"), "{err}");
+    }
+    // embeddings of only some trials: a clear error
+    let (ok, _, err) = m2v(&[
+        "seqmodel",
+        "--kind",
+        "hmm",
+        "--embed",
+        tmp.path().to_str().unwrap(),
+        "--root",
+        r,
+        "--out",
+        tmp.path().join("x").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("m2v embed --trials all"), "{err}");
+}
