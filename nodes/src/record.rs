@@ -153,6 +153,8 @@ pub async fn record(
         .duration_s
         .map(|s| tokio::time::Instant::now() + Duration::from_secs_f64(s));
     let mut flush_tick = tokio::time::interval(Duration::from_secs(1));
+    let mut failed = vec![false; cfg.topics.len()];
+    let mut write_error = None;
     let mut discovery_tick = tokio::time::interval(Duration::from_millis(100));
     let mut dirty = false;
     loop {
@@ -166,24 +168,39 @@ pub async fn record(
             r = rx.recv() => match r {
                 Some(r) => {
                     if let Some(ch) = channels[r.index] {
-                        writer.write_raw(ch, r.received_ns, r.source_ns.unwrap_or(r.received_ns), &r.cdr)?;
+                        if let Err(e) = writer.write_raw(ch, r.received_ns, r.source_ns.unwrap_or(r.received_ns), &r.cdr) {
+                            // finish what was written, then report
+                            write_error = Some(e);
+                            break;
+                        }
                         dirty = true;
                     }
                 }
                 None => break,
             },
-            _ = discovery_tick.tick(), if channels.iter().any(Option::is_none) => {
+            _ = discovery_tick.tick(), if channels.iter().zip(&failed).any(|(c, f)| c.is_none() && !f) => {
                 for (i, ch) in channels.iter_mut().enumerate() {
                     if ch.is_none()
+                        && !failed[i]
                         && let Some(ty) = discovered_type(&ctx, &cfg.topics[i].0)
                     {
-                        *ch = Some(start(i, &ty, &mut writer, &mut node)?);
+                        // a topic that cannot be recorded must not end the recording
+                        match start(i, &ty, &mut writer, &mut node) {
+                            Ok(c) => *ch = Some(c),
+                            Err(e) => {
+                                log::error!("{}: {ty}: {e}: not recorded", cfg.topics[i].0);
+                                failed[i] = true;
+                            }
+                        }
                     }
                 }
             }
             _ = flush_tick.tick() => {
                 if dirty {
-                    writer.flush()?;
+                    if let Err(e) = writer.flush() {
+                        write_error = Some(e);
+                        break;
+                    }
                     dirty = false;
                 }
             }
@@ -196,13 +213,18 @@ pub async fn record(
     }
     // what already arrived is written too
     while let Ok(r) = rx.try_recv() {
-        if let Some(ch) = channels[r.index] {
-            writer.write_raw(
+        if write_error.is_some() {
+            break;
+        }
+        if let Some(ch) = channels[r.index]
+            && let Err(e) = writer.write_raw(
                 ch,
                 r.received_ns,
                 r.source_ns.unwrap_or(r.received_ns),
                 &r.cdr,
-            )?;
+            )
+        {
+            write_error = Some(e);
         }
     }
     let undiscovered: Vec<String> = cfg
@@ -217,6 +239,9 @@ pub async fn record(
     }
     let recorded = writer.counts().into_iter().collect();
     let files = writer.finish()?.mcap_paths;
+    if let Some(e) = write_error {
+        return Err(e.into());
+    }
     spin.abort();
     drop(node);
     Ok(RecordReport {

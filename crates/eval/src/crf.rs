@@ -200,7 +200,7 @@ impl Crf {
     }
 
     /// Trains on `(frames, labels)` sequences by Adam on the mean NLL per frame;
-    /// returns the mean NLL per frame after each epoch.
+    /// returns each epoch's mean NLL per frame (each sequence's taken as it was visited).
     pub fn fit(&mut self, data: &[(DMatrix<f64>, Vec<usize>)], cfg: &CrfTrain) -> Vec<f64> {
         let flat = |p: &Crf| -> Vec<f64> {
             p.w.iter()

@@ -53,13 +53,17 @@ fn factor(c: &DMatrix<f64>, reg: f64) -> Cholesky<f64, Dyn> {
     let d = c.nrows();
     let scale = (c.trace() / d.max(1) as f64).abs().max(1e-12);
     let mut ridge = reg * scale;
-    loop {
-        let m = c + DMatrix::identity(d, d) * ridge;
-        if let Some(ch) = Cholesky::new(m) {
-            return ch;
+    if c.iter().all(|v| v.is_finite()) {
+        for _ in 0..80 {
+            let m = c + DMatrix::identity(d, d) * ridge;
+            if let Some(ch) = Cholesky::new(m) {
+                return ch;
+            }
+            ridge = (ridge * 2.0).max(1e-9 * scale.max(1.0));
         }
-        ridge = (ridge * 2.0).max(1e-9 * scale.max(1.0));
     }
+    // not finite, or beyond any ridge: the identity (documented regularisation)
+    Cholesky::new(DMatrix::identity(d, d)).unwrap_or_else(|| unreachable!("I is positive definite"))
 }
 
 impl GaussianHmm {
@@ -326,7 +330,7 @@ impl GaussianHmm {
     }
 
     /// EM until the log-likelihood gains less than `tol` or `iters` steps; returns the
-    /// log-likelihood after each step.
+    /// log-likelihood at the start of each step (the model's before that step's update).
     pub fn fit(&mut self, seqs: &[DMatrix<f64>], iters: usize, tol: f64) -> Vec<f64> {
         let mut history = Vec::new();
         for _ in 0..iters {

@@ -22,6 +22,8 @@ pub struct Predictions {
     pub labels: Vec<Gesture>,
     /// Decoded poses (PSM1, PSM2), when the CSV has them.
     pub poses: Option<Vec<[ArmPose; 2]>>,
+    /// The 1-based line of each row in its file.
+    pub lines: Vec<usize>,
 }
 
 const POSE_COLUMNS: [&str; 8] = ["x", "y", "z", "qx", "qy", "qz", "qw", "jaw"];
@@ -64,6 +66,7 @@ pub fn parse_predictions(
         frames: Vec::new(),
         labels: Vec::new(),
         poses: pose_cols.as_ref().map(|_| Vec::new()),
+        lines: Vec::new(),
     };
     for (n, line) in lines {
         if line.trim().is_empty() {
@@ -119,6 +122,7 @@ pub fn parse_predictions(
         }
         out.frames.push(frame);
         out.labels.push(g);
+        out.lines.push(n);
     }
     if out.frames.is_empty() {
         return Err(EvalError::File {
@@ -188,11 +192,18 @@ fn truth_of(
     trial: &TrialData,
     file: &str,
 ) -> Result<(Vec<Gesture>, Vec<[ArmPose; 2]>), EvalError> {
-    let n = trial.kinematics.len();
+    // the trial's frames: kinematics rows, or fewer where its videos are shorter (the
+    // length `m2v predict` and `m2v embed` use: m2v_data::resample::aligned_len)
+    let mut n = trial.kinematics.len();
+    for v in &trial.files.video {
+        if v.is_file() {
+            n = n.min(m2v_data::video::probe(v)?.frames);
+        }
+    }
     if let Some((i, f)) = pred.frames.iter().enumerate().find(|(_, f)| **f >= n) {
         return Err(EvalError::Row {
             file: file.to_owned(),
-            line: i + 2,
+            line: pred.lines.get(i).copied().unwrap_or(i + 2),
             detail: format!("frame {f} is not in {} ({n} frames)", trial.files.name),
         });
     }

@@ -234,7 +234,9 @@ pub fn sequence(
         // log-normal with this mean, at least half a second
         let z: f64 = (0..4).map(|_| rng.random_range(-1.0..1.0)).sum::<f64>() * 0.87;
         let s = mean_s * (sigma * z - sigma * sigma / 2.0).exp();
-        ((s * fps).round() as usize).max((fps * 0.5) as usize)
+        ((s * fps).round() as usize)
+            .max((fps * 0.5) as usize)
+            .max(1)
     };
     let scale = style.slowness / MEAN_SLOWNESS;
     let mut out = vec![Segment {

@@ -354,9 +354,17 @@ fn meta_line(name: &str, skill: Skill, rng: &mut ChaCha8Rng) -> String {
 
 fn check(cfg: &SynthConfig, out: &Path) -> Result<PathBuf, DataError> {
     let task_dir = out.join("Suturing");
-    if task_dir.exists() {
-        return Err(DataError::Exists {
-            path: task_dir.display().to_string(),
+    for existing in [task_dir.clone(), out.join("Experimental_setup")] {
+        if existing.exists() {
+            return Err(DataError::Exists {
+                path: existing.display().to_string(),
+            });
+        }
+    }
+    if !(cfg.fps.is_finite() && cfg.fps >= 2.0) {
+        return Err(DataError::Layout {
+            path: out.display().to_string(),
+            detail: format!("fps {} must be a number >= 2", cfg.fps),
         });
     }
     if cfg.surgeons == 0
@@ -409,7 +417,7 @@ pub fn generate(
             let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ hash2(s as u64, t as u64));
             let plan = &plans[s * cfg.trials + t - 1];
             let segments = grammar::sequence(&style, plan, cfg.stitches, cfg.fps, &mut rng);
-            let frames = motion::simulate(&stage.dv, &style, &segments, &mut rng);
+            let frames = motion::simulate(&stage.dv, &style, &segments, cfg.fps, &mut rng);
             let intervals = transcription(&segments);
             let world_from_cam = stage.trial_camera(&mut rng);
             let rows = kinematics_rows(&frames, &world_from_cam, cfg.fps);

@@ -479,7 +479,8 @@ pub fn with_habits(
 /// Segment time with the hesitation: time stands still for `len` from `at`.
 fn warp(pause: Option<(f64, f64)>, t: f64) -> f64 {
     match pause {
-        Some((at, len)) if t > at => {
+        // a pause must end before the segment does (else time would stop at `at`)
+        Some((at, len)) if t > at && at + len < 0.95 => {
             (at + (t - at - len).max(0.0) / (1.0 - at - len) * (1.0 - at)).min(1.0)
         }
         _ => t,
@@ -538,6 +539,7 @@ pub fn simulate(
     dv: &DaVinci,
     style: &SurgeonStyle,
     segments: &[Segment],
+    fps: f64,
     rng: &mut ChaCha8Rng,
 ) -> Vec<SceneFrame> {
     let layout = Layout::random(rng);
@@ -563,7 +565,7 @@ pub fn simulate(
     let mut out: Vec<SceneFrame> = Vec::new();
     for seg in segments {
         let plan = keyframes(seg, cur, &needle.lying, needle.holder, &layout, style);
-        let plan = with_habits(plan, style, seg.frames as f64 / 30.0, rng);
+        let plan = with_habits(plan, style, seg.frames as f64 / fps, rng);
         let mut events = plan.events.clone();
         for f in 0..seg.frames {
             let t = warp(plan.pause, (f as f64 + 1.0) / seg.frames as f64);

@@ -421,7 +421,7 @@ pub fn compare(s: &Stats, real: &Reference) -> Vec<Check> {
             real.gripper_rad[i],
         ));
     }
-    out.push(rel(
+    out.push(abs(
         "1-NN on standardised kinematics".into(),
         s.knn_accuracy,
         real.knn_accuracy,

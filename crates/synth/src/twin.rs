@@ -272,15 +272,48 @@ pub fn appearance(seed: u64, i: usize) -> (render::DemoStyle, ChaCha8Rng) {
     (demo, rng)
 }
 
-fn copy_tree(from: &Path, to: &Path) -> Result<(), DataError> {
+/// Copies a file to a path that must not exist yet.
+fn copy_new(from: &Path, to: &Path) -> Result<(), DataError> {
+    let mut src = std::fs::File::open(from).map_err(io_err(from))?;
+    let mut dst = std::fs::File::create_new(to).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::AlreadyExists {
+            DataError::Exists {
+                path: to.display().to_string(),
+            }
+        } else {
+            io_err(to)(e)
+        }
+    })?;
+    std::io::copy(&mut src, &mut dst).map_err(io_err(to))?;
+    Ok(())
+}
+
+/// `text` without the lines that name any of `trials` (all of it when none is named).
+fn without(text: &str, trials: &[&str]) -> String {
+    if trials.is_empty() {
+        return text.to_owned();
+    }
+    text.split_inclusive('\n')
+        .filter(|l| {
+            !trials
+                .iter()
+                .any(|t| l.starts_with(&format!("{t}_")) || l.split_whitespace().next() == Some(t))
+        })
+        .collect()
+}
+
+fn copy_tree(from: &Path, to: &Path, skipped: &[&str]) -> Result<(), DataError> {
     std::fs::create_dir_all(to).map_err(io_err(to))?;
     for e in std::fs::read_dir(from).map_err(io_err(from))? {
         let e = e.map_err(io_err(from))?;
         let (src, dst) = (e.path(), to.join(e.file_name()));
         if src.is_dir() {
-            copy_tree(&src, &dst)?;
+            copy_tree(&src, &dst, skipped)?;
+        } else if skipped.is_empty() {
+            copy_new(&src, &dst)?;
         } else {
-            std::fs::copy(&src, &dst).map_err(io_err(&dst))?;
+            let text = std::fs::read_to_string(&src).map_err(io_err(&src))?;
+            write_new(&dst, &without(&text, skipped))?;
         }
     }
     Ok(())
@@ -300,10 +333,12 @@ pub fn twin(
 ) -> Result<TwinReport, DataError> {
     let ds = Dataset::open(source, "Suturing")?;
     let task_dir = out.join("Suturing");
-    if task_dir.exists() {
-        return Err(DataError::Exists {
-            path: task_dir.display().to_string(),
-        });
+    for existing in [task_dir.clone(), out.join("Experimental_setup")] {
+        if existing.exists() {
+            return Err(DataError::Exists {
+                path: existing.display().to_string(),
+            });
+        }
     }
     let stage = Stage::new(width, height, 30.0)?;
     for d in ["video", "kinematics/AllGestures", "transcriptions"] {
@@ -311,10 +346,10 @@ pub fn twin(
     }
     let mut report = TwinReport::default();
     let mut loaded = Vec::new();
-    for t in &ds.trials {
+    for (index, t) in ds.trials.iter().enumerate() {
         match load_trial(&t.kinematics, t.transcription.as_deref()) {
             Ok((rows, intervals)) => match WorkspaceMap::fit(&rows) {
-                Ok(map) => loaded.push((t, rows, intervals, map)),
+                Ok(map) => loaded.push((index, t, rows, intervals, map)),
                 Err(why) => report.skipped.push((
                     t.name.clone(),
                     format!(
@@ -326,10 +361,10 @@ pub fn twin(
             Err(e) => report.skipped.push((t.name.clone(), e.to_string())),
         }
     }
-    let total: u64 = loaded.iter().map(|l| l.1.len() as u64).sum();
+    let total: u64 = loaded.iter().map(|l| l.2.len() as u64).sum();
     let mut done = 0u64;
     let cams = cameras(&stage);
-    for (i, (t, rows, intervals, map)) in loaded.into_iter().enumerate() {
+    for (i, t, rows, intervals, map) in loaded {
         let labels = formats::frame_labels(&intervals, rows.len());
         let frames = scene_frames(&stage, &rows, &labels, &map);
         let (demo, mut rng) = appearance(seed, i);
@@ -358,23 +393,28 @@ pub fn twin(
             w.finish()?;
         }
         let kin_to = task_dir.join(format!("kinematics/AllGestures/{}.txt", t.name));
-        std::fs::copy(&t.kinematics, &kin_to).map_err(io_err(&kin_to))?;
+        copy_new(&t.kinematics, &kin_to)?;
         if let Some(tp) = &t.transcription {
             let to = task_dir.join(format!("transcriptions/{}.txt", t.name));
-            std::fs::copy(tp, &to).map_err(io_err(&to))?;
+            copy_new(tp, &to)?;
         }
         report.trials.push((t.name.clone(), frames.len()));
         report.maps.push((t.name.clone(), map));
     }
     progress(total, total);
+    // the meta file and the splits, without the lines of skipped trials
+    let skipped: Vec<&str> = report.skipped.iter().map(|s| s.0.as_str()).collect();
     let meta = ds.task_dir().join("meta_file_Suturing.txt");
     if meta.is_file() {
         let text = std::fs::read_to_string(&meta).map_err(io_err(&meta))?;
-        write_new(&task_dir.join("meta_file_Suturing.txt"), &text)?;
+        write_new(
+            &task_dir.join("meta_file_Suturing.txt"),
+            &without(&text, &skipped),
+        )?;
     }
     let setup = source.join("Experimental_setup");
     if setup.is_dir() {
-        copy_tree(&setup, &out.join("Experimental_setup"))?;
+        copy_tree(&setup, &out.join("Experimental_setup"), &skipped)?;
     }
     Ok(report)
 }

@@ -79,6 +79,15 @@ fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow::Res
     let fr_path = dir.join(format!("{name}_frames.npy"));
     let frames = m2v_learn::npy::decode_i64(&read(fr_path.clone())?)
         .map_err(|e| anyhow::anyhow!("{}: {e}", fr_path.display()))?;
+    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+        bail!(
+            "{}: row {}, column {}: {} is not a finite number",
+            emb_path.display(),
+            i / cols.max(1),
+            i % cols.max(1),
+            data[i]
+        );
+    }
     if frames.len() != rows {
         bail!(
             "{}: {} frames for {rows} embedding rows in {}",
@@ -151,6 +160,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .filter(|n| present(n))
         .map(|n| load(&args.embed, &ds, n, &classes))
         .collect::<anyhow::Result<_>>()?;
+    if let Some(s) = train
+        .iter()
+        .chain(&test)
+        .find(|s| s.x.ncols() != train.first().map_or(0, |t| t.x.ncols()))
+    {
+        bail!(
+            "{}: {} columns, but {} has {}: embeddings of different models?",
+            args.embed.join(format!("{}.npy", s.name)).display(),
+            s.x.ncols(),
+            train[0].name,
+            train[0].x.ncols()
+        );
+    }
     if train.is_empty() || test.is_empty() {
         bail!(
             "{}: needs embeddings of the paper split's training and test trials (found {} and {}); `m2v embed --trials all` writes them",

@@ -26,7 +26,16 @@ pub(super) fn storage_files(input: &Path) -> anyhow::Result<Vec<PathBuf>> {
             md.relative_file_paths
                 .iter()
                 .map(|r| input.join(r))
-                .filter(|p| p.is_file())
+                .filter(|p| {
+                    let there = p.is_file();
+                    if !there {
+                        eprintln!(
+                            "{}: listed in metadata.yaml but missing: not recovered",
+                            p.display()
+                        );
+                    }
+                    there
+                })
                 .collect::<Vec<_>>()
         })
         .filter(|v| !v.is_empty());

@@ -60,8 +60,34 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 // unfinished (SIGKILL: no summary, no footer): recover it into a new file
                 let stem = rel.trim_end_matches(".mcap").to_owned();
                 let out_path = dir.join(format!("{stem}.reindexed.mcap"));
+                if out_path.exists() {
+                    // an earlier reindex recovered it already: index that file
+                    let done = std::fs::read(&out_path)
+                        .with_context(|| format!("reading {}", out_path.display()))?;
+                    let rel = file_name(&out_path);
+                    match Bag::parse(&done, &out_path.display().to_string()) {
+                        Ok(b) if b.complete => {
+                            println!("{}: recovered earlier into {rel}", file.display());
+                            parts.push((rel.clone(), b.file_metadata(&rel)));
+                            continue;
+                        }
+                        _ => bail!(
+                            "{}: exists but is not a complete bag: remove it to recover {} again",
+                            out_path.display(),
+                            file.display()
+                        ),
+                    }
+                }
                 let (reports, summary) =
-                    super::recover::recover_into(&[(bytes, name.clone())], &out_path)?;
+                    match super::recover::recover_into(&[(bytes, name.clone())], &out_path) {
+                        Ok(r) => r,
+                        Err(e) => {
+                            // nothing in it could be kept (killed before its first chunk
+                            // closed): the other files are still indexed
+                            eprintln!("{}: skipped: {e:#}", file.display());
+                            continue;
+                        }
+                    };
                 let (messages, chunks) = reports
                     .iter()
                     .fold((0, 0), |(m, c), (_, r)| (m + r.messages, c + r.chunks_ok));
@@ -81,7 +107,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     }
     let Some(md) = BagMetadata::merge(&parts) else {
-        bail!("{}: no .mcap storage file to index", dir.display());
+        bail!(
+            "{}: no storage file holds a message that could be indexed",
+            dir.display()
+        );
     };
     let text = md.to_file_yaml().context("metadata.yaml")?;
     super::super::write_new(&meta, &text)?;
