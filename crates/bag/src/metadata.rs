@@ -131,6 +131,63 @@ impl BagMetadata {
         serde_yaml::from_str::<MetadataFile>(text).map(|f| f.rosbag2_bagfile_information)
     }
 
+    /// The metadata of one storage file `path` holding `topics` (each topic's name, type,
+    /// serialisation format, offered QoS and message count) between `start_ns` and
+    /// `end_ns`, written by `ros_distro`. The message count is the topics' sum.
+    pub fn single_file(
+        path: &str,
+        start_ns: u64,
+        end_ns: u64,
+        topics: impl IntoIterator<Item = (String, String, String, Vec<crate::Qos>, u64)>,
+        ros_distro: String,
+    ) -> BagMetadata {
+        let topics_with_message_count: Vec<TopicWithCount> = topics
+            .into_iter()
+            .map(
+                |(name, type_name, serialization_format, qos, message_count)| TopicWithCount {
+                    topic_metadata: TopicMetadata {
+                        name,
+                        type_name,
+                        serialization_format,
+                        offered_qos_profiles: serde_yaml::to_value(&qos)
+                            .unwrap_or(serde_yaml::Value::Null),
+                        type_description_hash: String::new(),
+                    },
+                    message_count,
+                },
+            )
+            .collect();
+        let total = topics_with_message_count
+            .iter()
+            .map(|t| t.message_count)
+            .sum();
+        let starting_time = SinceEpoch {
+            nanoseconds_since_epoch: start_ns,
+        };
+        let duration = Nanoseconds {
+            nanoseconds: end_ns.saturating_sub(start_ns),
+        };
+        BagMetadata {
+            version: ROSBAG2_VERSION,
+            storage_identifier: "mcap".into(),
+            relative_file_paths: vec![path.to_owned()],
+            duration,
+            starting_time,
+            message_count: total,
+            topics_with_message_count,
+            compression_format: String::new(),
+            compression_mode: String::new(),
+            files: vec![FileInfo {
+                path: path.to_owned(),
+                starting_time,
+                duration,
+                message_count: total,
+            }],
+            custom_data: None,
+            ros_distro,
+        }
+    }
+
     /// The metadata of a split bag from that of its storage files, in order: each
     /// `(relative path, metadata of that file alone)`. Files, paths and message counts
     /// are concatenated and summed, the time range spans them all, and each topic

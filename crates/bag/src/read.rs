@@ -537,51 +537,18 @@ impl<'a> Bag<'a> {
     /// directory bag), from what the file holds: its topics, their QoS and counts, its
     /// time range. What `m2v bag reindex` writes.
     pub fn file_metadata(&self, rel_path: &str) -> BagMetadata {
-        use crate::metadata::{FileInfo, Nanoseconds, ROSBAG2_VERSION, SinceEpoch, TopicWithCount};
-        let topics = self.topics();
-        let total: u64 = topics.iter().map(|t| t.count).sum();
         let (start, end) = self.time_range_ns().unwrap_or((0, 0));
-        let starting_time = SinceEpoch {
-            nanoseconds_since_epoch: start,
-        };
-        let duration = Nanoseconds {
-            nanoseconds: end.saturating_sub(start),
-        };
-        BagMetadata {
-            version: ROSBAG2_VERSION,
-            storage_identifier: "mcap".into(),
-            relative_file_paths: vec![rel_path.to_owned()],
-            duration,
-            starting_time,
-            message_count: total,
-            topics_with_message_count: topics
-                .iter()
-                .map(|t| TopicWithCount {
-                    topic_metadata: crate::TopicMetadata {
-                        name: t.topic.clone(),
-                        type_name: t.type_name.clone(),
-                        serialization_format: t.message_encoding.clone(),
-                        offered_qos_profiles: serde_yaml::to_value(&t.qos)
-                            .unwrap_or(serde_yaml::Value::Null),
-                        type_description_hash: String::new(),
-                    },
-                    message_count: t.count,
-                })
-                .collect(),
-            compression_format: String::new(),
-            compression_mode: String::new(),
-            files: vec![FileInfo {
-                path: rel_path.to_owned(),
-                starting_time,
-                duration,
-                message_count: total,
-            }],
-            custom_data: None,
-            ros_distro: self
-                .rosbag2
+        BagMetadata::single_file(
+            rel_path,
+            start,
+            end,
+            self.topics()
+                .into_iter()
+                .map(|t| (t.topic, t.type_name, t.message_encoding, t.qos, t.count)),
+            self.rosbag2
                 .as_ref()
                 .map_or_else(|| "motion2vec".to_owned(), |m| m.ros_distro.clone()),
-        }
+        )
     }
 
     /// Every message, in log-time order across channels (ties in file order).

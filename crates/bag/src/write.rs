@@ -1,8 +1,6 @@
 //! Writing bags: [`BagWriter`] over any `Write + Seek`, bare files and rosbag2 directories.
 
-use crate::metadata::{
-    BagMetadata, FileInfo, Nanoseconds, ROSBAG2_VERSION, SinceEpoch, TopicMetadata, TopicWithCount,
-};
+use crate::metadata::BagMetadata;
 use crate::{BagError, Qos};
 use motion2vec_msgs::RosMessage;
 use std::collections::{BTreeMap, HashMap};
@@ -593,50 +591,21 @@ impl<W: Write + Seek> BagWriter<W> {
     /// The rosbag2 metadata of the current storage file alone.
     fn file_metadata(&self) -> BagMetadata {
         let start = self.file_start_ns.unwrap_or(0);
-        let duration = self.file_end_ns.saturating_sub(start);
-        let total: u64 = self.topics.values().map(|t| t.file_count).sum();
-        let file = self.file_name();
-        BagMetadata {
-            version: ROSBAG2_VERSION,
-            storage_identifier: "mcap".into(),
-            relative_file_paths: vec![file.clone()],
-            duration: Nanoseconds {
-                nanoseconds: duration,
-            },
-            starting_time: SinceEpoch {
-                nanoseconds_since_epoch: start,
-            },
-            message_count: total,
-            topics_with_message_count: self
-                .topics
-                .values()
-                .map(|t| TopicWithCount {
-                    topic_metadata: TopicMetadata {
-                        name: t.name.clone(),
-                        type_name: t.type_name.clone(),
-                        serialization_format: "cdr".into(),
-                        offered_qos_profiles: serde_yaml::to_value(&t.qos)
-                            .unwrap_or(serde_yaml::Value::Null),
-                        type_description_hash: String::new(),
-                    },
-                    message_count: t.file_count,
-                })
-                .collect(),
-            compression_format: String::new(),
-            compression_mode: String::new(),
-            files: vec![FileInfo {
-                path: file,
-                starting_time: SinceEpoch {
-                    nanoseconds_since_epoch: start,
-                },
-                duration: Nanoseconds {
-                    nanoseconds: duration,
-                },
-                message_count: total,
-            }],
-            custom_data: None,
-            ros_distro: "motion2vec".into(),
-        }
+        BagMetadata::single_file(
+            &self.file_name(),
+            start,
+            self.file_end_ns.max(start),
+            self.topics.values().map(|t| {
+                (
+                    t.name.clone(),
+                    t.type_name.clone(),
+                    "cdr".to_owned(),
+                    t.qos.clone(),
+                    t.file_count,
+                )
+            }),
+            "motion2vec".into(),
+        )
     }
 
     /// The rosbag2 metadata for what was written so far, over every storage file.

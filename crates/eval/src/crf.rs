@@ -9,7 +9,7 @@
 //! `p(y | x) = exp(score) / Z(x)`, `log Z` by the forward recursion in log space
 //! (checked against brute-force enumeration on tiny chains).
 
-use crate::hmm::log_sum_exp;
+use crate::chain;
 use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -95,51 +95,17 @@ impl Crf {
         s
     }
 
-    fn forward(&self, u: &DMatrix<f64>) -> (f64, DMatrix<f64>) {
-        let (t, c) = (u.nrows(), u.ncols());
-        let mut a = DMatrix::zeros(t, c);
-        for j in 0..c {
-            a[(0, j)] = self.start[j] + u[(0, j)];
-        }
-        let mut buf = vec![0.0; c];
-        for i in 1..t {
-            for j in 0..c {
-                for (p, v) in buf.iter_mut().enumerate() {
-                    *v = a[(i - 1, p)] + self.trans[(p, j)];
-                }
-                a[(i, j)] = log_sum_exp(&buf) + u[(i, j)];
-            }
-        }
-        let last: Vec<f64> = (0..c).map(|j| a[(t - 1, j)]).collect();
-        (log_sum_exp(&last), a)
-    }
-
-    fn backward(&self, u: &DMatrix<f64>) -> DMatrix<f64> {
-        let (t, c) = (u.nrows(), u.ncols());
-        let mut b = DMatrix::zeros(t, c);
-        let mut buf = vec![0.0; c];
-        for i in (0..t.saturating_sub(1)).rev() {
-            for p in 0..c {
-                for (j, v) in buf.iter_mut().enumerate() {
-                    *v = self.trans[(p, j)] + u[(i + 1, j)] + b[(i + 1, j)];
-                }
-                b[(i, p)] = log_sum_exp(&buf);
-            }
-        }
-        b
-    }
-
     /// `log Z(x)`.
     pub fn log_partition(&self, x: &DMatrix<f64>) -> f64 {
-        self.forward(&self.unary(x)).0
+        chain::forward(&self.start, &self.trans, &self.unary(x)).0
     }
 
     /// Negative log-likelihood of `y` and its gradient.
     pub fn nll_grad(&self, x: &DMatrix<f64>, y: &[usize]) -> (f64, Grad) {
         let (c, d, t) = (self.classes(), x.ncols(), x.nrows());
         let u = self.unary(x);
-        let (lz, a) = self.forward(&u);
-        let be = self.backward(&u);
+        let (lz, a) = chain::forward(&self.start, &self.trans, &u);
+        let be = chain::backward(&self.trans, &u);
         let mut g = Crf::zeros(c, d);
         for i in 0..t {
             for j in 0..c {
@@ -167,36 +133,9 @@ impl Crf {
         (lz - self.score(x, y), g)
     }
 
-    /// The most likely labelling.
+    /// The most likely labelling (ties to the smaller class).
     pub fn viterbi(&self, x: &DMatrix<f64>) -> Vec<usize> {
-        let u = self.unary(x);
-        let (t, c) = (u.nrows(), u.ncols());
-        if t == 0 {
-            return Vec::new();
-        }
-        let mut v = DMatrix::zeros(t, c);
-        let mut back = vec![vec![0usize; c]; t];
-        for j in 0..c {
-            v[(0, j)] = self.start[j] + u[(0, j)];
-        }
-        for i in 1..t {
-            for j in 0..c {
-                let (best, arg) = (0..c)
-                    .map(|p| (v[(i - 1, p)] + self.trans[(p, j)], p))
-                    .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a });
-                v[(i, j)] = best + u[(i, j)];
-                back[i][j] = arg;
-            }
-        }
-        let mut s = (0..c)
-            .max_by(|&a, &b| v[(t - 1, a)].total_cmp(&v[(t - 1, b)]))
-            .unwrap_or(0);
-        let mut path = vec![s; t];
-        for i in (1..t).rev() {
-            s = back[i][s];
-            path[i - 1] = s;
-        }
-        path
+        chain::viterbi(&self.start, &self.trans, &self.unary(x)).1
     }
 
     /// Trains on `(frames, labels)` sequences by Adam on the mean NLL per frame;
@@ -293,7 +232,7 @@ mod tests {
                 let y: Vec<usize> = (0..t).map(|i| code / c.pow(i as u32) % c).collect();
                 scores.push(crf.score(&x, &y));
             }
-            let brute = log_sum_exp(&scores);
+            let brute = chain::log_sum_exp(&scores);
             let lz = crf.log_partition(&x);
             assert!((lz - brute).abs() < 1e-10, "C={c} T={t}: {lz} vs {brute}");
         }

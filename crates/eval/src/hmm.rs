@@ -13,18 +13,12 @@
 //!   pooled covariance;
 //! - probabilities of transitions and starts never seen are kept above 1e-300 (no -inf).
 
+use crate::chain;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// `log(sum(exp(v)))`, stable.
-pub fn log_sum_exp(v: &[f64]) -> f64 {
-    let m = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if m == f64::NEG_INFINITY {
-        return m;
-    }
-    m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
-}
+pub use crate::chain::log_sum_exp;
 
 /// A Gaussian HMM with full covariances.
 #[derive(Debug, Clone, PartialEq)]
@@ -180,39 +174,12 @@ impl GaussianHmm {
 
     /// Forward pass: log-likelihood and log alpha (T x K).
     fn forward(&self, le: &DMatrix<f64>) -> (f64, DMatrix<f64>) {
-        let (t, k) = (le.nrows(), le.ncols());
         let (ls, lt) = self.log_params();
-        let mut a = DMatrix::from_element(t, k, f64::NEG_INFINITY);
-        for j in 0..k {
-            a[(0, j)] = ls[j] + le[(0, j)];
-        }
-        let mut buf = vec![0.0; k];
-        for i in 1..t {
-            for j in 0..k {
-                for (p, b) in buf.iter_mut().enumerate() {
-                    *b = a[(i - 1, p)] + lt[(p, j)];
-                }
-                a[(i, j)] = log_sum_exp(&buf) + le[(i, j)];
-            }
-        }
-        let last: Vec<f64> = (0..k).map(|j| a[(t - 1, j)]).collect();
-        (log_sum_exp(&last), a)
+        chain::forward(&ls, &lt, le)
     }
 
     fn backward(&self, le: &DMatrix<f64>) -> DMatrix<f64> {
-        let (t, k) = (le.nrows(), le.ncols());
-        let (_, lt) = self.log_params();
-        let mut b = DMatrix::zeros(t, k);
-        let mut buf = vec![0.0; k];
-        for i in (0..t.saturating_sub(1)).rev() {
-            for p in 0..k {
-                for (j, v) in buf.iter_mut().enumerate() {
-                    *v = lt[(p, j)] + le[(i + 1, j)] + b[(i + 1, j)];
-                }
-                b[(i, p)] = log_sum_exp(&buf);
-            }
-        }
-        b
+        chain::backward(&self.log_params().1, le)
     }
 
     /// Log-likelihood of a sequence (hmmlearn's `score`).
@@ -225,40 +192,11 @@ impl GaussianHmm {
 
     /// The most likely state path and its log-probability (hmmlearn's `decode`).
     pub fn viterbi(&self, x: &DMatrix<f64>) -> (f64, Vec<usize>) {
-        let t = x.nrows();
-        if t == 0 {
+        if x.nrows() == 0 {
             return (0.0, Vec::new());
         }
-        let le = self.log_emissions(x);
-        let k = self.states();
         let (ls, lt) = self.log_params();
-        let mut v = DMatrix::from_element(t, k, f64::NEG_INFINITY);
-        let mut back = vec![vec![0usize; k]; t];
-        for j in 0..k {
-            v[(0, j)] = ls[j] + le[(0, j)];
-        }
-        for i in 1..t {
-            for j in 0..k {
-                let (best, arg) = (0..k)
-                    .map(|p| (v[(i - 1, p)] + lt[(p, j)], p))
-                    .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a });
-                v[(i, j)] = best + le[(i, j)];
-                back[i][j] = arg;
-            }
-        }
-        let (mut best, mut s) = (f64::NEG_INFINITY, 0);
-        for j in 0..k {
-            if v[(t - 1, j)] > best {
-                best = v[(t - 1, j)];
-                s = j;
-            }
-        }
-        let mut path = vec![s; t];
-        for i in (1..t).rev() {
-            s = back[i][s];
-            path[i - 1] = s;
-        }
-        (best, path)
+        chain::viterbi(&ls, &lt, &self.log_emissions(x))
     }
 
     /// One Baum-Welch step over `seqs`; returns the log-likelihood before the step.

@@ -10,6 +10,7 @@
 //! assert_eq!(edit_score(&["G2", "G3"], &["G2", "G6"]), 50.0);
 //! ```
 
+pub mod chain;
 pub mod crf;
 pub mod hmm;
 pub mod ipca;

@@ -87,6 +87,26 @@ pub struct SceneFrame {
     pub gesture: Gesture,
 }
 
+impl SceneFrame {
+    /// The frame of both arms' poses, their recorded gripper angles, the needle's state
+    /// and the label (what the generator and the video twin both draw).
+    pub fn of(poses: &[ArmPose; 2], grip: [f64; 2], needle: &Needle, gesture: Gesture) -> Self {
+        let tips = [poses[0].tip_in_world, poses[1].tip_in_world];
+        Self {
+            q: [poses[0].q, poses[1].q],
+            jaw: [poses[0].jaw, poses[1].jaw],
+            grip,
+            tip_in_world: tips,
+            wrist_in_world: [poses[0].wrist_in_world, poses[1].wrist_in_world],
+            rcm_in_world: [poses[0].rcm_in_world, poses[1].rcm_in_world],
+            needle_in_world: needle.pose(&tips),
+            needle_holder: needle.holder,
+            stitches_passed: needle.passed,
+            gesture,
+        }
+    }
+}
+
 /// Min-jerk blend.
 fn minjerk(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
@@ -589,33 +609,25 @@ pub fn simulate(
                     ..k
                 }
             });
-            let mut poses = Vec::with_capacity(2);
-            for a in 0..2 {
+            let poses = [0, 1].map(|a| {
                 tremor_step(&mut tremor[a], style.tremor_m, rng);
                 let pos = keys[a].pos + tremor[a];
                 let target = Isometry3::from_parts(
                     Translation3::from(pos),
                     solver.orientation(a, &pos, keys[a].roll + layout.roll_bias[a]),
                 );
-                poses.push(solver.solve(a, &target, keys[a].grip).0);
-            }
+                solver.solve(a, &target, keys[a].grip).0
+            });
             cur = [0, 1].map(|a| Key {
                 t: 0.0,
                 ..interp(&plan.keys[a], t)
             });
-            let tips = [poses[0].tip_in_world, poses[1].tip_in_world];
-            out.push(SceneFrame {
-                q: [poses[0].q, poses[1].q],
-                jaw: [poses[0].jaw, poses[1].jaw],
-                grip: [keys[0].grip, keys[1].grip],
-                tip_in_world: tips,
-                wrist_in_world: [poses[0].wrist_in_world, poses[1].wrist_in_world],
-                rcm_in_world: [poses[0].rcm_in_world, poses[1].rcm_in_world],
-                needle_in_world: needle.pose(&tips),
-                needle_holder: needle.holder,
-                stitches_passed: needle.passed,
-                gesture: seg.gesture,
-            });
+            out.push(SceneFrame::of(
+                &poses,
+                [keys[0].grip, keys[1].grip],
+                &needle,
+                seg.gesture,
+            ));
         }
     }
     out

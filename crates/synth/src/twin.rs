@@ -236,19 +236,7 @@ fn frame(
         grip[a] = s.gripper_angle;
         poses.push(pose);
     }
-    let tips = [poses[0].tip_in_world, poses[1].tip_in_world];
-    SceneFrame {
-        q: [poses[0].q, poses[1].q],
-        jaw: [poses[0].jaw, poses[1].jaw],
-        grip,
-        tip_in_world: tips,
-        wrist_in_world: [poses[0].wrist_in_world, poses[1].wrist_in_world],
-        rcm_in_world: [poses[0].rcm_in_world, poses[1].rcm_in_world],
-        needle_in_world: needle.pose(&tips),
-        needle_holder: needle.holder,
-        stitches_passed: needle.passed,
-        gesture,
-    }
+    SceneFrame::of(&[poses[0], poses[1]], grip, needle, gesture)
 }
 
 /// The stereo cameras the twin renders from: the recorded endoscope frame itself (no
