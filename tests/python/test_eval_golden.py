@@ -1,6 +1,6 @@
 """The committed golden values of the evaluation code are what the independent tools
-compute today: MS-TCN's eval.py (ported), hmmlearn, scikit-learn's IncrementalPCA and
-KNeighborsClassifier. The Rust tests compare against these files."""
+compute today: MS-TCN's eval.py (ported), hmmlearn, scikit-learn's IncrementalPCA,
+KNeighborsClassifier and exact t-SNE. The Rust tests compare against these files."""
 import json
 import subprocess
 import sys
@@ -14,6 +14,7 @@ SCRIPTS = [
     ("crates/eval/tests/golden/make_hmm_expected.py", "crates/eval/tests/golden/hmm_expected.json"),
     ("crates/eval/tests/golden/make_ipca_expected.py", "crates/eval/tests/golden/ipca_expected.json"),
     ("crates/learn/tests/golden/make_knn_expected.py", "crates/learn/tests/golden/knn_expected.json"),
+    ("crates/eval/tests/golden/make_tsne_expected.py", "crates/eval/tests/golden/tsne_expected.json"),
 ]
 
 

@@ -42,6 +42,8 @@ pub enum Command {
     Eval(crate::commands::eval::Args),
     /// A sequence model (HMM, CRF, k-NN) on saved embeddings: train, predict test CSVs.
     Seqmodel(crate::commands::seqmodel::Args),
+    /// The paper's experiments: Table I, Fig. 5 (labelled fraction), Table II (pose).
+    Experiment(crate::commands::experiment::Args),
     /// The learning core: benchmarks against PyTorch.
     Learn(crate::commands::learn::Args),
 }

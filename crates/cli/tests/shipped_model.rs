@@ -112,6 +112,8 @@ fn the_shipped_model_segments_the_shipped_bag() {
         pt.to_str().unwrap(),
         "--root",
         s,
+        "--trials",
+        "Suturing_B001",
         "--json",
         json.to_str().unwrap(),
     ]);
@@ -127,6 +129,12 @@ fn the_shipped_model_segments_the_shipped_bag() {
         assert!((0.0..=1.0).contains(&v[k].as_f64().unwrap()), "{k}: {v}");
     }
     assert!(v["f1@10"].as_f64().unwrap() >= v["f1@50"].as_f64().unwrap());
+    // the paper split's test trials by default: the missing ones are named, nothing scored
+    let (ok, _, err) = common::m2v(&["eval", "--pred", pt.to_str().unwrap(), "--root", s]);
+    assert!(
+        !ok && err.contains("no predictions of") && err.contains("nothing scored"),
+        "{err}"
+    );
     assert!(v["pose"]["rmse_cm"][0].as_f64().unwrap() > 0.0, "{v}");
     assert_eq!(v["per_trial"]["Suturing_B001"]["frames"], pairs);
 
@@ -140,14 +148,30 @@ fn the_shipped_model_segments_the_shipped_bag() {
         lines[..lines.len() / 2].join("\n"),
     )
     .unwrap();
-    let (ok, _, err) = common::m2v(&["eval", "--pred", bad.to_str().unwrap(), "--root", s]);
+    let (ok, _, err) = common::m2v(&[
+        "eval",
+        "--pred",
+        bad.to_str().unwrap(),
+        "--root",
+        s,
+        "--trials",
+        "present",
+    ]);
     assert!(!ok && err.contains("differ in length"), "{err}");
     let mut far = lines.clone();
     let last = far.len() - 1;
     let moved = far[last].replacen(far[last].split(',').next().unwrap(), "99999", 1);
     far[last] = &moved;
     std::fs::write(bad.join("Suturing_B001.csv"), far.join("\n")).unwrap();
-    let (ok, _, err) = common::m2v(&["eval", "--pred", bad.to_str().unwrap(), "--root", s]);
+    let (ok, _, err) = common::m2v(&[
+        "eval",
+        "--pred",
+        bad.to_str().unwrap(),
+        "--root",
+        s,
+        "--trials",
+        "present",
+    ]);
     assert!(
         !ok && err.contains(&format!(
             "Suturing_B001.csv:{}: frame 99999 is not in Suturing_B001",

@@ -201,46 +201,35 @@ impl GaussianHmm {
 
     /// One Baum-Welch step over `seqs`; returns the log-likelihood before the step.
     pub fn em_step(&mut self, seqs: &[DMatrix<f64>]) -> f64 {
-        let (k, d) = (self.states(), self.dims());
+        let k = self.states();
         let mut start = vec![0.0; k];
         let mut trans = DMatrix::zeros(k, k);
-        let mut post = vec![0.0; k];
-        let mut sx = vec![DVector::zeros(d); k];
-        let mut sxx = vec![DMatrix::zeros(d, d); k];
+        let mut gammas = Vec::with_capacity(seqs.len());
         let mut total = 0.0;
-        let mut rows = Vec::new();
         let (_, lt) = self.log_params();
         for x in seqs {
             let t = x.nrows();
             if t == 0 {
+                gammas.push(DMatrix::zeros(0, k));
                 continue;
             }
             let le = self.log_emissions(x);
             let (ll, a) = self.forward(&le);
             let b = self.backward(&le);
             total += ll;
-            for i in 0..t {
-                let xi = x.row(i).transpose();
-                for j in 0..k {
-                    let g = (a[(i, j)] + b[(i, j)] - ll).exp();
-                    if i == 0 {
-                        start[j] += g;
-                    }
-                    post[j] += g;
-                    sx[j] += &xi * g;
-                    sxx[j] += &xi * xi.transpose() * g;
-                }
-                if i + 1 < t {
-                    for p in 0..k {
-                        for j in 0..k {
-                            trans[(p, j)] +=
-                                (a[(i, p)] + lt[(p, j)] + le[(i + 1, j)] + b[(i + 1, j)] - ll)
-                                    .exp();
-                        }
-                    }
-                }
-                rows.push(xi);
+            let g = DMatrix::from_fn(t, k, |i, j| (a[(i, j)] + b[(i, j)] - ll).exp());
+            for j in 0..k {
+                start[j] += g[(0, j)];
             }
+            for i in 0..t.saturating_sub(1) {
+                for p in 0..k {
+                    for j in 0..k {
+                        trans[(p, j)] +=
+                            (a[(i, p)] + lt[(p, j)] + le[(i + 1, j)] + b[(i + 1, j)] - ll).exp();
+                    }
+                }
+            }
+            gammas.push(g);
         }
         let ssum: f64 = start.iter().sum();
         self.start = start.iter().map(|s| s / ssum.max(1e-300)).collect();
@@ -250,6 +239,32 @@ impl GaussianHmm {
                 for j in 0..k {
                     self.trans[(p, j)] = trans[(p, j)] / rs;
                 }
+            }
+        }
+        self.update_gaussians(seqs, &gammas);
+        total
+    }
+
+    /// The M-step of the Gaussians from frame posteriors (`gammas[s]` is T x K for
+    /// `seqs[s]`): weighted means and covariances; a state with no weight keeps its mean
+    /// and takes the pooled covariance of all frames. Shared with the HSMM.
+    pub fn update_gaussians(&mut self, seqs: &[DMatrix<f64>], gammas: &[DMatrix<f64>]) {
+        let (k, d) = (self.states(), self.dims());
+        let mut post = vec![0.0; k];
+        let mut sx = vec![DVector::zeros(d); k];
+        let mut sxx = vec![DMatrix::zeros(d, d); k];
+        let mut rows = Vec::new();
+        for (x, g) in seqs.iter().zip(gammas) {
+            for i in 0..x.nrows().min(g.nrows()) {
+                let xi = x.row(i).transpose();
+                let outer = &xi * xi.transpose();
+                for j in 0..k {
+                    let w = g[(i, j)];
+                    post[j] += w;
+                    sx[j] += &xi * w;
+                    sxx[j] += &outer * w;
+                }
+                rows.push(xi);
             }
         }
         let pooled = pooled_cov(&rows, d);
@@ -264,7 +279,6 @@ impl GaussianHmm {
             self.means[j] = m;
             self.covs[j] = (&c + c.transpose()) * 0.5;
         }
-        total
     }
 
     /// EM until the log-likelihood gains less than `tol` or `iters` steps; returns the

@@ -13,10 +13,12 @@
 pub mod chain;
 pub mod crf;
 pub mod hmm;
+pub mod hsmm;
 pub mod ipca;
 pub mod metrics;
 pub mod pose;
 pub mod score;
+pub mod tsne;
 
 /// Everything that can go wrong evaluating.
 #[derive(Debug, thiserror::Error)]

@@ -134,7 +134,7 @@ pub fn parse_predictions(
 }
 
 /// One trial's scores.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialScore {
     /// Frames scored.
     pub frames: usize,
@@ -156,7 +156,7 @@ pub struct TrialScore {
 }
 
 /// What `m2v eval` reports.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EvalReport {
     /// Trials scored.
     pub trials: usize,

@@ -605,3 +605,56 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     .map_err(io_err(&p))?;
     Ok(report)
 }
+
+/// Writes a model directory with the configuration's network as initialised, before
+/// any metric learning: the "Images" baseline of Table I and Table II (the backbone's
+/// features through an untrained head; the backbone pretrained when
+/// `model.weights` names ImageNet weights, else seeded random). `model.toml` records
+/// 0 epochs. `out` must be new or empty.
+pub fn write_untrained(req: &TrainRequest) -> Result<()> {
+    let cfg = &req.config;
+    cfg.validate("configuration")?;
+    let out = &req.out;
+    if out.exists()
+        && std::fs::read_dir(out)
+            .map_err(io_err(out))?
+            .next()
+            .is_some()
+    {
+        return Err(LearnError::Exists {
+            path: format!("{} (not empty)", out.display()),
+        });
+    }
+    let ds = Dataset::open(&req.root, "Suturing")?;
+    let split = parse_split(&cfg.data.split).map_err(|detail| LearnError::Config {
+        file: "data.split".into(),
+        detail,
+    })?;
+    let (train_trials, test_trials) = split_trials(&ds, split)?;
+    let labelled = req
+        .labelled
+        .clone()
+        .unwrap_or_else(|| choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed));
+    tch::manual_seed(cfg.train.seed as i64);
+    let mut net = EmbeddingNet::new(&NetSpec::from_config(&cfg.model), device())?;
+    if let Some(w) = &cfg.model.weights {
+        let n = net.load_backbone(w)?;
+        log::info!("loaded {n} backbone tensors from {}", w.display());
+    }
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    std::fs::write(out.join("config.toml"), cfg.to_toml()).map_err(io_err(out))?;
+    let info = TrainingInfo {
+        root: req.root.display().to_string(),
+        split: cfg.data.split.clone(),
+        loss: "none".into(),
+        seed: cfg.train.seed,
+        commit: req.commit.clone(),
+        epochs: 0,
+        train_trials,
+        labelled_trials: labelled.into_iter().collect(),
+        test_trials,
+        config: cfg.clone(),
+    };
+    checkpoint::write_model(out, &net, &ClassMap::suturing(), cfg.data.fps, info)?;
+    Ok(())
+}

@@ -6,9 +6,9 @@
 use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
-use m2v_eval::score::{Predictions, evaluate, parse_predictions};
+use m2v_eval::score::{EvalReport, Predictions, evaluate, parse_predictions};
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `m2v eval`.
 #[derive(Debug, clap::Args)]
@@ -22,23 +22,74 @@ pub struct Args {
     /// Write the scores as JSON here (never overwritten).
     #[arg(long)]
     json: Option<PathBuf>,
+    /// The trials PRED must hold: `test` (the paper split's test trials), `all`,
+    /// `present` (whatever CSVs are there), or names separated by commas. A missing one
+    /// is an error naming it; CSVs of other trials are left out and named on stderr.
+    #[arg(long, default_value = "test")]
+    trials: String,
 }
 
-/// Runs `m2v eval`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    let ds = Dataset::open(&args.root, "Suturing")?;
-    let mut csvs: Vec<PathBuf> = std::fs::read_dir(&args.pred)
-        .with_context(|| format!("reading {}", args.pred.display()))?
+/// The trials `--trials` names, or `None` for `present`.
+fn expected_trials(sel: &str, ds: &Dataset) -> anyhow::Result<Option<Vec<String>>> {
+    Ok(match sel {
+        "present" => None,
+        "test" => Some(ds.paper_split().1),
+        "all" => Some(ds.trials.iter().map(|t| t.name.clone()).collect()),
+        names => {
+            let v: Vec<String> = names
+                .split(',')
+                .map(str::trim)
+                .filter(|n| !n.is_empty())
+                .map(String::from)
+                .collect();
+            anyhow::ensure!(!v.is_empty(), "--trials {names:?}: no trial named");
+            Some(v)
+        }
+    })
+}
+
+/// Scores the CSVs in `pred` of the trials `sel` names (see `--trials`) against `ds`'s
+/// transcriptions.
+pub fn score_selected(pred: &Path, ds: &Dataset, sel: &str) -> anyhow::Result<EvalReport> {
+    let mut csvs: Vec<PathBuf> = std::fs::read_dir(pred)
+        .with_context(|| format!("reading {}", pred.display()))?
         .filter_map(Result::ok)
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|e| e == "csv"))
         .collect();
     csvs.sort();
-    anyhow::ensure!(
-        !csvs.is_empty(),
-        "{}: no .csv predictions",
-        args.pred.display()
-    );
+    anyhow::ensure!(!csvs.is_empty(), "{}: no .csv predictions", pred.display());
+    if let Some(want) = expected_trials(sel, ds)? {
+        let stem = |p: &PathBuf| {
+            p.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        };
+        let have: std::collections::BTreeSet<String> = csvs.iter().map(stem).collect();
+        let missing: Vec<&String> = want.iter().filter(|n| !have.contains(*n)).collect();
+        if !missing.is_empty() {
+            anyhow::bail!(
+                "{}: no predictions of {} of the {} trials --trials {sel} names: {} (nothing scored)",
+                pred.display(),
+                missing.len(),
+                want.len(),
+                missing
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        let (kept, left): (Vec<PathBuf>, Vec<PathBuf>) =
+            csvs.into_iter().partition(|p| want.contains(&stem(p)));
+        if !left.is_empty() {
+            log::warn!(
+                "left out (not among --trials {sel}): {}",
+                left.iter().map(stem).collect::<Vec<_>>().join(", ")
+            );
+        }
+        csvs = kept;
+    }
     let classes = ClassMap::suturing();
     let mut preds: Vec<(String, String, Predictions)> = Vec::new();
     let mut trials = BTreeMap::new();
@@ -56,7 +107,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         trials.insert(name.clone(), ds.load(t)?);
         preds.push((name, file, pred));
     }
-    let r = evaluate(&preds, &trials)?;
+    Ok(evaluate(&preds, &trials)?)
+}
+
+/// Scores a directory holding the paper split's test trials.
+pub fn score_dir(pred: &Path, ds: &Dataset) -> anyhow::Result<EvalReport> {
+    score_selected(pred, ds, "test")
+}
+
+/// Runs `m2v eval`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let ds = Dataset::open(&args.root, "Suturing")?;
+    let r = score_selected(&args.pred, &ds, &args.trials)?;
     println!(
         "{} trials, {} frames: accuracy {:.3}  edit {:.1}  F1@10 {:.3}  F1@25 {:.3}  F1@50 {:.3}",
         r.trials, r.frames, r.accuracy, r.edit, r.f1_10, r.f1_25, r.f1_50

@@ -6,6 +6,7 @@ pub mod data;
 pub mod demo;
 pub mod embed;
 pub mod eval;
+pub mod experiment;
 pub mod kin;
 pub mod learn;
 pub mod model;
@@ -36,6 +37,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Predict(args) => predict::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Seqmodel(args) => seqmodel::run(&args),
+        Command::Experiment(args) => experiment::run(&args),
         Command::Suite(args) => suite::run(&args),
         Command::SuiteBench(args) => suite_bench::run(&args),
     }

@@ -1,4 +1,4 @@
-//! `m2v seqmodel --kind hmm|crf|knn --embed EMB --root ROOT --out PRED`: a sequence
+//! `m2v seqmodel --kind hmm|hsmm|crf|knn|rnn --embed EMB --root ROOT --out PRED`: a sequence
 //! model of Table I's columns on any embedding in the `m2v embed` format
 //! (`EMB/<trial>.npy` + `EMB/<trial>_frames.npy`), trained on the paper split's
 //! training trials found in EMB (labels from ROOT's transcriptions at those frames),
@@ -6,8 +6,12 @@
 //!
 //! - `hmm`: Gaussian HMM, `--states` (30) states, EM in log space, the greedy state ->
 //!   label map fitted on the training trials' Viterbi paths (`m2v_eval::hmm`);
+//! - `hsmm`: Gaussian HSMM (explicit durations up to `--max-duration` frames), started
+//!   from the fitted HMM, EM, the same greedy map (`m2v_eval::hsmm`);
 //! - `crf`: linear-chain CRF, trained by maximum likelihood (`m2v_eval::crf`);
-//! - `knn`: frame-wise k-NN (`--k`, 5) in the embedding space (`m2v_learn::knn`).
+//! - `knn`: frame-wise k-NN (`--k`, 5) in the embedding space (`m2v_learn::knn`);
+//! - `rnn`: the paper's biLSTM (Sec. III-B) trained on these embeddings
+//!   (`m2v_learn::seqtrain`, `--rnn-steps`), offline labelling policy.
 //!
 //! The CSVs carry `frame,time_s,gesture,surgeme,confidence` (confidence 1: these
 //! models give labels, not calibrated probabilities).
@@ -17,6 +21,10 @@ use m2v_data::classes::{ClassMap, Gesture};
 use m2v_data::layout::Dataset;
 use m2v_eval::crf::{Crf, CrfTrain};
 use m2v_eval::hmm::{GaussianHmm, fit_state_map};
+use m2v_eval::hsmm::GaussianHsmm;
+use m2v_learn::policy::label_offline;
+use m2v_learn::seqtrain::{Targets, train_segmenter};
+use m2v_learn::sequences::TrialSeq;
 use nalgebra::DMatrix;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -30,6 +38,44 @@ pub enum Kind {
     Crf,
     /// Frame-wise k-nearest neighbours.
     Knn,
+    /// Gaussian HSMM (explicit durations) with the greedy state map.
+    Hsmm,
+    /// The biLSTM segmenter.
+    Rnn,
+}
+
+impl Kind {
+    /// The name on the command line and in result files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Hmm => "hmm",
+            Kind::Crf => "crf",
+            Kind::Knn => "knn",
+            Kind::Hsmm => "hsmm",
+            Kind::Rnn => "rnn",
+        }
+    }
+}
+
+/// The settings of every sequence model.
+#[derive(Debug, Clone)]
+pub struct SeqOptions {
+    /// HMM/HSMM states.
+    pub states: usize,
+    /// HMM EM iterations.
+    pub iters: usize,
+    /// HSMM EM iterations (after the HMM's).
+    pub hsmm_iters: usize,
+    /// HSMM longest duration, frames.
+    pub max_duration: usize,
+    /// CRF epochs.
+    pub epochs: usize,
+    /// k of k-NN.
+    pub k: usize,
+    /// biLSTM training.
+    pub rnn: m2v_learn::config::SegmenterConfig,
+    /// Seed.
+    pub seed: u64,
 }
 
 /// Arguments of `m2v seqmodel`.
@@ -59,19 +105,34 @@ pub struct Args {
     /// k of k-NN.
     #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     k: usize,
+    /// HSMM EM iterations (after the HMM's).
+    #[arg(long, default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    hsmm_iters: usize,
+    /// HSMM longest segment of one state, in frames (45 = 15 s at 3 fps).
+    #[arg(long, default_value_t = 45, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
+    max_duration: usize,
+    /// biLSTM optimiser steps (64 windows of 64 frames each).
+    #[arg(long, default_value_t = 1500, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    rnn_steps: usize,
     /// Seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
 }
 
-struct Seq {
-    name: String,
-    frames: Vec<usize>,
-    x: DMatrix<f64>,
-    y: Vec<usize>,
+/// One trial's embedding with its labels.
+pub struct Seq {
+    /// Trial name.
+    pub name: String,
+    /// Source frame (at the video's rate) of every row.
+    pub frames: Vec<usize>,
+    /// Rows are frames.
+    pub x: DMatrix<f64>,
+    /// Ground-truth class of every row.
+    pub y: Vec<usize>,
 }
 
-fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow::Result<Seq> {
+/// Reads `dir/<name>.npy` and `dir/<name>_frames.npy` with the trial's labels at those frames.
+pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow::Result<Seq> {
     let read = |p: PathBuf| std::fs::read(&p).with_context(|| format!("reading {}", p.display()));
     let emb_path = dir.join(format!("{name}.npy"));
     let (rows, cols, data) = m2v_learn::npy::decode_f32(&read(emb_path.clone())?)
@@ -126,7 +187,8 @@ fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow::Res
     })
 }
 
-fn write_csv(path: &Path, s: &Seq, labels: &[usize], classes: &ClassMap) -> anyhow::Result<()> {
+/// Writes one trial's predictions (never over an existing file).
+pub fn write_csv(path: &Path, s: &Seq, labels: &[usize], classes: &ClassMap) -> anyhow::Result<()> {
     let mut f =
         std::fs::File::create_new(path).with_context(|| format!("creating {}", path.display()))?;
     let mut text = String::from("frame,time_s,gesture,surgeme,confidence\n");
@@ -144,21 +206,24 @@ fn write_csv(path: &Path, s: &Seq, labels: &[usize], classes: &ClassMap) -> anyh
     Ok(())
 }
 
-/// Runs `m2v seqmodel`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    let ds = Dataset::open(&args.root, "Suturing")?;
-    let classes = ClassMap::suturing();
+/// The paper split's training and test trials found in `embed` (both must be there,
+/// with one width).
+pub fn load_split(
+    embed: &Path,
+    ds: &Dataset,
+    classes: &ClassMap,
+) -> anyhow::Result<(Vec<Seq>, Vec<Seq>)> {
     let (train_names, test_names) = ds.paper_split();
-    let present = |n: &String| args.embed.join(format!("{n}.npy")).is_file();
+    let present = |n: &String| embed.join(format!("{n}.npy")).is_file();
     let train: Vec<Seq> = train_names
         .iter()
         .filter(|n| present(n))
-        .map(|n| load(&args.embed, &ds, n, &classes))
+        .map(|n| load(embed, ds, n, classes))
         .collect::<anyhow::Result<_>>()?;
     let test: Vec<Seq> = test_names
         .iter()
         .filter(|n| present(n))
-        .map(|n| load(&args.embed, &ds, n, &classes))
+        .map(|n| load(embed, ds, n, classes))
         .collect::<anyhow::Result<_>>()?;
     if let Some(s) = train
         .iter()
@@ -167,7 +232,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     {
         bail!(
             "{}: {} columns, but {} has {}: embeddings of different models?",
-            args.embed.join(format!("{}.npy", s.name)).display(),
+            embed.join(format!("{}.npy", s.name)).display(),
             s.x.ncols(),
             train[0].name,
             train[0].x.ncols()
@@ -176,42 +241,84 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if train.is_empty() || test.is_empty() {
         bail!(
             "{}: needs embeddings of the paper split's training and test trials (found {} and {}); `m2v embed --trials all` writes them",
-            args.embed.display(),
+            embed.display(),
             train.len(),
             test.len()
         );
     }
-    if args.out.exists() {
-        bail!(
-            "{}: already exists (refusing to overwrite)",
-            args.out.display()
-        );
-    }
-    let t0 = std::time::Instant::now();
-    let predictions: Vec<Vec<usize>> = match args.kind {
-        Kind::Hmm => {
-            let xs: Vec<DMatrix<f64>> = train.iter().map(|s| s.x.clone()).collect();
-            let mut h = GaussianHmm::init(&xs, args.states, args.seed);
-            let hist = h.fit(&xs, args.iters, 1e-3);
+    Ok((train, test))
+}
+
+/// Trains `kind` on `train` and labels every frame of `test`. Only the trials with
+/// `labelled[i]` lend their labels (the HMM's and HSMM's state map, the k-NN reference,
+/// the CRF's and the biLSTM's training); the HMM and HSMM fit their states on every
+/// training trial, unsupervised.
+pub fn fit_predict(
+    kind: Kind,
+    train: &[Seq],
+    labelled: &[bool],
+    test: &[Seq],
+    classes: &ClassMap,
+    o: &SeqOptions,
+) -> anyhow::Result<Vec<Vec<usize>>> {
+    let with_labels: Vec<&Seq> = train
+        .iter()
+        .zip(labelled)
+        .filter(|(_, l)| **l)
+        .map(|(s, _)| s)
+        .collect();
+    anyhow::ensure!(
+        !with_labels.is_empty(),
+        "no labelled training trial among {}",
+        train.len()
+    );
+    let xs: Vec<DMatrix<f64>> = train.iter().map(|s| s.x.clone()).collect();
+    let state_map = |paths: Vec<Vec<usize>>| -> Vec<usize> {
+        let (p, l): (Vec<Vec<usize>>, Vec<Vec<usize>>) = paths
+            .into_iter()
+            .zip(train.iter().zip(labelled))
+            .filter(|(_, (_, l))| **l)
+            .map(|(p, (s, _))| (p, s.y.clone()))
+            .unzip();
+        fit_state_map(&p, &l, o.states, classes.len())
+    };
+    Ok(match kind {
+        Kind::Hmm | Kind::Hsmm => {
+            let mut h = GaussianHmm::init(&xs, o.states, o.seed);
+            let hist = h.fit(&xs, o.iters, 1e-3);
             log::info!(
                 "HMM: {} EM steps, log-likelihood {:?}",
                 hist.len(),
                 hist.last()
             );
-            let paths: Vec<Vec<usize>> = xs.iter().map(|x| h.viterbi(x).1).collect();
-            let labels: Vec<Vec<usize>> = train.iter().map(|s| s.y.clone()).collect();
-            let map = fit_state_map(&paths, &labels, args.states, classes.len());
-            test.iter()
-                .map(|s| h.viterbi(&s.x).1.into_iter().map(|st| map[st]).collect())
-                .collect()
+            if kind == Kind::Hmm {
+                let map = state_map(xs.iter().map(|x| h.viterbi(x).1).collect());
+                test.iter()
+                    .map(|s| h.viterbi(&s.x).1.into_iter().map(|st| map[st]).collect())
+                    .collect()
+            } else {
+                let mut m = GaussianHsmm::from_hmm(&h, &xs, o.max_duration);
+                let hist = m.fit(&xs, o.hsmm_iters, 1e-3);
+                log::info!(
+                    "HSMM: {} EM steps, log-likelihood {:?}",
+                    hist.len(),
+                    hist.last()
+                );
+                let map = state_map(xs.iter().map(|x| m.viterbi(x).1).collect());
+                test.iter()
+                    .map(|s| m.viterbi(&s.x).1.into_iter().map(|st| map[st]).collect())
+                    .collect()
+            }
         }
         Kind::Crf => {
-            let data: Vec<(DMatrix<f64>, Vec<usize>)> =
-                train.iter().map(|s| (s.x.clone(), s.y.clone())).collect();
+            let data: Vec<(DMatrix<f64>, Vec<usize>)> = with_labels
+                .iter()
+                .map(|s| (s.x.clone(), s.y.clone()))
+                .collect();
             let mut crf = Crf::zeros(classes.len(), train[0].x.ncols());
             let cfg = CrfTrain {
-                epochs: args.epochs,
-                seed: args.seed,
+                epochs: o.epochs,
+                seed: o.seed,
                 ..CrfTrain::default()
             };
             let hist = crf.fit(&data, &cfg);
@@ -219,25 +326,116 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             test.iter().map(|s| crf.viterbi(&s.x)).collect()
         }
         Kind::Knn => {
-            let to_tensor = |m: &DMatrix<f64>| {
-                let v: Vec<f32> = (0..m.nrows())
-                    .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)] as f32))
-                    .collect();
-                tch::Tensor::from_slice(&v).reshape([m.nrows() as i64, m.ncols() as i64])
-            };
-            let refs: Vec<tch::Tensor> = train.iter().map(|s| to_tensor(&s.x)).collect();
-            let reference = tch::Tensor::cat(&refs, 0);
-            let labels: Vec<usize> = train.iter().flat_map(|s| s.y.iter().copied()).collect();
+            let refs: Vec<tch::Tensor> = with_labels.iter().map(|s| to_tensor(&s.x)).collect();
+            let reference = tch::Tensor::f_cat(&refs, 0)?;
+            let labels: Vec<usize> = with_labels
+                .iter()
+                .flat_map(|s| s.y.iter().copied())
+                .collect();
             test.iter()
-                .map(|s| m2v_learn::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), args.k))
+                .map(|s| m2v_learn::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k))
                 .collect::<Result<_, _>>()?
         }
-    };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    for (s, p) in test.iter().zip(&predictions) {
-        write_csv(&args.out.join(format!("{}.csv", s.name)), s, p, &classes)?;
+        Kind::Rnn => {
+            let seqs: Vec<TrialSeq> = train
+                .iter()
+                .zip(labelled)
+                .map(|(s, l)| trial_seq(s, *l))
+                .collect();
+            let targets: Targets<'_> = seqs
+                .iter()
+                .filter(|s| s.labelled)
+                .map(|s| (s, s.truth.iter().map(|c| Some(*c)).collect()))
+                .collect();
+            let seg = train_segmenter(
+                &targets,
+                classes.len(),
+                &o.rnn,
+                o.seed,
+                &indicatif::ProgressBar::hidden(),
+            )?;
+            test.iter()
+                .map(|s| {
+                    Ok(label_offline(&seg, &to_tensor(&s.x))?
+                        .into_iter()
+                        .map(|l| l.class)
+                        .collect())
+                })
+                .collect::<anyhow::Result<_>>()?
+        }
+    })
+}
+
+/// An `(N, D)` f32 tensor of the rows.
+pub fn to_tensor(m: &DMatrix<f64>) -> tch::Tensor {
+    let v: Vec<f32> = (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)] as f32))
+        .collect();
+    tch::Tensor::from_slice(&v).reshape([m.nrows() as i64, m.ncols() as i64])
+}
+
+/// A trial as the biLSTM trains on it: the one view in every slot.
+fn trial_seq(s: &Seq, labelled: bool) -> TrialSeq {
+    let x = to_tensor(&s.x);
+    TrialSeq {
+        trial: s.name.clone(),
+        user: s.name.chars().nth("Suturing_".len()).unwrap_or('?'),
+        views: [x.shallow_clone(), x.shallow_clone(), x],
+        truth: s.y.clone(),
+        labelled,
+        poses: vec![[[0.0; 8]; 2]; s.y.len()],
+        source: s.frames.clone(),
     }
+}
+
+/// Writes `test`'s predictions into a new directory `out`.
+pub fn write_predictions(
+    out: &Path,
+    test: &[Seq],
+    predictions: &[Vec<usize>],
+    classes: &ClassMap,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    for (s, p) in test.iter().zip(predictions) {
+        write_csv(&out.join(format!("{}.csv", s.name)), s, p, classes)?;
+    }
+    Ok(())
+}
+
+/// Runs `m2v seqmodel`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let ds = Dataset::open(&args.root, "Suturing")?;
+    let classes = ClassMap::suturing();
+    let (train, test) = load_split(&args.embed, &ds, &classes)?;
+    if args.out.exists() {
+        bail!(
+            "{}: already exists (refusing to overwrite)",
+            args.out.display()
+        );
+    }
+    let t0 = std::time::Instant::now();
+    let opts = SeqOptions {
+        states: args.states,
+        iters: args.iters,
+        hsmm_iters: args.hsmm_iters,
+        max_duration: args.max_duration,
+        epochs: args.epochs,
+        k: args.k,
+        rnn: m2v_learn::config::SegmenterConfig {
+            steps: args.rnn_steps,
+            ..m2v_learn::config::SegmenterConfig::default()
+        },
+        seed: args.seed,
+    };
+    let predictions = fit_predict(
+        args.kind,
+        &train,
+        &vec![true; train.len()],
+        &test,
+        &classes,
+        &opts,
+    )?;
+    write_predictions(&args.out, &test, &predictions, &classes)?;
     let right: usize = test
         .iter()
         .zip(&predictions)
@@ -245,8 +443,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .sum();
     let total: usize = test.iter().map(|s| s.y.len()).sum();
     println!(
-        "{:?} on {} training trials -> {} test trials in {}: frame accuracy {:.3} ({total} frames, {:.1} s); score with m2v eval --pred {} --root {}",
-        args.kind,
+        "{} on {} training trials -> {} test trials in {}: frame accuracy {:.3} ({total} frames, {:.1} s); score with m2v eval --pred {} --root {}",
+        args.kind.name(),
         train.len(),
         test.len(),
         args.out.display(),

@@ -1,0 +1,332 @@
+//! `m2v experiment labeled-fraction --root ROOT --out OUT [--quick] [--fractions ...]`:
+//! Fig. 5, test frame accuracy against the fraction of labelled training demonstrations
+//! (paper Sec. IV-D) for five methods:
+//!
+//! - `triplet-rnn-ss`: Motion2Vec with the semi-supervised rounds (Sec. III-C): the
+//!   triplet embedding and biLSTM of the labelled trials, then pseudo-labels of the
+//!   unlabelled ones, retraining, and the final model's biLSTM (at 100 % there is nothing
+//!   to pseudo-label: it is `triplet-rnn`);
+//! - `triplet-rnn`: the triplet embedding trained on the labelled trials, a biLSTM on them;
+//! - `svtcn-rnn`: the svTCN embedding (no labels, every training trial), a biLSTM on the
+//!   labelled trials;
+//! - `triplet-hmm`, `svtcn-hmm`: a Gaussian HMM fitted on every training trial, its
+//!   greedy state map on the labelled ones only, as the paper evaluates it.
+//!
+//! The labelled trials of a fraction are the seeded draw of `m2v train --labelled`;
+//! every method of that fraction and seed uses the same ones. Layout of OUT:
+//! `cells/svtcn/seed<S>/` (embedding, `pred-<method>-f<F>`), `cells/triplet-f<F>/seed<S>/`
+//! (`model`, `embed`, `pred-*`, `ss/` the semi-supervised model), `fig5.json`,
+//! `fig5.md`, `figures/fig5_labeled_fraction.png`.
+
+use super::table1::{Row, column_score, row_embedding};
+use super::{Common, cells_bar, embedded, mean_std, once, once_json, settings, trained_model};
+use crate::commands::eval::score_dir;
+use crate::commands::seqmodel::{Kind, load_split, to_tensor, write_predictions};
+use anyhow::Context as _;
+use m2v_data::classes::ClassMap;
+use m2v_learn::checkpoint::{EMBED_FILE, MODEL_TOML, load_segmenter, read_model};
+use m2v_learn::config::{Labelled, LossKind};
+use m2v_learn::pipeline::{StageRequest, stage_segmenter, stage_semi};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Arguments of `m2v experiment labeled-fraction`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    common: Common,
+    /// Embedding epochs with --quick.
+    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    quick_epochs: usize,
+    /// Labelled shares: a trial count, a fraction in (0, 1) or `all`, separated by
+    /// commas (default: 1,0.25,0.5,all with --quick; 1,0.1,0.25,0.5,0.75,all without).
+    #[arg(long, value_delimiter = ',')]
+    fractions: Option<Vec<Labelled>>,
+}
+
+/// The methods, in the figure's order.
+pub const METHODS: [&str; 5] = [
+    "triplet-rnn-ss",
+    "triplet-rnn",
+    "svtcn-rnn",
+    "triplet-hmm",
+    "svtcn-hmm",
+];
+
+/// One point of a curve.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Point {
+    /// The `--labelled` value.
+    pub labelled: String,
+    /// Labelled training trials.
+    pub labelled_trials: usize,
+    /// Their share of the training trials.
+    pub fraction: f64,
+    /// Accuracy per seed.
+    pub accuracy: Vec<f64>,
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation over seeds.
+    pub std: f64,
+}
+
+/// `fig5.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Fig5 {
+    /// Settings.
+    pub quick: bool,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+    /// Training trials.
+    pub train_trials: usize,
+    /// method -> points.
+    pub methods: BTreeMap<String, Vec<Point>>,
+    /// Seconds of this invocation.
+    pub seconds: f64,
+}
+
+fn tag(l: Labelled) -> String {
+    l.to_string()
+}
+
+/// The semi-supervised model of a fraction, made once: a copy of the triplet embedding,
+/// its biLSTM on the labelled trials, then the rounds.
+fn semi_model(model: &Path, dir: &Path, c: &Common, quick: bool) -> anyhow::Result<()> {
+    once(dir, |tmp| {
+        std::fs::create_dir_all(tmp)?;
+        for f in [MODEL_TOML, EMBED_FILE, "config.toml"] {
+            std::fs::copy(model.join(f), tmp.join(f))
+                .with_context(|| format!("copying {}", model.join(f).display()))?;
+        }
+        let mut config = read_model(model)?.training.config;
+        if quick {
+            config.segmenter = c.seq_options(0).rnn;
+            config.semi.max_rounds = 1;
+            config.semi.epochs = 1;
+        }
+        let req = StageRequest {
+            dir: tmp.to_owned(),
+            root: c.root.clone(),
+            config,
+            commit: super::commit(),
+            progress: false,
+        };
+        stage_segmenter(&req)?;
+        stage_semi(&req)?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// Runs `m2v experiment labeled-fraction`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let t0 = std::time::Instant::now();
+    let c = &args.common;
+    let ds = c.dataset()?;
+    let seeds = c.seed_list(5);
+    let fractions = args.fractions.clone().unwrap_or_else(|| {
+        if c.quick {
+            vec![
+                Labelled::Count(1),
+                Labelled::Fraction(0.25),
+                Labelled::Fraction(0.5),
+                Labelled::All,
+            ]
+        } else {
+            vec![
+                Labelled::Count(1),
+                Labelled::Fraction(0.1),
+                Labelled::Fraction(0.25),
+                Labelled::Fraction(0.5),
+                Labelled::Fraction(0.75),
+                Labelled::All,
+            ]
+        }
+    });
+    settings(&c.out, &{
+        let mut v = c.settings_json("labeled-fraction");
+        v["quick_epochs"] = serde_json::json!(args.quick_epochs);
+        v["seeds"] = serde_json::json!(seeds);
+        v["fractions"] =
+            serde_json::json!(fractions.iter().map(|f| f.to_string()).collect::<Vec<_>>());
+        v
+    })?;
+    let (train_names, _) = ds.paper_split();
+    let classes = ClassMap::suturing();
+    let pb = cells_bar((seeds.len() * (1 + fractions.len() * 6)) as u64, "fig5  ");
+    // method -> fraction index -> (labelled count, accuracies)
+    let mut acc: BTreeMap<&str, BTreeMap<usize, (usize, Vec<f64>)>> = BTreeMap::new();
+    for &seed in &seeds {
+        pb.set_message(format!("svTCN seed {seed}"));
+        let svtcn = row_embedding(Row::Svtcn, seed, c, &ds, args.quick_epochs)?;
+        let svtcn_cell = svtcn.parent().map(Path::to_owned).unwrap_or_default();
+        pb.inc(1);
+        for (fi, &f) in fractions.iter().enumerate() {
+            let cell = c
+                .out
+                .join("cells")
+                .join(format!("triplet-f{}", tag(f)))
+                .join(format!("seed{seed}"));
+            std::fs::create_dir_all(&cell)?;
+            pb.set_message(format!("triplet, {f} labelled, seed {seed}"));
+            let mut cfg = c.embed_config(LossKind::Triplet, seed, args.quick_epochs);
+            cfg.data.labelled = f;
+            let model = cell.join("model");
+            trained_model(&model, &c.root, &cfg)?;
+            let embed = cell.join("embed");
+            embedded(&embed, &model, &c.root, c.cache.as_deref())?;
+            pb.inc(1);
+            let labelled: BTreeSet<String> = read_model(&model)?
+                .training
+                .labelled_trials
+                .into_iter()
+                .collect();
+            let n = labelled.len();
+            let opts = c.seq_options(seed);
+            let mut put = |m: &'static str, a: f64| {
+                acc.entry(m)
+                    .or_default()
+                    .entry(fi)
+                    .or_insert_with(|| (n, Vec::new()))
+                    .1
+                    .push(a);
+            };
+            let ft = tag(f);
+            for (m, kind, emb, out) in [
+                ("triplet-rnn", Kind::Rnn, &embed, &cell),
+                ("triplet-hmm", Kind::Hmm, &embed, &cell),
+                ("svtcn-rnn", Kind::Rnn, &svtcn, &svtcn_cell),
+                ("svtcn-hmm", Kind::Hmm, &svtcn, &svtcn_cell),
+            ] {
+                pb.set_message(format!("{m}, {f} labelled, seed {seed}"));
+                let t = if out == &cell {
+                    kind.name().to_owned()
+                } else {
+                    format!("{}-f{ft}", kind.name())
+                };
+                let r = column_score(emb, kind, Some(&labelled), &opts, &ds, out, &t)
+                    .with_context(|| format!("{m}, {f} labelled, seed {seed}"))?;
+                put(m, r.accuracy);
+                pb.inc(1);
+            }
+            pb.set_message(format!("triplet-rnn-ss, {f} labelled, seed {seed}"));
+            let ss = if n == train_names.len() {
+                // nothing to pseudo-label: the supervised model
+                score_dir(&cell.join("pred-rnn"), &ds)?.accuracy
+            } else {
+                let dir = cell.join("ss");
+                semi_model(&model, &dir, c, c.quick)?;
+                let ss_embed = cell.join("ss-embed");
+                embedded(&ss_embed, &dir, &c.root, c.cache.as_deref())?;
+                let pred = cell.join("pred-ss");
+                once(&pred, |tmp| {
+                    let (_, test) = load_split(&ss_embed, &ds, &classes)?;
+                    let (_, seg) = load_segmenter(&dir, m2v_learn::train::device())?;
+                    let p: Vec<Vec<usize>> = test
+                        .iter()
+                        .map(|s| {
+                            Ok(m2v_learn::policy::label_offline(&seg, &to_tensor(&s.x))?
+                                .into_iter()
+                                .map(|l| l.class)
+                                .collect())
+                        })
+                        .collect::<anyhow::Result<_>>()?;
+                    write_predictions(tmp, &test, &p, &classes)
+                })?;
+                once_json(&cell.join("ss.json"), || score_dir(&pred, &ds))?.accuracy
+            };
+            put("triplet-rnn-ss", ss);
+            pb.inc(1);
+        }
+    }
+    pb.finish_and_clear();
+    let methods: BTreeMap<String, Vec<Point>> = acc
+        .iter()
+        .map(|(m, by)| {
+            let pts = by
+                .iter()
+                .map(|(fi, (n, a))| {
+                    let (mean, std) = mean_std(a);
+                    Point {
+                        labelled: fractions[*fi].to_string(),
+                        labelled_trials: *n,
+                        fraction: *n as f64 / train_names.len().max(1) as f64,
+                        accuracy: a.clone(),
+                        mean,
+                        std,
+                    }
+                })
+                .collect();
+            ((*m).to_owned(), pts)
+        })
+        .collect();
+    let fig = Fig5 {
+        quick: c.quick,
+        seeds,
+        train_trials: train_names.len(),
+        methods,
+        seconds: t0.elapsed().as_secs_f64(),
+    };
+    std::fs::write(c.out.join("fig5.json"), serde_json::to_string_pretty(&fig)?)?;
+    let md = markdown(&fig);
+    std::fs::write(c.out.join("fig5.md"), &md)?;
+    print!("{md}");
+    let figs = c.out.join("figures");
+    std::fs::create_dir_all(&figs)?;
+    let series: Vec<(String, Vec<(f64, f64)>)> = METHODS
+        .iter()
+        .filter_map(|m| {
+            fig.methods.get(*m).map(|p| {
+                (
+                    (*m).to_owned(),
+                    p.iter().map(|p| (p.fraction, p.mean)).collect(),
+                )
+            })
+        })
+        .collect();
+    super::figures::curve_png(
+        &format!(
+            "Fig. 5: labelled demonstrations ({} training trials, {} seed(s))",
+            fig.train_trials,
+            fig.seeds.len()
+        ),
+        &series,
+        &figs.join("fig5_labeled_fraction.png"),
+    )?;
+    println!("figures: {}; {:.1} min", figs.display(), fig.seconds / 60.0);
+    Ok(())
+}
+
+/// The markdown table: one row per method, one column per labelled share.
+pub fn markdown(f: &Fig5) -> String {
+    let Some(first) = f.methods.values().next() else {
+        return String::new();
+    };
+    let mut s = format!(
+        "Fig. 5: test frame accuracy against labelled training trials (of {}), mean over {} seed(s){}.\n\n| method |",
+        f.train_trials,
+        f.seeds.len(),
+        if f.quick { ", --quick" } else { "" }
+    );
+    for p in first {
+        s.push_str(&format!(
+            " {} ({:.0} %) |",
+            p.labelled_trials,
+            100.0 * p.fraction
+        ));
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---|".repeat(first.len()));
+    s.push('\n');
+    for m in METHODS {
+        if let Some(pts) = f.methods.get(m) {
+            s.push_str(&format!("| {m} |"));
+            for p in pts {
+                s.push_str(&format!(" {:.3} |", p.mean));
+            }
+            s.push('\n');
+        }
+    }
+    s
+}

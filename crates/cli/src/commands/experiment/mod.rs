@@ -1,0 +1,268 @@
+//! `m2v experiment table1 | labeled-fraction | pose`: the paper's experiments (Sec. IV),
+//! each one command writing JSON, a markdown table with the paper's numbers beside ours,
+//! and PNG figures, into `--out`.
+//!
+//! Every experiment is a grid of cells (an embedding, a sequence model, a seed, ...),
+//! each computed once: a step fills `NAME.partial` and renames it to `NAME` when done,
+//! so a rerun of the same command skips what is finished and redoes only what was
+//! interrupted (an interrupted embedding training continues from its last epoch).
+//! `experiment.json` records the settings; a rerun with other settings is refused.
+//! Training and evaluation stay apart: every score is read back from the saved
+//! embeddings (`m2v embed` format) and prediction CSVs (`m2v eval`'s input).
+
+pub mod figures;
+pub mod fraction;
+pub mod pose;
+pub mod table1;
+
+use anyhow::{Context as _, bail};
+use m2v_data::layout::Dataset;
+use m2v_learn::config::{EmbedConfig, LossKind};
+use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
+use m2v_learn::train::{TrainRequest, train_embedding, write_untrained};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `m2v experiment`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Which experiment.
+    #[command(subcommand)]
+    pub which: Which,
+}
+
+/// The experiments.
+#[derive(Debug, clap::Subcommand)]
+pub enum Which {
+    /// Table I: every embedding row x every sequence column, averaged over seeds.
+    Table1(table1::Args),
+    /// Fig. 5: accuracy against the fraction of labelled demonstrations.
+    LabeledFraction(fraction::Args),
+    /// Table II: pose imitation from images and from Motion2Vec, with and without noise.
+    Pose(pose::Args),
+}
+
+/// Runs `m2v experiment`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    match &args.which {
+        Which::Table1(a) => table1::run(a),
+        Which::LabeledFraction(a) => fraction::run(a),
+        Which::Pose(a) => pose::run(a),
+    }
+}
+
+/// The options every experiment shares.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Common {
+    /// Dataset root (containing Suturing/).
+    #[arg(long)]
+    pub root: PathBuf,
+    /// Output directory (created; a rerun with the same settings resumes it).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The size for our 2-core CPUs (small backbone, few epochs, one seed); without it
+    /// the paper's size (Inception-v3 at 320x240, meant for a GPU).
+    #[arg(long)]
+    pub quick: bool,
+    /// Seeds to average over (default: 1 with --quick, the paper's 4 without).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=16))]
+    pub seeds: Option<u64>,
+    /// Backbone weights (safetensors by torchvision name) for the paper size.
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+    /// Frame cache directory.
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// biLSTM optimiser steps, instead of the size's (400 with --quick, 1500 without).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub rnn_steps: Option<usize>,
+}
+
+impl Common {
+    /// The seeds.
+    pub fn seed_list(&self, full: u64) -> Vec<u64> {
+        (0..self.seeds.unwrap_or(if self.quick { 1 } else { full })).collect()
+    }
+
+    /// The embedding configuration of this size for `loss` and `seed`.
+    pub fn embed_config(&self, loss: LossKind, seed: u64, quick_epochs: usize) -> EmbedConfig {
+        let mut c = if self.quick {
+            let mut c = EmbedConfig::quick();
+            c.train.epochs = quick_epochs;
+            c
+        } else {
+            EmbedConfig::default()
+        };
+        c.loss.kind = loss;
+        c.train.seed = seed;
+        if let Some(w) = &self.weights {
+            c.model.weights = Some(w.clone());
+        }
+        if let Some(d) = &self.cache {
+            c.data.cache_dir = Some(d.clone());
+        }
+        c
+    }
+
+    /// The sequence models' settings of this size (and `--rnn-steps`).
+    pub fn seq_options(&self, seed: u64) -> crate::commands::seqmodel::SeqOptions {
+        let mut o = table1::seq_options(self.quick, seed);
+        if let Some(n) = self.rnn_steps {
+            o.rnn.steps = n;
+        }
+        o
+    }
+
+    /// The settings every experiment records in `experiment.json`.
+    pub fn settings_json(&self, experiment: &str) -> serde_json::Value {
+        serde_json::json!({
+            "experiment": experiment,
+            "root": self.root.display().to_string(),
+            "quick": self.quick,
+            "weights": self.weights.as_ref().map(|w| w.display().to_string()),
+            "rnn_steps": self.rnn_steps,
+        })
+    }
+
+    /// Opens the root.
+    pub fn dataset(&self) -> anyhow::Result<Dataset> {
+        Dataset::open(&self.root, "Suturing")
+            .with_context(|| format!("opening {}", self.root.display()))
+    }
+}
+
+/// The commit the binary was built from.
+pub fn commit() -> String {
+    env!("M2V_GIT_COMMIT").into()
+}
+
+/// Records the settings in `out/experiment.json`, or checks them against an earlier run.
+pub fn settings(out: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let path = out.join("experiment.json");
+    let text = serde_json::to_string_pretty(value)?;
+    if path.exists() {
+        let old = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let old: serde_json::Value =
+            serde_json::from_str(&old).with_context(|| format!("{}: not JSON", path.display()))?;
+        if &old != value {
+            bail!(
+                "{}: this directory holds a run with other settings ({}); choose a new --out",
+                path.display(),
+                serde_json::to_string(&old)?
+            );
+        }
+        return Ok(());
+    }
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// `dir`, made once: `fill` writes into `dir.partial`, which becomes `dir` when it
+/// returns. A leftover `.partial` of an interrupted run is removed first. Returns
+/// whether it ran.
+pub fn once(dir: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<bool> {
+    if dir.exists() {
+        return Ok(false);
+    }
+    let tmp = partial(dir);
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+    }
+    fill(&tmp)?;
+    std::fs::rename(&tmp, dir)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), dir.display()))?;
+    Ok(true)
+}
+
+/// A JSON file, written once: `make` computes it unless it exists, in which case it is
+/// read back.
+pub fn once_json<T: serde::Serialize + serde::de::DeserializeOwned>(
+    path: &Path,
+    make: impl FnOnce() -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    if path.exists() {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        return serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a result", path.display()));
+    }
+    let v = make()?;
+    let tmp = path.with_extension("json.partial");
+    std::fs::write(&tmp, serde_json::to_string_pretty(&v)?)
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {}", tmp.display()))?;
+    Ok(v)
+}
+
+fn partial(dir: &Path) -> PathBuf {
+    let mut s = dir.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+/// A trained embedding model directory, made once; an interrupted training continues
+/// from its last finished epoch.
+pub fn trained_model(dir: &Path, root: &Path, cfg: &EmbedConfig) -> anyhow::Result<()> {
+    if dir.exists() {
+        return Ok(());
+    }
+    let tmp = partial(dir);
+    let resume = tmp.join("train_state.json").is_file();
+    if tmp.exists() && !resume {
+        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+    }
+    let mut req = TrainRequest::new(root.to_owned(), tmp.clone(), cfg.clone(), commit());
+    req.resume = resume;
+    req.progress = false;
+    train_embedding(&req).with_context(|| format!("training {}", tmp.display()))?;
+    std::fs::rename(&tmp, dir).with_context(|| format!("renaming {}", tmp.display()))?;
+    Ok(())
+}
+
+/// The untrained network's model directory ("Images"), made once.
+pub fn untrained_model(dir: &Path, root: &Path, cfg: &EmbedConfig) -> anyhow::Result<()> {
+    once(dir, |tmp| {
+        let req = TrainRequest::new(root.to_owned(), tmp.to_owned(), cfg.clone(), commit());
+        Ok(write_untrained(&req)?)
+    })?;
+    Ok(())
+}
+
+/// Every trial embedded with `model` (fused cameras) into `dir`, made once.
+pub fn embedded(dir: &Path, model: &Path, root: &Path, cache: Option<&Path>) -> anyhow::Result<()> {
+    once(dir, |tmp| {
+        embed_trials(&EmbedRequest {
+            model: model.to_owned(),
+            root: root.to_owned(),
+            trials: TrialSelection::All,
+            out: tmp.to_owned(),
+            camera: CameraPolicy::Fused,
+            cache_dir: cache.map(Path::to_owned),
+            progress: false,
+        })?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// A progress bar over an experiment's cells (stderr).
+pub fn cells_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} cells {{msg}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb
+}
+
+/// Mean and (population) standard deviation.
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64;
+    (m, var.sqrt())
+}

@@ -1,0 +1,184 @@
+//! `m2v experiment table1 | pose | labeled-fraction` at the process boundary, on a tiny
+//! synthetic set at the smallest sizes: every cell computed, JSON + markdown + PNG
+//! written, a rerun recomputes nothing, an interrupted cell is redone, other settings
+//! are refused.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{m2v, m2v_ok};
+use std::path::Path;
+
+fn is_png(p: &Path) {
+    let b = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    assert!(
+        b.len() > 2000 && b.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{}: not a drawn PNG ({} bytes)",
+        p.display(),
+        b.len()
+    );
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+#[test]
+fn table1_cells_resume_and_refuse_other_settings() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 2, 2, "160x120", 31);
+    let out = tmp.path().join("t1");
+    let cache = tmp.path().join("cache");
+    let args = |epochs: &'static str| -> Vec<String> {
+        [
+            "experiment",
+            "table1",
+            "--root",
+            root.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--cache",
+            cache.to_str().unwrap(),
+            "--quick",
+            "--quick-epochs",
+            epochs,
+            "--rows",
+            "ipca,images,m2v",
+            "--columns",
+            "knn,hmm,hsmm,crf,rnn",
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let a1 = args("1");
+    let a: Vec<&str> = a1.iter().map(String::as_str).collect();
+    let text = m2v_ok(&a);
+    assert!(
+        text.contains("| **M2V** |") && text.contains("(0.829)"),
+        "{text}"
+    );
+    let t = json(&out.join("table1.json"));
+    for row in ["ipca", "images", "m2v"] {
+        for col in ["knn", "hmm", "hsmm", "crf", "rnn"] {
+            let acc = t["cells"][row][col]["mean"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&acc), "{row} {col}: {t}");
+        }
+    }
+    assert_eq!(t["test_trials"], 2);
+    assert!(t["cells"]["tcc"].is_null());
+    assert!(
+        std::fs::read_to_string(out.join("table1.md"))
+            .unwrap()
+            .contains("| **iPCA** |")
+    );
+    for f in ["fig1_tsne.png", "fig2_ribbons.png", "fig3_confusion.png"] {
+        is_png(&out.join("figures").join(f));
+    }
+    // the embeddings are in the m2v embed format, the predictions m2v eval's input
+    let cell = out.join("cells/m2v/seed0");
+    assert!(cell.join("embed/embed.json").is_file());
+    let v = json(&cell.join("hsmm.json"));
+    assert_eq!(v["trials"], 2);
+
+    // a rerun computes nothing; an interrupted cell (a leftover .partial) is redone
+    let hmm = out.join("cells/ipca/seed0/hmm.json");
+    let before = std::fs::metadata(&hmm).unwrap().modified().unwrap();
+    std::fs::remove_file(out.join("cells/ipca/seed0/knn.json")).unwrap();
+    std::fs::remove_dir_all(out.join("cells/ipca/seed0/pred-knn")).unwrap();
+    std::fs::create_dir_all(out.join("cells/ipca/seed0/pred-knn.partial")).unwrap();
+    std::fs::write(out.join("cells/ipca/seed0/pred-knn.partial/junk.csv"), "x").unwrap();
+    m2v_ok(&a);
+    assert_eq!(std::fs::metadata(&hmm).unwrap().modified().unwrap(), before);
+    assert!(out.join("cells/ipca/seed0/knn.json").is_file());
+    assert!(!out.join("cells/ipca/seed0/pred-knn.partial").exists());
+    assert!(!out.join("cells/ipca/seed0/pred-knn/junk.csv").exists());
+    let t2 = json(&out.join("table1.json"));
+    assert_eq!(t["cells"], t2["cells"]);
+
+    // other settings in the same directory are refused
+    let a2 = args("2");
+    let b: Vec<&str> = a2.iter().map(String::as_str).collect();
+    let (ok, _, err) = m2v(&b);
+    assert!(!ok && err.contains("other settings"), "{err}");
+    // a row that does not exist is named
+    let mut c = a.clone();
+    let i = c.iter().position(|s| *s == "ipca,images,m2v").unwrap();
+    c[i] = "ipca,bogus";
+    let (ok, _, err) = m2v(&c);
+    assert!(!ok && err.contains("\"bogus\": not a row"), "{err}");
+}
+
+#[test]
+fn pose_and_labeled_fraction_write_their_tables_and_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 2, 2, "160x120", 32);
+    let cache = tmp.path().join("cache");
+    let r = root.to_str().unwrap();
+    let c = cache.to_str().unwrap();
+    let pose = tmp.path().join("pose");
+    let text = m2v_ok(&[
+        "experiment",
+        "pose",
+        "--root",
+        r,
+        "--out",
+        pose.to_str().unwrap(),
+        "--cache",
+        c,
+        "--quick",
+        "--quick-epochs",
+        "1",
+    ]);
+    assert!(text.contains("| **M2V - Per** | 0.15 |"), "{text}");
+    let t = json(&pose.join("table2.json"));
+    for row in ["images-all", "m2v-all", "m2v-per"] {
+        let cells = t["rows"][row].as_array().unwrap();
+        assert_eq!(cells.len(), 2, "{row}");
+        for cell in cells {
+            let e = cell["rmse_cm"][0].as_f64().unwrap();
+            assert!(e.is_finite() && e > 0.0, "{row}: {cell}");
+        }
+    }
+    is_png(&pose.join("figures/fig4_pose.png"));
+
+    let fr = tmp.path().join("fraction");
+    let text = m2v_ok(&[
+        "experiment",
+        "labeled-fraction",
+        "--root",
+        r,
+        "--out",
+        fr.to_str().unwrap(),
+        "--cache",
+        c,
+        "--quick",
+        "--quick-epochs",
+        "1",
+        "--fractions",
+        "1,all",
+    ]);
+    assert!(text.contains("| triplet-rnn-ss |"), "{text}");
+    let f = json(&fr.join("fig5.json"));
+    for m in [
+        "triplet-rnn-ss",
+        "triplet-rnn",
+        "svtcn-rnn",
+        "triplet-hmm",
+        "svtcn-hmm",
+    ] {
+        let pts = f["methods"][m].as_array().unwrap();
+        assert_eq!(pts.len(), 2, "{m}");
+        assert_eq!(pts[0]["labelled_trials"], 1);
+        assert_eq!(pts[1]["labelled_trials"], f["train_trials"]);
+    }
+    // with every trial labelled the semi-supervised method is the supervised one
+    assert_eq!(
+        f["methods"]["triplet-rnn-ss"][1]["mean"],
+        f["methods"]["triplet-rnn"][1]["mean"]
+    );
+    assert!(fr.join("cells/triplet-f1/seed0/ss/semi.json").is_file());
+    is_png(&fr.join("figures/fig5_labeled_fraction.png"));
+}
