@@ -44,6 +44,8 @@ fn table1_cells_resume_and_refuse_other_settings() {
             "--quick",
             "--quick-epochs",
             epochs,
+            "--rnn-steps",
+            "40",
             "--rows",
             "ipca,images,m2v",
             "--columns",
@@ -131,6 +133,8 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
         "--quick",
         "--quick-epochs",
         "1",
+        "--rnn-steps",
+        "40",
     ]);
     assert!(text.contains("| **M2V - Per** | 0.15 |"), "{text}");
     let t = json(&pose.join("table2.json"));
@@ -157,6 +161,8 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
         "--quick",
         "--quick-epochs",
         "1",
+        "--rnn-steps",
+        "40",
         "--fractions",
         "1,all",
     ]);
@@ -179,6 +185,6 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
         f["methods"]["triplet-rnn-ss"][1]["mean"],
         f["methods"]["triplet-rnn"][1]["mean"]
     );
-    assert!(fr.join("cells/triplet-f1/seed0/ss/semi.json").is_file());
+    assert!(fr.join("cells/m2v-f1/seed0/ss/semi.json").is_file());
     is_png(&fr.join("figures/fig5_labeled_fraction.png"));
 }

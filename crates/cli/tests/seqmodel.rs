@@ -1,5 +1,5 @@
 //! Sequence models on saved embeddings at the process boundary: `m2v embed` -> `m2v
-//! seqmodel --kind hmm|crf|knn` -> `m2v eval`, and their errors.
+//! seqmodel --kind hmm|hsmm|crf|knn|rnn` -> `m2v eval`, and their errors.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -8,7 +8,7 @@ mod common;
 use common::{m2v, m2v_ok, repo};
 
 #[test]
-fn hmm_crf_and_knn_on_embeddings_are_scored_by_eval() {
+fn every_sequence_model_on_embeddings_is_scored_by_eval() {
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("syn");
     common::synth(&root, 2, 2, "160x120", 31);
@@ -32,6 +32,20 @@ fn hmm_crf_and_knn_on_embeddings_are_scored_by_eval() {
         ("hmm", vec!["--states", "6", "--iters", "5"]),
         ("crf", vec!["--epochs", "3"]),
         ("knn", vec!["--k", "3"]),
+        (
+            "hsmm",
+            vec![
+                "--states",
+                "6",
+                "--iters",
+                "5",
+                "--hsmm-iters",
+                "3",
+                "--max-duration",
+                "20",
+            ],
+        ),
+        ("rnn", vec!["--rnn-steps", "20"]),
     ] {
         let out = tmp.path().join(kind);
         let mut a = vec![

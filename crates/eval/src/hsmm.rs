@@ -401,8 +401,8 @@ impl GaussianHsmm {
         for x in seqs {
             let post = posteriors(&lp, &self.emit.log_emissions(x));
             total += post.log_likelihood;
-            for j in 0..k {
-                start[j] += post.start[j];
+            for (a, b) in start.iter_mut().zip(&post.start) {
+                *a += b;
             }
             trans += &post.trans;
             duration += &post.duration;

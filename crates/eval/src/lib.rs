@@ -1,7 +1,9 @@
 //! Evaluation without a network, for any embedding or prediction: the field's
 //! segmentation metrics ([`metrics`], MS-TCN's eval.py semantics), pose errors
 //! ([`pose`], paper Table II), and prediction CSVs of `m2v predict` scored against a
-//! JIGSAWS-layout root's transcriptions ([`score`], `m2v eval`).
+//! JIGSAWS-layout root's transcriptions ([`score`], `m2v eval`), the sequence baselines
+//! of Table I on any embedding ([`hmm`], [`hsmm`], [`crf`]; [`chain`] holds their shared
+//! recursions), the iPCA embedding ([`ipca`]) and Fig. 1's t-SNE ([`tsne`]).
 //!
 //! ```
 //! use m2v_eval::metrics::{edit_score, segments};

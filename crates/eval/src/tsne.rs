@@ -234,7 +234,6 @@ pub fn tsne(x: &DMatrix<f64>, opts: &TsneOptions) -> Tsne {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::Rng as _;
 
     #[test]
     fn the_gradient_is_the_derivative_of_the_divergence() {

@@ -8,7 +8,8 @@
 //!   label map fitted on the training trials' Viterbi paths (`m2v_eval::hmm`);
 //! - `hsmm`: Gaussian HSMM (explicit durations up to `--max-duration` frames), started
 //!   from the fitted HMM, EM, the same greedy map (`m2v_eval::hsmm`);
-//! - `crf`: linear-chain CRF, trained by maximum likelihood (`m2v_eval::crf`);
+//! - `crf`: linear-chain CRF, trained by maximum likelihood (`m2v_eval::crf`) on
+//!   features standardised by the training frames' mean and deviation;
 //! - `knn`: frame-wise k-NN (`--k`, 5) in the embedding space (`m2v_learn::knn`);
 //! - `rnn`: the paper's biLSTM (Sec. III-B) trained on these embeddings
 //!   (`m2v_learn::seqtrain`, `--rnn-steps`), offline labelling policy.
@@ -284,13 +285,7 @@ pub fn fit_predict(
     };
     Ok(match kind {
         Kind::Hmm | Kind::Hsmm => {
-            let mut h = GaussianHmm::init(&xs, o.states, o.seed);
-            let hist = h.fit(&xs, o.iters, 1e-3);
-            log::info!(
-                "HMM: {} EM steps, log-likelihood {:?}",
-                hist.len(),
-                hist.last()
-            );
+            let h = fitted_hmm(&xs, o);
             if kind == Kind::Hmm {
                 let map = state_map(xs.iter().map(|x| h.viterbi(x).1).collect());
                 test.iter()
@@ -311,9 +306,11 @@ pub fn fit_predict(
             }
         }
         Kind::Crf => {
+            // a linear model: features standardised by the training frames' statistics
+            let z = Standardise::fit(with_labels.iter().map(|s| &s.x));
             let data: Vec<(DMatrix<f64>, Vec<usize>)> = with_labels
                 .iter()
-                .map(|s| (s.x.clone(), s.y.clone()))
+                .map(|s| (z.apply(&s.x), s.y.clone()))
                 .collect();
             let mut crf = Crf::zeros(classes.len(), train[0].x.ncols());
             let cfg = CrfTrain {
@@ -323,7 +320,7 @@ pub fn fit_predict(
             };
             let hist = crf.fit(&data, &cfg);
             log::info!("CRF: NLL per frame {:?}", hist.last());
-            test.iter().map(|s| crf.viterbi(&s.x)).collect()
+            test.iter().map(|s| crf.viterbi(&z.apply(&s.x))).collect()
         }
         Kind::Knn => {
             let refs: Vec<tch::Tensor> = with_labels.iter().map(|s| to_tensor(&s.x)).collect();
@@ -364,6 +361,87 @@ pub fn fit_predict(
                 .collect::<anyhow::Result<_>>()?
         }
     })
+}
+
+/// Per-column standardisation (mean 0, variance 1 over the fitted rows; a constant
+/// column is only centred).
+struct Standardise {
+    mean: Vec<f64>,
+    scale: Vec<f64>,
+}
+
+impl Standardise {
+    fn fit<'a>(xs: impl Iterator<Item = &'a DMatrix<f64>> + Clone) -> Self {
+        let d = xs.clone().next().map_or(0, |x| x.ncols());
+        let n: usize = xs.clone().map(|x| x.nrows()).sum();
+        let mut mean = vec![0.0; d];
+        for x in xs.clone() {
+            for (j, m) in mean.iter_mut().enumerate() {
+                *m += x.column(j).sum();
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= n.max(1) as f64);
+        let mut var = vec![0.0; d];
+        for x in xs {
+            for (j, v) in var.iter_mut().enumerate() {
+                *v += x
+                    .column(j)
+                    .iter()
+                    .map(|a| (a - mean[j]).powi(2))
+                    .sum::<f64>();
+            }
+        }
+        let scale = var
+            .iter()
+            .map(|v| {
+                let s = (v / n.max(1) as f64).sqrt();
+                if s > 1e-12 && s.is_finite() {
+                    1.0 / s
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Self { mean, scale }
+    }
+
+    fn apply(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        DMatrix::from_fn(x.nrows(), x.ncols(), |i, j| {
+            (x[(i, j)] - self.mean[j]) * self.scale[j]
+        })
+    }
+}
+
+/// The HMM the HMM and HSMM columns start from: fitted by EM, or the one this process
+/// fitted last on the same data and settings (the HSMM column of an experiment follows
+/// its HMM column on the same embedding; EM is deterministic, so reuse changes nothing).
+fn fitted_hmm(xs: &[DMatrix<f64>], o: &SeqOptions) -> GaussianHmm {
+    use std::hash::{Hash as _, Hasher as _};
+    static LAST: std::sync::Mutex<Option<(u64, GaussianHmm)>> = std::sync::Mutex::new(None);
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    (o.states, o.iters, o.seed).hash(&mut hasher);
+    for x in xs {
+        (x.nrows(), x.ncols()).hash(&mut hasher);
+        x.iter().for_each(|v| v.to_bits().hash(&mut hasher));
+    }
+    let key = hasher.finish();
+    if let Ok(g) = LAST.lock()
+        && let Some((k, h)) = g.as_ref()
+        && *k == key
+    {
+        return h.clone();
+    }
+    let mut h = GaussianHmm::init(xs, o.states, o.seed);
+    let hist = h.fit(xs, o.iters, 1e-3);
+    log::info!(
+        "HMM: {} EM steps, log-likelihood {:?}",
+        hist.len(),
+        hist.last()
+    );
+    if let Ok(mut g) = LAST.lock() {
+        *g = Some((key, h.clone()));
+    }
+    h
 }
 
 /// An `(N, D)` f32 tensor of the rows.

@@ -139,7 +139,7 @@ pub fn tsne_png(
         .margin(15)
         .x_label_area_size(20)
         .y_label_area_size(20)
-        .build_cartesian_2d(x0..x1, y0..y1)
+        .build_cartesian_2d(x0..x1 + 0.3 * (x1 - x0), y0..y1) // room on the right for the legend
         .map_err(err(out))?;
     chart
         .configure_mesh()

@@ -13,13 +13,14 @@
 //!   greedy state map on the labelled ones only, as the paper evaluates it.
 //!
 //! The labelled trials of a fraction are the seeded draw of `m2v train --labelled`;
-//! every method of that fraction and seed uses the same ones. Layout of OUT:
-//! `cells/svtcn/seed<S>/` (embedding, `pred-<method>-f<F>`), `cells/triplet-f<F>/seed<S>/`
-//! (`model`, `embed`, `pred-*`, `ss/` the semi-supervised model), `fig5.json`,
-//! `fig5.md`, `figures/fig5_labeled_fraction.png`.
+//! every method of that fraction and seed uses the same ones. Layout of OUT (shared with
+//! `table1`, whose svTCN and M2V cells are the 100 % points here):
+//! `cells/svtcn/seed<S>/` (embedding, `pred-<model>-f<F>`), `cells/m2v-f<F>/seed<S>/`
+//! (`model`, `embed`, `pred-*`, `ss/` the semi-supervised model; `cells/m2v/` at 100 %),
+//! `fig5.json`, `fig5.md`, `figures/fig5_labeled_fraction.png`.
 
 use super::table1::{Row, column_score, row_embedding};
-use super::{Common, cells_bar, embedded, mean_std, once, once_json, settings, trained_model};
+use super::{Common, cells_bar, embedded, mean_std, once, once_json, trained_model};
 use crate::commands::eval::score_dir;
 use crate::commands::seqmodel::{Kind, load_split, to_tensor, write_predictions};
 use anyhow::Context as _;
@@ -36,9 +37,6 @@ use std::path::Path;
 pub struct Args {
     #[command(flatten)]
     common: Common,
-    /// Embedding epochs with --quick.
-    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
-    quick_epochs: usize,
     /// Labelled shares: a trial count, a fraction in (0, 1) or `all`, separated by
     /// commas (default: 1,0.25,0.5,all with --quick; 1,0.1,0.25,0.5,0.75,all without).
     #[arg(long, value_delimiter = ',')]
@@ -144,14 +142,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ]
         }
     });
-    settings(&c.out, &{
-        let mut v = c.settings_json("labeled-fraction");
-        v["quick_epochs"] = serde_json::json!(args.quick_epochs);
-        v["seeds"] = serde_json::json!(seeds);
-        v["fractions"] =
-            serde_json::json!(fractions.iter().map(|f| f.to_string()).collect::<Vec<_>>());
-        v
-    })?;
+    let _lock = c.open_out()?;
     let (train_names, _) = ds.paper_split();
     let classes = ClassMap::suturing();
     let pb = cells_bar((seeds.len() * (1 + fractions.len() * 6)) as u64, "fig5  ");
@@ -159,18 +150,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut acc: BTreeMap<&str, BTreeMap<usize, (usize, Vec<f64>)>> = BTreeMap::new();
     for &seed in &seeds {
         pb.set_message(format!("svTCN seed {seed}"));
-        let svtcn = row_embedding(Row::Svtcn, seed, c, &ds, args.quick_epochs)?;
+        let svtcn = row_embedding(Row::Svtcn, seed, c, &ds)?;
         let svtcn_cell = svtcn.parent().map(Path::to_owned).unwrap_or_default();
         pb.inc(1);
         for (fi, &f) in fractions.iter().enumerate() {
+            // with every trial labelled, the triplet embedding is Table I's M2V row
             let cell = c
                 .out
                 .join("cells")
-                .join(format!("triplet-f{}", tag(f)))
+                .join(if f == Labelled::All {
+                    "m2v".to_owned()
+                } else {
+                    format!("m2v-f{}", tag(f))
+                })
                 .join(format!("seed{seed}"));
             std::fs::create_dir_all(&cell)?;
             pb.set_message(format!("triplet, {f} labelled, seed {seed}"));
-            let mut cfg = c.embed_config(LossKind::Triplet, seed, args.quick_epochs);
+            let mut cfg = c.embed_config(LossKind::Triplet, seed);
             cfg.data.labelled = f;
             let model = cell.join("model");
             trained_model(&model, &c.root, &cfg)?;
@@ -192,7 +188,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     .1
                     .push(a);
             };
-            let ft = tag(f);
+            // the svTCN embedding's predictions of this share (Table I's at 100 %)
+            let suffix = if f == Labelled::All {
+                String::new()
+            } else {
+                format!("-f{}", tag(f))
+            };
             for (m, kind, emb, out) in [
                 ("triplet-rnn", Kind::Rnn, &embed, &cell),
                 ("triplet-hmm", Kind::Hmm, &embed, &cell),
@@ -203,7 +204,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 let t = if out == &cell {
                     kind.name().to_owned()
                 } else {
-                    format!("{}-f{ft}", kind.name())
+                    format!("{}{suffix}", kind.name())
                 };
                 let r = column_score(emb, kind, Some(&labelled), &opts, &ds, out, &t)
                     .with_context(|| format!("{m}, {f} labelled, seed {seed}"))?;

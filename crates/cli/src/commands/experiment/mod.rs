@@ -6,7 +6,10 @@
 //! each computed once: a step fills `NAME.partial` and renames it to `NAME` when done,
 //! so a rerun of the same command skips what is finished and redoes only what was
 //! interrupted (an interrupted embedding training continues from its last epoch).
-//! `experiment.json` records the settings; a rerun with other settings is refused.
+//! The experiments of one OUT share their cells (Table I's M2V and svTCN embeddings are
+//! the ones Fig. 5 and Table II use); `experiment.json` records the settings the cells
+//! depend on, a run with other settings is refused, and `OUT/.lock` keeps a second
+//! experiment from running in the same OUT at once.
 //! Training and evaluation stay apart: every score is read back from the saved
 //! embeddings (`m2v embed` format) and prediction CSVs (`m2v eval`'s input).
 
@@ -72,6 +75,9 @@ pub struct Common {
     /// Frame cache directory.
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// Embedding epochs with --quick.
+    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub quick_epochs: usize,
     /// biLSTM optimiser steps, instead of the size's (400 with --quick, 1500 without).
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub rnn_steps: Option<usize>,
@@ -84,10 +90,10 @@ impl Common {
     }
 
     /// The embedding configuration of this size for `loss` and `seed`.
-    pub fn embed_config(&self, loss: LossKind, seed: u64, quick_epochs: usize) -> EmbedConfig {
+    pub fn embed_config(&self, loss: LossKind, seed: u64) -> EmbedConfig {
         let mut c = if self.quick {
             let mut c = EmbedConfig::quick();
-            c.train.epochs = quick_epochs;
+            c.train.epochs = self.quick_epochs;
             c
         } else {
             EmbedConfig::default()
@@ -112,21 +118,63 @@ impl Common {
         o
     }
 
-    /// The settings every experiment records in `experiment.json`.
-    pub fn settings_json(&self, experiment: &str) -> serde_json::Value {
+    /// The settings every cell depends on, recorded in `experiment.json`: the
+    /// experiments of one OUT share their cells (Table I's M2V and svTCN embeddings are
+    /// Fig. 5's and Table II's), so they must agree on these.
+    pub fn settings_json(&self) -> serde_json::Value {
         serde_json::json!({
-            "experiment": experiment,
             "root": self.root.display().to_string(),
             "quick": self.quick,
+            "quick_epochs": self.quick_epochs,
             "weights": self.weights.as_ref().map(|w| w.display().to_string()),
             "rnn_steps": self.rnn_steps,
         })
+    }
+
+    /// Opens OUT for one experiment: takes its lock (one experiment at a time per OUT)
+    /// and records or checks the shared settings.
+    pub fn open_out(&self) -> anyhow::Result<OutLock> {
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("creating {}", self.out.display()))?;
+        let lock = OutLock::take(&self.out)?;
+        settings(&self.out, &self.settings_json())?;
+        Ok(lock)
     }
 
     /// Opens the root.
     pub fn dataset(&self) -> anyhow::Result<Dataset> {
         Dataset::open(&self.root, "Suturing")
             .with_context(|| format!("opening {}", self.root.display()))
+    }
+}
+
+/// An exclusive lock on `OUT/.lock`, held while an experiment runs (released when
+/// dropped, or when the process ends however it ends).
+#[derive(Debug)]
+pub struct OutLock {
+    _file: std::fs::File,
+}
+
+impl OutLock {
+    fn take(out: &Path) -> anyhow::Result<Self> {
+        let path = out.join(".lock");
+        let file = std::fs::File::options()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .with_context(|| format!("opening {}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => bail!(
+                "{}: another m2v experiment is running in this directory (one at a time: they share its cells)",
+                out.display()
+            ),
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("locking {}", path.display()));
+            }
+        }
+        Ok(Self { _file: file })
     }
 }
 

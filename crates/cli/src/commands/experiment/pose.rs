@@ -1,24 +1,30 @@
 //! `m2v experiment pose --root ROOT --out OUT [--quick] [--model DIR]`: Table II, pose
-//! imitation (Sec. III-D) on the test trials: images-all (the untrained network's
-//! features: no metric learning), M2V-all (one network for all surgeons on the
+//! imitation (Sec. III-D) on the test trials: images-all (the pose network on Table I's
+//! "Images" features: the untrained network's backbone, no metric learning), M2V-all (one network for all surgeons on the
 //! Motion2Vec embedding) and M2V-per (one per surgeon), each without and with Gaussian
 //! noise of variance 0.15 on the normalised images (training and test). Median cosine
 //! quaternion loss, median angle error and position RMSE per arm, with the paper's.
 //! Fig. 4 (`figures/fig4_pose.png`): decoded against ground-truth positions of the first
 //! test trial, images-all and M2V-all without noise.
 //!
-//! Layout of OUT: `cells/m2v/model` (the embedding, trained unless `--model` names one),
-//! `cells/images/model`, `cells/<row>-noise<v>/` (a copy of the embedding with its pose
-//! networks, `pose.json`), `table2.json`, `table2.md`, `figures/`.
+//! Layout of OUT (shared with `table1`, whose seed-0 M2V and Images models these are):
+//! `cells/m2v/seed0/model` (the embedding, trained unless `--model` names one),
+//! `cells/images/seed0/model`, `cells/<row>-noise<v>/` (a copy of the embedding with its
+//! pose networks, `pose.json`), `table2.json`, `table2.md`, `figures/`.
 
-use super::{Common, cells_bar, once, settings, trained_model, untrained_model};
+use super::{Common, cells_bar, once, trained_model, untrained_model};
+use crate::commands::seqmodel::{Seq, load, load_split, to_tensor};
 use anyhow::Context as _;
 use m2v_data::cache::pose_target;
+use m2v_data::classes::ClassMap;
 use m2v_data::formats::{Arm, ArmState};
+use m2v_data::layout::Dataset;
 use m2v_learn::checkpoint::{EMBED_FILE, MODEL_TOML, load_pose};
 use m2v_learn::config::LossKind;
 use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
 use m2v_learn::pipeline::{StageRequest, stage_pose};
+use m2v_learn::posetrain::{decode, evaluate, key_for, train_pose};
+use m2v_learn::sequences::TrialSeq;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -28,9 +34,6 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     #[command(flatten)]
     common: Common,
-    /// Embedding epochs with --quick (when no --model).
-    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
-    quick_epochs: usize,
     /// A trained Motion2Vec model directory to decode from, instead of training one.
     #[arg(long)]
     model: Option<PathBuf>,
@@ -114,37 +117,31 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
     let c = &args.common;
     let ds = c.dataset()?;
-    settings(&c.out, &{
-        let mut v = c.settings_json("pose");
-        v["quick_epochs"] = serde_json::json!(args.quick_epochs);
-        v["model"] = serde_json::json!(args.model.as_ref().map(|m| m.display().to_string()));
-        v
-    })?;
+    let _lock = c.open_out()?;
     let cells = c.out.join("cells");
     let pb = cells_bar(2 + 6, "pose  ");
-    let cfg = c.embed_config(LossKind::Triplet, 0, args.quick_epochs);
+    let cfg = c.embed_config(LossKind::Triplet, 0);
     let m2v = match &args.model {
         Some(m) => m.clone(),
         None => {
             pb.set_message("M2V embedding");
-            let dir = cells.join("m2v/model");
+            let dir = cells.join("m2v/seed0/model");
             trained_model(&dir, &c.root, &cfg)?;
             dir
         }
     };
     pb.inc(1);
-    let images = cells.join("images/model");
+    let images = cells.join("images/seed0/model");
     untrained_model(&images, &c.root, &cfg)?;
     pb.inc(1);
     let mut rows = BTreeMap::new();
     for (ri, (name, label, emb, per)) in ROWS.iter().enumerate() {
-        let source = if *emb == "m2v" { &m2v } else { &images };
+        let source = &m2v;
         let mut out = Vec::new();
         for (ni, noise) in [0.0, NOISE_VARIANCE].into_iter().enumerate() {
             pb.set_message(format!("{label}, noise {noise}"));
             let dir = cells.join(format!("{name}-noise{noise}"));
             once(&dir, |tmp| {
-                copy_embedding(source, tmp)?;
                 let mut config = cfg.clone();
                 config.pose.per_surgeon = *per;
                 config.pose.noise_variance = noise;
@@ -152,14 +149,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     config.pose.steps = 1500;
                     config.pose.noise_passes = 1;
                 }
-                stage_pose(&StageRequest {
-                    dir: tmp.to_owned(),
-                    root: c.root.clone(),
-                    config,
-                    commit: super::commit(),
-                    progress: false,
-                })?;
-                Ok(())
+                if *emb == "m2v" {
+                    copy_embedding(source, tmp)?;
+                    stage_pose(&StageRequest {
+                        dir: tmp.to_owned(),
+                        root: c.root.clone(),
+                        config,
+                        commit: super::commit(),
+                        progress: false,
+                    })?;
+                    m2v_trace(c, &ds, tmp)
+                } else {
+                    images_cell(c, &ds, &images, noise, &config, tmp)
+                }
             })
             .with_context(|| format!("{label}, noise {noise}"))?;
             out.push(read_cell(&dir, noise, PAPER[ri][ni])?);
@@ -183,7 +185,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     print!("{md}");
     let figs = c.out.join("figures");
     std::fs::create_dir_all(&figs)?;
-    fig4(c, &ds, &cells, &figs.join("fig4_pose.png")).context("drawing Fig. 4")?;
+    fig4(&ds, &cells, &figs.join("fig4_pose.png")).context("drawing Fig. 4")?;
     println!(
         "figures: {}; {:.1} min",
         figs.display(),
@@ -192,64 +194,168 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Fig. 4: the first test trial decoded by images-all and M2V-all (no noise).
-fn fig4(
-    c: &Common,
-    ds: &m2v_data::layout::Dataset,
-    cells: &Path,
-    out: &Path,
+/// A decoded trajectory of the first test trial, saved with its cell for Fig. 4.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Trace {
+    /// The trial.
+    pub trial: String,
+    /// Source frame of every row.
+    pub frames: Vec<usize>,
+    /// Decoded positions, cm: per frame, per arm (PSM1, PSM2), x y z.
+    pub position_cm: Vec<[[f64; 3]; 2]>,
+}
+
+fn first_test(ds: &Dataset) -> anyhow::Result<String> {
+    ds.paper_split().1.first().cloned().context("no test trial")
+}
+
+fn write_trace(
+    dir: &Path,
+    trial: &str,
+    frames: &[usize],
+    decoded: &[[[f64; 8]; 2]],
 ) -> anyhow::Result<()> {
-    let (_, test) = ds.paper_split();
-    let trial = test.first().context("no test trial")?;
-    let data = ds.load(ds.trial(trial)?)?;
-    let user = ds.trial(trial)?.user;
-    let mut series = Vec::new();
-    let mut time_s = Vec::new();
-    let mut truth = Vec::new();
-    for (name, label) in [("images-all", "images-all"), ("m2v-all", "M2V-all")] {
-        let dir = cells.join(format!("{name}-noise0"));
-        let emb = dir.join("fig4-embed");
-        once(&emb, |tmp| {
-            embed_trials(&EmbedRequest {
-                model: dir.clone(),
-                root: c.root.clone(),
-                trials: TrialSelection::Names(vec![trial.clone()]),
-                out: tmp.to_owned(),
-                camera: CameraPolicy::Fused,
-                cache_dir: c.cache.clone(),
-                progress: false,
-            })?;
-            Ok(())
-        })?;
-        let classes = m2v_data::classes::ClassMap::suturing();
-        let s = crate::commands::seqmodel::load(&emb, ds, trial, &classes)?;
-        let (_, models) = load_pose(&dir, m2v_learn::train::device())?;
-        let net = m2v_learn::posetrain::key_for(&models.nets, user).context("no pose network")?;
-        let decoded = m2v_learn::posetrain::decode(
-            net,
-            &models.scale,
-            &crate::commands::seqmodel::to_tensor(&s.x),
-        )?;
-        if truth.is_empty() {
-            time_s = s.frames.iter().map(|f| *f as f64 / 30.0).collect();
-            truth = s
-                .frames
-                .iter()
-                .map(|&f| {
-                    [Arm::PsmL, Arm::PsmR].map(|a| {
-                        let p = pose_target(&ArmState::from_row(&data.kinematics[f], a));
-                        [p[0] * 100.0, p[1] * 100.0, p[2] * 100.0]
-                    })
-                })
-                .collect();
-        }
-        let cm = decoded
+    let t = Trace {
+        trial: trial.to_owned(),
+        frames: frames.to_vec(),
+        position_cm: decoded
             .iter()
             .map(|f| f.map(|a| [a[0] * 100.0, a[1] * 100.0, a[2] * 100.0]))
-            .collect();
-        series.push((label.to_owned(), cm));
+            .collect(),
+    };
+    std::fs::write(dir.join("trace.json"), serde_json::to_string(&t)?)
+        .with_context(|| format!("writing {}", dir.join("trace.json").display()))
+}
+
+/// The first test trial decoded by an M2V cell's pose networks (no noise on the frames).
+fn m2v_trace(c: &Common, ds: &Dataset, dir: &Path) -> anyhow::Result<()> {
+    let trial = first_test(ds)?;
+    let emb = dir.join("trace-embed");
+    embed_trials(&EmbedRequest {
+        model: dir.to_owned(),
+        root: c.root.clone(),
+        trials: TrialSelection::Names(vec![trial.clone()]),
+        out: emb.clone(),
+        camera: CameraPolicy::Fused,
+        cache_dir: c.cache.clone(),
+        progress: false,
+    })?;
+    let s = load(&emb, ds, &trial, &ClassMap::suturing())?;
+    let user = ds.trial(&trial)?.user;
+    let (_, models) = load_pose(dir, m2v_learn::train::device())?;
+    let net = key_for(&models.nets, user).context("no pose network")?;
+    let decoded = decode(net, &models.scale, &to_tensor(&s.x))?;
+    write_trace(dir, &trial, &s.frames, &decoded)
+}
+
+/// A trial's embedding with its pose targets, for the pose networks.
+fn with_poses(s: &Seq, ds: &Dataset) -> anyhow::Result<TrialSeq> {
+    let t = ds.trial(&s.name)?;
+    let data = ds.load(t)?;
+    let poses = s
+        .frames
+        .iter()
+        .map(|&f| {
+            [Arm::PsmL, Arm::PsmR].map(|a| pose_target(&ArmState::from_row(&data.kinematics[f], a)))
+        })
+        .collect();
+    let x = to_tensor(&s.x);
+    Ok(TrialSeq {
+        trial: s.name.clone(),
+        user: t.user,
+        views: [x.shallow_clone(), x.shallow_clone(), x],
+        truth: s.y.clone(),
+        labelled: true,
+        poses,
+        source: s.frames.clone(),
+    })
+}
+
+/// images-all: the pose network on the "Images" features (the untrained network's
+/// backbone, pooled, 32 principal components; Table I's Images row), with noise of
+/// `noise` variance on the frames (training and test) when it is not 0.
+fn images_cell(
+    c: &Common,
+    ds: &Dataset,
+    model: &Path,
+    noise: f64,
+    cfg: &m2v_learn::config::EmbedConfig,
+    dir: &Path,
+) -> anyhow::Result<()> {
+    let cell = model.parent().map(Path::to_owned).unwrap_or_default();
+    let embed = if noise > 0.0 {
+        cell.join(format!("embed-noise{noise}"))
+    } else {
+        cell.join("embed")
+    };
+    let noise_std = (noise > 0.0).then(|| (noise.sqrt(), cfg.train.seed ^ 0xfeed));
+    super::table1::images_embedding(ds, c, model, noise_std, &embed)?;
+    let classes = ClassMap::suturing();
+    let (train, test) = load_split(&embed, ds, &classes)?;
+    let train: Vec<TrialSeq> = train
+        .iter()
+        .map(|s| with_poses(s, ds))
+        .collect::<anyhow::Result<_>>()?;
+    let test_seqs: Vec<TrialSeq> = test
+        .iter()
+        .map(|s| with_poses(s, ds))
+        .collect::<anyhow::Result<_>>()?;
+    let (scale, nets) = train_pose(
+        &train,
+        &cfg.pose,
+        cfg.train.seed,
+        &indicatif::ProgressBar::hidden(),
+    )?;
+    let scores = evaluate(&nets, &scale, &test_seqs)?;
+    std::fs::create_dir_all(dir)?;
+    std::fs::write(
+        dir.join("pose.json"),
+        serde_json::to_string_pretty(&serde_json::json!({
+            "kind": "images-all",
+            "noise_variance": noise,
+            "embedding": embed.display().to_string(),
+            "test": scores,
+        }))?,
+    )?;
+    let first = first_test(ds)?;
+    let s = test
+        .iter()
+        .find(|s| s.name == first)
+        .context("the first test trial's embedding")?;
+    let net = key_for(&nets, ds.trial(&first)?.user).context("no pose network")?;
+    let decoded = decode(net, &scale, &to_tensor(&s.x))?;
+    write_trace(dir, &first, &s.frames, &decoded)
+}
+
+/// Fig. 4: the first test trial decoded by images-all and M2V-all (no noise), from the
+/// traces saved with their cells, against the recorded kinematics.
+fn fig4(ds: &Dataset, cells: &Path, out: &Path) -> anyhow::Result<()> {
+    let mut series = Vec::new();
+    let mut trial = String::new();
+    let mut frames = Vec::new();
+    for (name, label) in [("images-all", "images-all"), ("m2v-all", "M2V-all")] {
+        let path = cells.join(format!("{name}-noise0")).join("trace.json");
+        let t: Trace = serde_json::from_str(
+            &std::fs::read_to_string(&path)
+                .with_context(|| format!("reading {}", path.display()))?,
+        )
+        .with_context(|| format!("{}: not a trace", path.display()))?;
+        trial.clone_from(&t.trial);
+        frames.clone_from(&t.frames);
+        series.push((label.to_owned(), t.position_cm));
     }
+    let data = ds.load(ds.trial(&trial)?)?;
+    let truth = frames
+        .iter()
+        .map(|&f| {
+            [Arm::PsmL, Arm::PsmR].map(|a| {
+                let p = pose_target(&ArmState::from_row(&data.kinematics[f], a));
+                [p[0] * 100.0, p[1] * 100.0, p[2] * 100.0]
+            })
+        })
+        .collect();
     series.insert(0, ("ground truth".to_owned(), truth));
+    let time_s: Vec<f64> = frames.iter().map(|f| *f as f64 / 30.0).collect();
     super::figures::pose_png(
         &format!("{trial}: decoded positions against the ground truth (test trial)"),
         &time_s,

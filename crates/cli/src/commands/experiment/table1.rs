@@ -8,7 +8,7 @@
 //! `m2v eval` report); `table1.json`, `table1.md`, `figures/` (Fig. 1 t-SNE, Fig. 2
 //! ribbons, Fig. 3 confusion of M2V + RNN, all of seed 0).
 
-use super::{Common, cells_bar, embedded, mean_std, once, once_json, settings};
+use super::{Common, cells_bar, embedded, mean_std, once, once_json};
 use crate::commands::eval::score_dir;
 use crate::commands::seqmodel::{Kind, SeqOptions, fit_predict, load_split, write_predictions};
 use anyhow::Context as _;
@@ -29,9 +29,6 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     #[command(flatten)]
     common: Common,
-    /// Embedding epochs with --quick.
-    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
-    quick_epochs: usize,
     /// Only these rows (ipca, tcc, svtcn, images, npairs, m2v, m2v-t; default all).
     #[arg(long, value_delimiter = ',')]
     rows: Option<Vec<Row>>,
@@ -145,7 +142,7 @@ pub fn seq_options(quick: bool, seed: u64) -> SeqOptions {
             iters: 20,
             hsmm_iters: 5,
             max_duration: 45,
-            epochs: 10,
+            epochs: 30,
             k: 1,
             rnn: SegmenterConfig {
                 steps: 400,
@@ -202,19 +199,24 @@ pub struct Table1 {
     pub seconds: f64,
 }
 
-/// iPCA embedding of every trial: frames downsampled to 32 x 24, 32 components fitted
-/// incrementally (batches of 256) on the training trials' frames of both cameras; a
-/// trial's row is the mean of its two cameras' projections.
-pub fn ipca_embed(
+/// Features of frames `idx` of video `v`, one row per frame.
+pub type Features<'a> = dyn FnMut(&FrameSet, usize, &[usize]) -> anyhow::Result<DMatrix<f64>> + 'a;
+
+/// Every trial of `ds` as 32 principal components of `features`, fitted incrementally
+/// (IncrementalPCA, batches of 256 frames) on the paper split's training frames of both
+/// cameras; a trial's row is the mean of its two cameras' projections. Written in the
+/// `m2v embed` format into `out`.
+pub fn pca_embed(
     ds: &Dataset,
     c: &Common,
     fps: f64,
     size: (u32, u32),
+    model_id: &str,
+    features: &mut Features<'_>,
     out: &Path,
 ) -> anyhow::Result<()> {
-    const W: u32 = 32;
-    const H: u32 = 24;
     const COMPONENTS: usize = 32;
+    const BATCH: usize = 256;
     let classes = ClassMap::suturing();
     let cache_root = c
         .cache
@@ -229,40 +231,28 @@ pub fn ipca_embed(
     let names: Vec<String> = ds.trials.iter().map(|t| t.name.clone()).collect();
     let hidden = indicatif::ProgressBar::hidden();
     let set = FrameSet::open(ds, &names, &BTreeSet::new(), &spec, &hidden)?;
-    let small = |v: usize, i: usize| -> anyhow::Result<Vec<f64>> {
-        let f = set.videos[v].cache.frame(i)?;
-        let r =
-            m2v_data::image::resize_rgb8(f, size.0, size.1, W, H).map_err(anyhow::Error::msg)?;
-        Ok(r.iter().map(|b| f64::from(*b) / 255.0).collect())
-    };
-    let dims = (W * H * 3) as usize;
     let (train, _) = ds.paper_split();
     let train: BTreeSet<&String> = train.iter().collect();
-    let mut pca = IncrementalPca::new(COMPONENTS, dims);
-    let mut batch: Vec<Vec<f64>> = Vec::new();
-    let flush = |batch: &mut Vec<Vec<f64>>, pca: &mut IncrementalPca| -> anyhow::Result<()> {
-        if batch.len() >= COMPONENTS {
-            let m = DMatrix::from_fn(batch.len(), dims, |i, j| batch[i][j]);
-            pca.partial_fit(&m).map_err(anyhow::Error::msg)?;
-        }
-        batch.clear();
-        Ok(())
-    };
-    for (v, video) in set.videos.iter().enumerate() {
-        if !train.contains(&video.trial) {
+    let mut pca: Option<IncrementalPca> = None;
+    for v in 0..set.videos.len() {
+        if !train.contains(&set.videos[v].trial) {
             continue;
         }
-        for i in 0..video.len() {
-            batch.push(small(v, i)?);
-            if batch.len() == 256 {
-                flush(&mut batch, &mut pca)?;
+        let n = set.videos[v].len();
+        let idx: Vec<usize> = (0..n).collect();
+        for chunk in idx.chunks(BATCH) {
+            if chunk.len() < COMPONENTS {
+                continue;
             }
+            let m = features(&set, v, chunk)?;
+            let p = pca.get_or_insert_with(|| IncrementalPca::new(COMPONENTS, m.ncols()));
+            p.partial_fit(&m).map_err(anyhow::Error::msg)?;
         }
     }
-    flush(&mut batch, &mut pca)?;
+    let pca = pca.context("no training frames to fit the principal components on")?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut index = EmbedIndex {
-        model_id: "ipca".into(),
+        model_id: model_id.into(),
         camera: CameraPolicy::Fused,
         fps,
         dim: COMPONENTS as i64,
@@ -274,10 +264,18 @@ pub fn ipca_embed(
             .collect();
         let n = vids.iter().map(|&v| set.videos[v].len()).min().unwrap_or(0);
         let mut sum = DMatrix::zeros(n, COMPONENTS);
+        let idx: Vec<usize> = (0..n).collect();
         for &v in &vids {
-            let rows: Vec<Vec<f64>> = (0..n).map(|i| small(v, i)).collect::<anyhow::Result<_>>()?;
-            let m = DMatrix::from_fn(n, dims, |i, j| rows[i][j]);
-            sum += pca.transform(&m);
+            let mut rows = Vec::new();
+            for chunk in idx.chunks(BATCH) {
+                rows.push(pca.transform(&features(&set, v, chunk)?));
+            }
+            let mut at = 0;
+            for r in rows {
+                let mut view = sum.rows_mut(at, r.nrows());
+                view += &r;
+                at += r.nrows();
+            }
         }
         sum /= vids.len().max(1) as f64;
         let data: Vec<f32> = (0..n)
@@ -310,14 +308,64 @@ pub fn ipca_embed(
     Ok(())
 }
 
+/// Frames downsampled to 32 x 24 (area averaging), RGB in 0..1: iPCA's input.
+pub fn pixel_features(
+    size: (u32, u32),
+) -> impl FnMut(&FrameSet, usize, &[usize]) -> anyhow::Result<DMatrix<f64>> {
+    const W: u32 = 32;
+    const H: u32 = 24;
+    move |set, v, idx| {
+        let dims = (W * H * 3) as usize;
+        let mut m = DMatrix::zeros(idx.len(), dims);
+        for (r, &i) in idx.iter().enumerate() {
+            let f = set.videos[v].cache.frame(i)?;
+            let small = m2v_data::image::resize_rgb8(f, size.0, size.1, W, H)
+                .map_err(anyhow::Error::msg)?;
+            for (j, b) in small.iter().enumerate() {
+                m[(r, j)] = f64::from(*b) / 255.0;
+            }
+        }
+        Ok(m)
+    }
+}
+
+/// The backbone's feature map of a network before any metric learning, averaged over a
+/// 2 x 2 grid of the image ("Images"): what the head would see, without the head. With
+/// `noise_std`, Gaussian noise of that deviation is added to the normalised images
+/// (Table II's robustness test), seeded.
+pub fn backbone_features(
+    net: &m2v_learn::nets::EmbeddingNet,
+    noise_std: Option<(f64, u64)>,
+) -> impl FnMut(&FrameSet, usize, &[usize]) -> anyhow::Result<DMatrix<f64>> + '_ {
+    if let Some((_, seed)) = noise_std {
+        tch::manual_seed(seed as i64);
+    }
+    move |set, v, idx| {
+        let mut parts = Vec::new();
+        for chunk in idx.chunks(64) {
+            let refs: Vec<(usize, usize)> = chunk.iter().map(|&i| (v, i)).collect();
+            let mut x = net.preprocess(&set.gather(&refs)?)?;
+            if let Some((std, _)) = noise_std {
+                let g = tch::Tensor::f_randn(x.size(), (tch::Kind::Float, x.device()))?;
+                x = x.f_add(&g.f_mul_scalar(std)?)?;
+            }
+            let f = tch::no_grad(|| net.features_t(&x, false));
+            let pooled = f
+                .f_adaptive_avg_pool2d([2, 2])?
+                .f_flatten(1, -1)?
+                .f_to_device(tch::Device::Cpu)?
+                .f_to_kind(tch::Kind::Double)?;
+            parts.push(pooled);
+        }
+        let t = tch::Tensor::f_cat(&parts, 0)?;
+        let (rows, cols) = t.size2()?;
+        let data = Vec::<f64>::try_from(t.f_flatten(0, -1)?)?;
+        Ok(DMatrix::from_row_slice(rows as usize, cols as usize, &data))
+    }
+}
+
 /// The embedding directory of a row and seed, made once (training it first).
-pub fn row_embedding(
-    row: Row,
-    seed: u64,
-    c: &Common,
-    ds: &Dataset,
-    quick_epochs: usize,
-) -> anyhow::Result<PathBuf> {
+pub fn row_embedding(row: Row, seed: u64, c: &Common, ds: &Dataset) -> anyhow::Result<PathBuf> {
     let cell = c
         .out
         .join("cells")
@@ -326,15 +374,25 @@ pub fn row_embedding(
     std::fs::create_dir_all(&cell).with_context(|| format!("creating {}", cell.display()))?;
     let embed = cell.join("embed");
     let model = cell.join("model");
-    let base = c.embed_config(row.loss().unwrap_or(LossKind::Triplet), seed, quick_epochs);
+    let base = c.embed_config(row.loss().unwrap_or(LossKind::Triplet), seed);
     match row {
         Row::Ipca => {
             let size = (base.model.size.width, base.model.size.height);
-            once(&embed, |tmp| ipca_embed(ds, c, base.data.fps, size, tmp))?;
+            once(&embed, |tmp| {
+                pca_embed(
+                    ds,
+                    c,
+                    base.data.fps,
+                    size,
+                    "ipca",
+                    &mut pixel_features(size),
+                    tmp,
+                )
+            })?;
         }
         Row::Images => {
             super::untrained_model(&model, &c.root, &base)?;
-            embedded(&embed, &model, &c.root, c.cache.as_deref())?;
+            images_embedding(ds, c, &model, None, &embed)?;
         }
         _ => {
             super::trained_model(&model, &c.root, &base)?;
@@ -342,6 +400,32 @@ pub fn row_embedding(
         }
     }
     Ok(embed)
+}
+
+/// The "Images" embedding of the untrained network in `model`: its backbone's pooled
+/// features, 32 principal components ([`pca_embed`], [`backbone_features`]), made once.
+pub fn images_embedding(
+    ds: &Dataset,
+    c: &Common,
+    model: &Path,
+    noise_std: Option<(f64, u64)>,
+    embed: &Path,
+) -> anyhow::Result<()> {
+    once(embed, |tmp| {
+        let (m, net) = m2v_learn::checkpoint::load_embedding(model, m2v_learn::train::device())?;
+        let size = (m.embed.net.input_width, m.embed.net.input_height);
+        let id = format!("images-{}", m.id);
+        pca_embed(
+            ds,
+            c,
+            m.fps,
+            size,
+            &id,
+            &mut backbone_features(&net, noise_std),
+            tmp,
+        )
+    })?;
+    Ok(())
 }
 
 /// One sequence model on one embedding: predictions then their score, each made once.
@@ -378,14 +462,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let seeds = c.seed_list(4);
     let rows: Vec<Row> = args.rows.clone().unwrap_or_else(|| ROWS.to_vec());
     let columns: Vec<Kind> = args.columns.clone().unwrap_or_else(|| COLUMNS.to_vec());
-    settings(&c.out, &{
-        let mut v = c.settings_json("table1");
-        v["quick_epochs"] = serde_json::json!(args.quick_epochs);
-        v["seeds"] = serde_json::json!(seeds);
-        v["rows"] = serde_json::json!(rows.iter().map(|r| r.name()).collect::<Vec<_>>());
-        v["columns"] = serde_json::json!(columns.iter().map(|k| k.name()).collect::<Vec<_>>());
-        v
-    })?;
+    let _lock = c.open_out()?;
     let total = (seeds.len() * rows.len() * (1 + columns.len())) as u64;
     let pb = cells_bar(total, "table1");
     let mut reports: BTreeMap<(usize, usize), Vec<EvalReport>> = BTreeMap::new();
@@ -394,7 +471,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let ri = ROWS.iter().position(|r| *r == row).unwrap_or(0);
             pb.set_message(format!("{} seed {seed}: embedding", row.label()));
             let t1 = std::time::Instant::now();
-            let embed = row_embedding(row, seed, c, &ds, args.quick_epochs)
+            let embed = row_embedding(row, seed, c, &ds)
                 .with_context(|| format!("{} seed {seed}", row.label()))?;
             log::info!(
                 "{} seed {seed}: embedding ({:.1} s)",
