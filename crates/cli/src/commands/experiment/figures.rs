@@ -107,7 +107,7 @@ pub fn tsne_png(
     let mut k = 0usize;
     for s in &seqs {
         for i in 0..s.y.len() {
-            if k % stride == 0 {
+            if k.is_multiple_of(stride) {
                 rows.push(s.x.row(i).iter().copied().collect());
                 labels.push(s.y[i]);
             }
@@ -504,7 +504,7 @@ pub fn table1_figures(
     )
     .with_context(|| format!("{}: not an embed.json", index_path.display()))?;
     let fps = index.fps;
-    let mut rows = vec![("ground truth".to_owned(), truth.y.clone())];
+    let mut rows = vec![("ground truth".to_owned(), truth.y)];
     for k in columns {
         let p = cell
             .join(format!("pred-{}", k.name()))

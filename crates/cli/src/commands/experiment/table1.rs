@@ -528,7 +528,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let table = Table1 {
         quick: c.quick,
-        seeds: seeds.clone(),
+        seeds,
         test_trials,
         test_frames,
         cells,
