@@ -374,16 +374,7 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     if cfg.train.threads > 0 {
         tch::set_num_threads(cfg.train.threads as i32);
     }
-    let ds = Dataset::open(&req.root, "Suturing")?;
-    let split = parse_split(&cfg.data.split).map_err(|detail| LearnError::Config {
-        file: "data.split".into(),
-        detail,
-    })?;
-    let (train_trials, test_trials) = split_trials(&ds, split)?;
-    let labelled = req
-        .labelled
-        .clone()
-        .unwrap_or_else(|| choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed));
+    let (ds, train_trials, test_trials, labelled) = trials_of(req)?;
     let classes = ClassMap::suturing();
     let size = (cfg.model.size.width, cfg.model.size.height);
     let cache_root = cfg
@@ -606,6 +597,25 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     Ok(report)
 }
 
+/// The dataset of a request, its split's training and test trials, and the labelled
+/// training trials (the request's, or a seeded draw of `data.labelled` of them).
+type Trials = (Dataset, Vec<String>, Vec<String>, BTreeSet<String>);
+
+fn trials_of(req: &TrainRequest) -> Result<Trials> {
+    let cfg = &req.config;
+    let ds = Dataset::open(&req.root, "Suturing")?;
+    let split = parse_split(&cfg.data.split).map_err(|detail| LearnError::Config {
+        file: "data.split".into(),
+        detail,
+    })?;
+    let (train_trials, test_trials) = split_trials(&ds, split)?;
+    let labelled = req
+        .labelled
+        .clone()
+        .unwrap_or_else(|| choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed));
+    Ok((ds, train_trials, test_trials, labelled))
+}
+
 /// Writes a model directory with the configuration's network as initialised, before
 /// any metric learning: the "Images" baseline of Table I and Table II (the backbone's
 /// features through an untrained head; the backbone pretrained when
@@ -625,16 +635,7 @@ pub fn write_untrained(req: &TrainRequest) -> Result<()> {
             path: format!("{} (not empty)", out.display()),
         });
     }
-    let ds = Dataset::open(&req.root, "Suturing")?;
-    let split = parse_split(&cfg.data.split).map_err(|detail| LearnError::Config {
-        file: "data.split".into(),
-        detail,
-    })?;
-    let (train_trials, test_trials) = split_trials(&ds, split)?;
-    let labelled = req
-        .labelled
-        .clone()
-        .unwrap_or_else(|| choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed));
+    let (_, train_trials, test_trials, labelled) = trials_of(req)?;
     tch::manual_seed(cfg.train.seed as i64);
     let mut net = EmbeddingNet::new(&NetSpec::from_config(&cfg.model), device())?;
     if let Some(w) = &cfg.model.weights {
