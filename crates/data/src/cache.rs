@@ -9,7 +9,7 @@
 //! which a ROS image stream cannot reproduce).
 
 use crate::classes::Gesture;
-use crate::formats::{Arm, ArmState};
+use crate::formats::{Arm, ArmState, KINEMATICS_COLUMNS};
 use crate::layout::{Dataset, TrialFiles};
 use crate::resample::{aligned_len, source_indices};
 use crate::video::{ResampledReader, probe};
@@ -47,6 +47,11 @@ pub struct CacheHeader {
     pub labels: Vec<Gesture>,
     /// PSM1 and PSM2 pose targets of every cached frame.
     pub poses: Vec<[PoseTarget; 2]>,
+}
+
+/// PSM1's and PSM2's pose targets of one kinematics row ([`pose_target`] of each).
+pub fn psm_pose_targets(row: &[f64; KINEMATICS_COLUMNS]) -> [PoseTarget; 2] {
+    [Arm::PsmL, Arm::PsmR].map(|a| pose_target(&ArmState::from_row(row, a)))
 }
 
 /// A pose target from an arm's kinematics (rotation matrix -> nearest unit quaternion).
@@ -185,13 +190,7 @@ fn header_of(
         labels: keep.iter().map(|&s| data.labels[s]).collect(),
         poses: keep
             .iter()
-            .map(|&s| {
-                let row = &data.kinematics[s];
-                [
-                    pose_target(&ArmState::from_row(row, Arm::PsmL)),
-                    pose_target(&ArmState::from_row(row, Arm::PsmR)),
-                ]
-            })
+            .map(|&s| psm_pose_targets(&data.kinematics[s]))
             .collect(),
         source_indices: keep,
     };

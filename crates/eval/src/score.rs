@@ -6,9 +6,8 @@
 use crate::EvalError;
 use crate::metrics::{Confusion, F1Counts, edit_score, f1_counts};
 use crate::pose::{ArmPose, PoseScores, score as pose_score};
-use m2v_data::cache::pose_target;
+use m2v_data::cache::psm_pose_targets;
 use m2v_data::classes::{ClassMap, Gesture};
-use m2v_data::formats::{Arm, ArmState};
 use m2v_data::layout::TrialData;
 use m2v_data::resample::source_indices;
 use std::collections::BTreeMap;
@@ -226,10 +225,7 @@ fn truth_of(
     let poses = pred
         .frames
         .iter()
-        .map(|&f| {
-            let row = &trial.kinematics[f];
-            [Arm::PsmL, Arm::PsmR].map(|a| pose_target(&ArmState::from_row(row, a)))
-        })
+        .map(|&f| psm_pose_targets(&trial.kinematics[f]))
         .collect();
     Ok((labels, poses))
 }

@@ -13,7 +13,11 @@
 //!   greedy state map on the labelled ones only, as the paper evaluates it.
 //!
 //! The labelled trials of a fraction are the seeded draw of `m2v train --labelled`;
-//! every method of that fraction and seed uses the same ones. Layout of OUT (shared with
+//! every method of that fraction and seed uses the same ones. The triplet embedding of
+//! every share trains as many optimiser steps as the one of 100 % (its steps per epoch,
+//! from its `metrics.jsonl`, for the same epochs), so that the curve compares labels,
+//! not training time: an epoch over one labelled trial is 1/31 of the batches of an
+//! epoch over all of them. Layout of OUT (shared with
 //! `table1`, whose svTCN and M2V cells are the 100 % points here):
 //! `cells/svtcn/seed<S>/` (embedding, `pred-<model>-f<F>`), `cells/m2v-f<F>/seed<S>/`
 //! (`model`, `embed`, `pred-*`, `ss/` the semi-supervised model; `cells/m2v/` at 100 %),
@@ -88,6 +92,24 @@ fn tag(l: Labelled) -> String {
     l.to_string()
 }
 
+/// Optimiser steps per epoch of a trained model: its first epoch's batches, used and
+/// skipped, from `metrics.jsonl`.
+fn steps_per_epoch(model: &Path) -> anyhow::Result<usize> {
+    let p = model.join("metrics.jsonl");
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    let first = text
+        .lines()
+        .next()
+        .with_context(|| format!("{}: no epoch recorded", p.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(first).with_context(|| format!("{}: line 1", p.display()))?;
+    let n = |k: &str| v[k].as_u64();
+    match (n("steps"), n("skipped_batches")) {
+        (Some(s), skipped) => Ok(usize::try_from(s + skipped.unwrap_or(0))?),
+        (None, _) => anyhow::bail!("{}: line 1 has no \"steps\"", p.display()),
+    }
+}
+
 /// The semi-supervised model of a fraction, made once: a copy of the triplet embedding,
 /// its biLSTM on the labelled trials, then the rounds.
 fn semi_model(model: &Path, dir: &Path, c: &Common, quick: bool) -> anyhow::Result<()> {
@@ -153,6 +175,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let svtcn = row_embedding(Row::Svtcn, seed, c, &ds)?;
         let svtcn_cell = svtcn.parent().map(Path::to_owned).unwrap_or_default();
         pb.inc(1);
+        // the 100 % triplet embedding (Table I's M2V cell) first: its steps per epoch are
+        // every share's
+        let full_cell = c.out.join("cells").join("m2v").join(format!("seed{seed}"));
+        pb.set_message(format!("triplet, all labelled, seed {seed}"));
+        let mut full_cfg = c.embed_config(LossKind::Triplet, seed);
+        full_cfg.data.labelled = Labelled::All;
+        trained_model(&full_cell.join("model"), &c.root, &full_cfg)?;
+        let full_steps = steps_per_epoch(&full_cell.join("model"))?;
         for (fi, &f) in fractions.iter().enumerate() {
             // with every trial labelled, the triplet embedding is Table I's M2V row
             let cell = c
@@ -168,6 +198,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             pb.set_message(format!("triplet, {f} labelled, seed {seed}"));
             let mut cfg = c.embed_config(LossKind::Triplet, seed);
             cfg.data.labelled = f;
+            if f != Labelled::All {
+                cfg.train.steps_per_epoch = full_steps;
+            }
             let model = cell.join("model");
             trained_model(&model, &c.root, &cfg)?;
             let embed = cell.join("embed");

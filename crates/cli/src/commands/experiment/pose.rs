@@ -15,9 +15,8 @@
 use super::{Common, cells_bar, once, trained_model, untrained_model};
 use crate::commands::seqmodel::{Seq, load, load_split, to_tensor};
 use anyhow::Context as _;
-use m2v_data::cache::pose_target;
+use m2v_data::cache::psm_pose_targets;
 use m2v_data::classes::ClassMap;
-use m2v_data::formats::{Arm, ArmState};
 use m2v_data::layout::Dataset;
 use m2v_learn::checkpoint::{EMBED_FILE, MODEL_TOML, load_pose};
 use m2v_learn::config::LossKind;
@@ -255,9 +254,7 @@ fn with_poses(s: &Seq, ds: &Dataset) -> anyhow::Result<TrialSeq> {
     let poses = s
         .frames
         .iter()
-        .map(|&f| {
-            [Arm::PsmL, Arm::PsmR].map(|a| pose_target(&ArmState::from_row(&data.kinematics[f], a)))
-        })
+        .map(|&f| psm_pose_targets(&data.kinematics[f]))
         .collect();
     let x = to_tensor(&s.x);
     Ok(TrialSeq {
@@ -348,10 +345,8 @@ fn fig4(ds: &Dataset, cells: &Path, out: &Path) -> anyhow::Result<()> {
     let truth = frames
         .iter()
         .map(|&f| {
-            [Arm::PsmL, Arm::PsmR].map(|a| {
-                let p = pose_target(&ArmState::from_row(&data.kinematics[f], a));
-                [p[0] * 100.0, p[1] * 100.0, p[2] * 100.0]
-            })
+            psm_pose_targets(&data.kinematics[f])
+                .map(|p| [p[0] * 100.0, p[1] * 100.0, p[2] * 100.0])
         })
         .collect();
     series.insert(0, ("ground truth".to_owned(), truth));
