@@ -6,13 +6,12 @@ optionally a bag played into it.
         [look_ahead:=8] [model:=models/suturing-quick] [bin_dir:=<cargo target>/debug]
 
 The nodes are this repository's binaries (not an ament package): bin_dir defaults to
-$M2V_CACHE/target/debug (scripts/setup.sh's cargo target). They join every interface
+this clone's target/debug (build them first: `cargo build -p m2v-nodes --bins`). They join every interface
 (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET) so that ROS 2 nodes on this host see them;
 rmw_cyclonedds' `ros2 param` cannot reach their parameter services (ros2-client serves
 them with the Enhanced service mapping): set parameters in the YAML file or with
 `-p name:=value` instead.
 """
-import os
 from pathlib import Path
 
 from launch import LaunchDescription
@@ -22,7 +21,6 @@ from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 
 ROOT = Path(__file__).resolve().parents[1]
-CACHE = Path(os.environ.get("M2V_CACHE", Path.home() / ".cache" / "motion2vec"))
 
 
 def suite_node(name, extra=()):
@@ -41,7 +39,7 @@ def generate_launch_description():
         DeclareLaunchArgument("look_ahead", default_value="0"),
         DeclareLaunchArgument("model", default_value=str(ROOT / "models" / "suturing-quick")),
         DeclareLaunchArgument("params", default_value=str(ROOT / "launch_scripts" / "suite_params.yaml")),
-        DeclareLaunchArgument("bin_dir", default_value=str(CACHE / "target" / "debug")),
+        DeclareLaunchArgument("bin_dir", default_value=str(ROOT / "target" / "debug")),
         SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET"),
         Node(package="robot_state_publisher", executable="robot_state_publisher",
              parameters=[{"robot_description": urdf}]),

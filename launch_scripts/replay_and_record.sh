@@ -4,8 +4,13 @@
 set -euo pipefail
 bag=${1:?usage: replay_and_record.sh BAG OUT}
 out=${2:?usage: replay_and_record.sh BAG OUT}
-m2v=${M2V:-$(dirname "$0")/../target/debug/m2v}
-[ -x "$m2v" ] || m2v="${M2V_CACHE:-$HOME/.cache/motion2vec}/target/debug/m2v"
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+m2v=${M2V:-}
+if [ -z "$m2v" ]; then
+  [ -f "$here/.cargo/config.toml" ] || "$here/scripts/setup.sh"
+  (cd "$here" && cargo build --quiet -p m2v)
+  m2v="${CARGO_TARGET_DIR:-$here/target}/debug/m2v"
+fi
 topics=(/stereo/left/image_raw /stereo/right/image_raw /jigsaws/gesture /PSM1/measured_cp /PSM2/measured_cp)
 "$m2v" bag record -o "$out" "${topics[@]}" &
 rec=$!

@@ -6,22 +6,15 @@
 #   launch_scripts/suite.sh BAG [--rate R] [--record OUT] [--look-ahead L] [m2v suite flags]
 #
 # It runs `m2v suite --params-file launch_scripts/suite_params.yaml "$@"` (`m2v suite --help`
-# lists every flag), building the workspace first if the binaries are missing.
+# lists every flag), building m2v and the node binaries first (cargo, this clone's target/).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 [ $# -ge 1 ] || { sed -n '2,9p' "$0" >&2; exit 2; }
-cache=${M2V_CACHE:-$HOME/.cache/motion2vec}
 m2v=${M2V:-}
 if [ -z "$m2v" ]; then
-  for c in "$here/target/debug/m2v" "$cache/target/debug/m2v"; do
-    if [ -x "$c" ] && [ -x "$(dirname "$c")/embedder" ]; then m2v=$c; break; fi
-  done
-fi
-if [ -z "$m2v" ]; then
-  echo "suite.sh: building the suite (cargo build --workspace)" >&2
-  "$here/scripts/setup.sh"
-  (cd "$here" && cargo build --workspace --quiet)
-  m2v="$cache/target/debug/m2v"
-  [ -x "$m2v" ] || m2v="$here/target/debug/m2v"
+  # the binaries this script starts, built from this checkout (quick when they are current)
+  [ -f "$here/.cargo/config.toml" ] || "$here/scripts/setup.sh"
+  (cd "$here" && cargo build --quiet -p m2v -p m2v-nodes --bins)
+  m2v="${CARGO_TARGET_DIR:-$here/target}/debug/m2v"
 fi
 exec "$m2v" suite --params-file "$here/launch_scripts/suite_params.yaml" "$@"

@@ -5,15 +5,23 @@
 #   M2V_CUDA=1 scripts/setup.sh # GPU machines: full torch wheel with the CUDA stack (4.7 GB), and
 #                               # torch_cuda linked with --no-as-needed so tch sees the GPU
 #
-# Everything heavy lives in a cache outside the clone, so a fresh clone on a
-# machine that already has the cache does not rebuild from zero:
+#   M2V_GOLDEN=1 scripts/setup.sh  # also the full PyTorch (torch 2.13 + torchvision 0.28 from
+#                               # PyPI with its CUDA stack, ~4.7 GB) that `m2v learn bench`,
+#                               # the golden fixtures' scripts and export_torchvision.py use
+#
+# Downloads live in a cache outside the clone, shared by every clone of the machine:
 #   $M2V_CACHE (default ~/.cache/motion2vec)
 #     venv-torch/   PyPI torch 2.13.0 (libtorch for tch, CPU; --no-deps minimal set)
 #     venv-py/      rosbags, mcap-ros2-support, cyclonedds, yourdfpy, hmmlearn, scikit-learn
-#     target/       the cargo target dir shared by every clone
-# It then writes .cargo/config.toml (git-ignored) in the clone so that every
-# cargo command sees the same LIBTORCH, target dir and rpath; a config.toml
-# that this script did not write is left alone and reported.
+#     venv-sccache/ sccache 0.16 (PyPI), cargo's rustc wrapper
+#     sccache/      its cache of compiled dependencies (content-addressed: a hit is a
+#                   crate compiled from the same source with the same flags)
+#     venv-golden/  only with M2V_GOLDEN=1
+# Compiled code lives in the clone (cargo's default `target/`): a binary always belongs
+# to the checkout it sits in, and a fresh clone builds its own, fetching the compiled
+# dependencies from sccache. The script writes .cargo/config.toml (git-ignored) so that
+# every cargo command sees the same LIBTORCH, rpath and wrapper; a config.toml that this
+# script did not write is left alone and reported.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cache=${M2V_CACHE:-$HOME/.cache/motion2vec}
@@ -72,6 +80,34 @@ if [ ! -x "$pv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   echo "$want" > "$stamp"
 fi
 
+# --- sccache: compiled dependencies shared safely between clones ----------------
+sv="$cache/venv-sccache"
+sccache_version=0.16.0
+if [ "${M2V_SCCACHE:-1}" = 1 ]; then
+  if ! "$sv/bin/sccache" --version 2>/dev/null | grep -q "sccache ${sccache_version}"; then
+    log "installing sccache ${sccache_version} (PyPI, ~15 MB) into $sv"
+    rm -rf "$sv"
+    "$py" -m venv "$sv"
+    "$sv/bin/pip" install -q --disable-pip-version-check "sccache==${sccache_version}"
+  fi
+  wrapper="rustc-wrapper = \"$sv/bin/sccache\""
+else
+  wrapper="# rustc-wrapper: none (M2V_SCCACHE=0)"
+fi
+
+# --- the full PyTorch of `m2v learn bench` and the golden fixtures (opt-in) -------
+# PyPI's torch wheel pulls its CUDA stack (`import torch` needs it): ~4.7 GB, ~2 min.
+if [ "${M2V_GOLDEN:-0}" = 1 ]; then
+  gv="$cache/venv-golden"
+  if ! "$gv/bin/python" -c "import torch, torchvision, safetensors, numpy" 2>/dev/null; then
+    log "installing torch==${torch_version} torchvision==0.28.0 safetensors numpy (~4.7 GB) into $gv"
+    rm -rf "$gv"
+    "$py" -m venv "$gv"
+    "$gv/bin/pip" install -q --disable-pip-version-check \
+      "torch==${torch_version}" torchvision==0.28.0 safetensors numpy
+  fi
+fi
+
 # --- cargo config -----------------------------------------------------------
 # tch links only libtorch_cpu unless torch_cuda is forced in (a known tch pitfall)
 cuda_flags=""
@@ -80,14 +116,16 @@ if [ "$cuda" = 1 ]; then
 fi
 cfg="$here/.cargo/config.toml"
 marker="# written by scripts/setup.sh"
-content="$marker: every cargo command in this clone sees the same libtorch and target dir.
+content="$marker: every cargo command in this clone sees the same libtorch and wrapper.
 [env]
 LIBTORCH = \"$LIBTORCH\"
 LIBTORCH_BYPASS_VERSION_CHECK = \"1\"
 M2V_PYTHON = \"$pv/bin/python\"
+SCCACHE_DIR = \"$cache/sccache\"
 
 [build]
-target-dir = \"$cache/target\"
+# the target dir is the clone's own target/ (cargo's default)
+$wrapper
 # doctests link through rustdoc, which reads rustdocflags, not rustflags
 rustdocflags = [\"-C\", \"link-arg=-Wl,-rpath,$LIBTORCH/lib\"]
 

@@ -17,6 +17,6 @@ cargo build --workspace --quiet
 step "cargo test"
 cargo test --workspace
 step "python interop checks"
-export M2V_BIN="$cache/target/debug/m2v"
+export M2V_BIN="${CARGO_TARGET_DIR:-$PWD/target}/debug/m2v"
 "$cache/venv-py/bin/python" -m pytest -q -p no:cacheprovider tests/python
 step "all tests done"

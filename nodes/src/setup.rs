@@ -413,8 +413,13 @@ where
     F: FnOnce(NodeSetup) -> Fut,
     Fut: std::future::Future<Output = anyhow::Result<()>>,
 {
-    crate::runtime::init_logging();
     let argv: Vec<String> = std::env::args().skip(1).collect();
+    // `m2v suite` asks each node which sources it was built from before starting it
+    if argv.first().map(String::as_str) == Some(m2v_home::BUILD_ID_FLAG) {
+        println!("{}", m2v_home::BUILD_ID);
+        return std::process::ExitCode::SUCCESS;
+    }
+    crate::runtime::init_logging();
     let rt = match crate::runtime::runtime() {
         Ok(rt) => rt,
         Err(e) => {
@@ -457,7 +462,25 @@ pub fn model_spec() -> ParamSpec {
     )
 }
 
-/// The shipped model of this checkout (`models/suturing-quick`).
+/// The shipped model (`models/suturing-quick`) of the checkout found at run time
+/// (`m2v_home`: the executable's checkout, `M2V_HOME`, the working directory's), or `""`
+/// when there is none: [`model_dir`] then says what to pass.
 pub fn default_model_dir() -> String {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/../models/suturing-quick").to_owned()
+    m2v_home::Home::find()
+        .map(|h| h.shipped_model().display().to_string())
+        .unwrap_or_default()
+}
+
+/// The `model` parameter as a directory, or an error that says what to pass.
+pub fn model_dir(p: &crate::params::Params) -> anyhow::Result<std::path::PathBuf> {
+    let m = p.str("model");
+    if m.is_empty() {
+        let why = m2v_home::Home::find()
+            .err()
+            .map_or_else(String::new, |e| format!(" ({e})"));
+        anyhow::bail!(
+            "no model: the model parameter is empty and no shipped model was found{why}; pass `--ros-args -p model:=DIR`"
+        );
+    }
+    Ok(std::path::PathBuf::from(m))
 }

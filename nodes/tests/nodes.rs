@@ -513,3 +513,23 @@ fn parameters_set_through_the_parameter_services_are_validated() {
     assert!(results[2].successful, "{:?}", results[2]);
     node.wait_for("look-ahead now 4 frames", 5);
 }
+
+#[test]
+fn each_node_answers_the_build_id_of_its_sources() {
+    for exe in [
+        env!("CARGO_BIN_EXE_embedder"),
+        env!("CARGO_BIN_EXE_segmenter"),
+        env!("CARGO_BIN_EXE_pose"),
+    ] {
+        let out = std::process::Command::new(exe)
+            .arg(m2v_home::BUILD_ID_FLAG)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{exe}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stdout).trim(),
+            m2v_home::BUILD_ID,
+            "{exe}"
+        );
+    }
+}

@@ -1,6 +1,6 @@
 //! The clap types of `m2v`, one module per subcommand in `commands/`.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory as _, FromArgMatches as _, Parser, Subcommand};
 
 /// Motion2Vec for ROS 2: segmentation of surgical video into surgemes, offline and online.
 #[derive(Debug, Parser)]
@@ -46,4 +46,16 @@ pub enum Command {
     Experiment(crate::commands::experiment::Args),
     /// The learning core: benchmarks against PyTorch.
     Learn(crate::commands::learn::Args),
+}
+
+/// Parses the command line; `--help` of `m2v` and of the commands with shipped defaults
+/// ends with where this process finds the checkout's files (`m2v_home`).
+pub fn parse() -> Cli {
+    let line = m2v_home::help_line();
+    let mut cmd = Cli::command().after_help(line.clone());
+    for sub in ["demo", "suite", "suite-bench", "learn"] {
+        cmd = cmd.mut_subcommand(sub, |c| c.after_help(line.clone()));
+    }
+    let matches = cmd.get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
 }

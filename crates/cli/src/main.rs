@@ -3,8 +3,6 @@
 mod cli;
 mod commands;
 
-use clap::Parser;
-
 /// Dies of SIGPIPE on a closed pipe (`m2v msgs json | true`), quietly, as Unix tools do:
 /// Rust ignores SIGPIPE, and `println!` then panics with "Broken pipe".
 #[allow(unsafe_code)]
@@ -18,7 +16,7 @@ fn default_sigpipe() {
 
 fn main() -> std::process::ExitCode {
     default_sigpipe();
-    let args = cli::Cli::parse();
+    let args = cli::parse();
     env_logger::Builder::from_env(
         env_logger::Env::default()
             .default_filter_or("info,rustdds=off,ros2_client=error,ros2_client::node=off"),

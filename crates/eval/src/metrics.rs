@@ -9,9 +9,11 @@
 //!   matched; TP/FP/FN are summed over videos before the F1 is taken;
 //! - accuracy is pooled over frames.
 //!
-//! As in eval.py, the last segment of a video ends one frame early for F1 (its
-//! `get_labels_start_end_time` closes it at the loop's last index), so a one-frame last
-//! segment never matches.
+//! Segment ends for F1 follow today's eval.py ([`EvalPy::Current`]: yabufarha/ms-tcn
+//! since PR #28 of 2020-07-29, `ends.append(i + 1)`): the last segment of a video ends
+//! at the video's end. The eval.py first published in 2019 closed it one frame early
+//! (`ends.append(i)`), so a one-frame last segment never matched; older papers' F1 was
+//! computed that way, and [`EvalPy::Published2019`] (`m2v eval --f1-2019`) reproduces it.
 //!
 //! ```
 //! use m2v_eval::metrics::{edit_score, f1_counts, F1Counts};
@@ -96,21 +98,44 @@ impl F1Counts {
     }
 }
 
-/// Segments as MS-TCN's `get_labels_start_end_time` gives them: the last segment ends
-/// one frame early (at `len - 1`, its loop index), which eval.py's F1 inherits.
-fn ms_tcn_segments<L: PartialEq + Copy>(labels: &[L]) -> Vec<Run<L>> {
+/// Which MS-TCN eval.py the F1 segment ends follow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub enum EvalPy {
+    /// Today's eval.py (yabufarha/ms-tcn since PR #28, 2020-07-29, e.g. commit
+    /// 5b046e96736616d2560b8fd9f7d67ad9a778c1ea): the last segment ends at the video's end.
+    #[default]
+    Current,
+    /// The eval.py of 2019: the last segment ends one frame early (`ends.append(i)`).
+    Published2019,
+}
+
+/// Segments as MS-TCN's `get_labels_start_end_time` gives them: as [`segments`], except
+/// that the 2019 eval.py closes the last one a frame early (at `len - 1`, its loop index).
+fn ms_tcn_segments<L: PartialEq + Copy>(labels: &[L], ends: EvalPy) -> Vec<Run<L>> {
     let mut s = segments(labels);
-    if let Some(last) = s.last_mut() {
+    if ends == EvalPy::Published2019
+        && let Some(last) = s.last_mut()
+    {
         last.2 = labels.len() - 1;
     }
     s
 }
 
-/// MS-TCN's `f_score` of one video at IoU threshold `overlap` (0.1, 0.25, 0.5), with
-/// its segment ends (see [`ms_tcn_segments`]).
+/// MS-TCN's `f_score` of one video at IoU threshold `overlap` (0.1, 0.25, 0.5), as
+/// today's eval.py computes it ([`EvalPy::Current`]).
 pub fn f1_counts<L: PartialEq + Copy>(pred: &[L], truth: &[L], overlap: f64) -> F1Counts {
-    let p = ms_tcn_segments(pred);
-    let t = ms_tcn_segments(truth);
+    f1_counts_as(pred, truth, overlap, EvalPy::Current)
+}
+
+/// [`f1_counts`] with the segment ends of a given eval.py.
+pub fn f1_counts_as<L: PartialEq + Copy>(
+    pred: &[L],
+    truth: &[L],
+    overlap: f64,
+    ends: EvalPy,
+) -> F1Counts {
+    let p = ms_tcn_segments(pred, ends);
+    let t = ms_tcn_segments(truth, ends);
     let mut hit = vec![false; t.len()];
     let mut c = F1Counts::default();
     for (pl, ps, pe) in &p {
@@ -258,6 +283,31 @@ mod tests {
         );
         // (1: IoU 0.5 -> TP; 0 at 2: IoU with [4,6) = 0 -> FP; 1 at 3: true 1 already hit -> FP;
         //  0 at [4,6): TP)
+    }
+
+    #[test]
+    fn a_one_frame_last_segment_matches_today_and_not_in_2019() {
+        let truth = [0, 0, 0, 1];
+        let pred = [0, 0, 0, 1];
+        let today = f1_counts(&pred, &truth, 0.5);
+        assert_eq!(
+            today,
+            F1Counts {
+                tp: 2,
+                fp: 0,
+                fn_: 0
+            }
+        );
+        // 2019: the last segment [3, 3) is empty, its IoU 0 (0/0 as eval.py's nan)
+        let old = f1_counts_as(&pred, &truth, 0.5, EvalPy::Published2019);
+        assert_eq!(
+            old,
+            F1Counts {
+                tp: 1,
+                fp: 1,
+                fn_: 1
+            }
+        );
     }
 
     #[test]

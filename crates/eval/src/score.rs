@@ -4,7 +4,7 @@
 //! is an error naming the file and line.
 
 use crate::EvalError;
-use crate::metrics::{Confusion, F1Counts, edit_score, f1_counts};
+use crate::metrics::{Confusion, EvalPy, F1Counts, edit_score, f1_counts_as};
 use crate::pose::{ArmPose, PoseScores, score as pose_score};
 use m2v_data::cache::psm_pose_targets;
 use m2v_data::classes::{ClassMap, Gesture};
@@ -230,10 +230,20 @@ fn truth_of(
     Ok((labels, poses))
 }
 
-/// Scores every `(trial name, CSV file name, predictions)` against the loaded trials.
+/// Scores every `(trial name, CSV file name, predictions)` against the loaded trials,
+/// F1 as today's MS-TCN eval.py computes it.
 pub fn evaluate(
     preds: &[(String, String, Predictions)],
     trials: &BTreeMap<String, TrialData>,
+) -> Result<EvalReport, EvalError> {
+    evaluate_as(preds, trials, EvalPy::Current)
+}
+
+/// [`evaluate`] with the F1 segment ends of a given eval.py.
+pub fn evaluate_as(
+    preds: &[(String, String, Predictions)],
+    trials: &BTreeMap<String, TrialData>,
+    ends: EvalPy,
 ) -> Result<EvalReport, EvalError> {
     let mut per_trial = BTreeMap::new();
     let mut conf: Confusion<Gesture> = Confusion::default();
@@ -247,7 +257,7 @@ pub fn evaluate(
         })?;
         let (truth, poses) = truth_of(p, trial, file)?;
         conf.add(&p.labels, &truth);
-        let counts = [0.1, 0.25, 0.5].map(|o| f1_counts(&p.labels, &truth, o));
+        let counts = [0.1, 0.25, 0.5].map(|o| f1_counts_as(&p.labels, &truth, o, ends));
         for (acc, c) in f1.iter_mut().zip(&counts) {
             acc.add(*c);
         }

@@ -748,7 +748,9 @@ mod sample_configs {
 
     #[test]
     fn every_sample_config_parses_and_quick_matches_the_preset() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        // cargo sets CARGO_MANIFEST_DIR when it runs a test: this checkout's configs
+        let dir = std::path::PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap())
+            .join("../../configs");
         let mut n = 0;
         for e in std::fs::read_dir(&dir).unwrap() {
             let p = e.unwrap().path();

@@ -36,7 +36,7 @@ fn main() -> std::process::ExitCode {
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
-    let model_dir = std::path::PathBuf::from(p.str("model"));
+    let model_dir = m2v_nodes::setup::model_dir(&p)?;
     let threads = p.i64("torch_threads");
     if threads > 0 {
         tch::set_num_threads(threads as i32);

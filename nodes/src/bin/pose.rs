@@ -22,7 +22,7 @@ fn main() -> std::process::ExitCode {
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
-    let model_dir = std::path::PathBuf::from(p.str("model"));
+    let model_dir = m2v_nodes::setup::model_dir(&p)?;
     let mut core = PoseCore::load(&model_dir, p.str("surgeon"), p.str("frame_id"))?;
     let in_topic = s.topic(topics::EMBEDDING);
     let spin = spawn_spinner(&mut s.node)?;

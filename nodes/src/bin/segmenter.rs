@@ -49,7 +49,7 @@ impl Outputs {
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
-    let model_dir = std::path::PathBuf::from(p.str("model"));
+    let model_dir = m2v_nodes::setup::model_dir(&p)?;
     let model = SegmenterModel::load(&model_dir)?;
     let mut core = SegmentCore::new(
         &model,

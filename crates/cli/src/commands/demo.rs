@@ -4,25 +4,25 @@
 //! /motion2vec/segment_name` prints it, the outputs recorded to a new MCAP bag, then the
 //! frame accuracy against the bag's `/jigsaws/gesture` and the latency figures.
 
-use super::suite::{SHIPPED_BAG, SHIPPED_MODEL};
 use anyhow::Context as _;
 use std::path::PathBuf;
 
 /// Arguments of `m2v demo`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The bag to replay.
-    #[arg(long, default_value = SHIPPED_BAG)]
-    bag: PathBuf,
+    /// The bag to replay (default: the checkout's shipped `bags/suturing_B001_3fps.mcap`,
+    /// found at run time as the end of `--help` says).
+    #[arg(long)]
+    bag: Option<PathBuf>,
     /// Playback speed factor.
     #[arg(long, default_value_t = 2.0, value_parser = super::positive)]
     rate: f64,
     /// ROS_DOMAIN_ID for the demo (loopback only).
     #[arg(long, default_value_t = 57, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: u16,
-    /// The model directory.
-    #[arg(long, default_value = SHIPPED_MODEL)]
-    model: PathBuf,
+    /// The model directory (default: the checkout's shipped `models/suturing-quick`).
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Online look-ahead in frames (0 = causal).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=63))]
     look_ahead: u64,
@@ -34,6 +34,14 @@ pub struct Args {
 
 /// Runs `m2v demo`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    // every input checked before anything is written or started
+    let bag = super::bag_or_shipped(args.bag.as_deref())?;
+    let model = super::model_or_shipped(args.model.as_deref())?;
+    super::suite::check_inputs(&bag, &model)?;
+    let dir = super::suite::nodes_dir(None)?;
+    for n in super::suite::NODES {
+        super::suite::node_binary(&dir, n)?;
+    }
     let out = match &args.out {
         Some(o) => o.clone(),
         None => {
@@ -60,18 +68,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     std::fs::create_dir_all(&out).with_context(|| out.display().to_string())?;
     println!(
         "Motion2Vec for ROS 2: the online suite on {} (ROS_DOMAIN_ID {}, loopback), model {}, look-ahead {}",
-        args.bag.display(),
+        bag.display(),
         args.domain_id,
-        args.model.display(),
+        model.display(),
         args.look_ahead
     );
+    if let Ok(home) = m2v_home::Home::find() {
+        println!("files of {}", home.describe());
+    }
     println!("echo of /motion2vec/segment_name (as `ros2 topic echo` prints it):");
     let suite = super::suite::Args {
-        bag: args.bag.clone(),
+        bag,
         rate: args.rate,
         record: Some(out.join("suite.mcap")),
         look_ahead: args.look_ahead,
-        model: args.model.clone(),
+        model: Some(model),
         params_file: None,
         domain_id: Some(args.domain_id),
         no_echo: false,

@@ -6,7 +6,8 @@
 use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
-use m2v_eval::score::{EvalReport, Predictions, evaluate, parse_predictions};
+use m2v_eval::metrics::EvalPy;
+use m2v_eval::score::{EvalReport, Predictions, evaluate_as, parse_predictions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -27,6 +28,11 @@ pub struct Args {
     /// is an error naming it; CSVs of other trials are left out and named on stderr.
     #[arg(long, default_value = "test")]
     trials: String,
+    /// F1@k as MS-TCN's eval.py of 2019 computed it (the last segment of a video one
+    /// frame short), for comparison with older papers; the default is today's eval.py
+    /// (yabufarha/ms-tcn PR #28, 2020-07-29).
+    #[arg(long)]
+    f1_2019: bool,
 }
 
 /// The trials `--trials` names, or `None` for `present`.
@@ -51,6 +57,16 @@ fn expected_trials(sel: &str, ds: &Dataset) -> anyhow::Result<Option<Vec<String>
 /// Scores the CSVs in `pred` of the trials `sel` names (see `--trials`) against `ds`'s
 /// transcriptions.
 pub fn score_selected(pred: &Path, ds: &Dataset, sel: &str) -> anyhow::Result<EvalReport> {
+    score_selected_as(pred, ds, sel, EvalPy::Current)
+}
+
+/// [`score_selected`] with the F1 segment ends of a given eval.py.
+pub fn score_selected_as(
+    pred: &Path,
+    ds: &Dataset,
+    sel: &str,
+    ends: EvalPy,
+) -> anyhow::Result<EvalReport> {
     let mut csvs: Vec<PathBuf> = std::fs::read_dir(pred)
         .with_context(|| format!("reading {}", pred.display()))?
         .filter_map(Result::ok)
@@ -107,7 +123,7 @@ pub fn score_selected(pred: &Path, ds: &Dataset, sel: &str) -> anyhow::Result<Ev
         trials.insert(name.clone(), ds.load(t)?);
         preds.push((name, file, pred));
     }
-    Ok(evaluate(&preds, &trials)?)
+    Ok(evaluate_as(&preds, &trials, ends)?)
 }
 
 /// Scores a directory holding the paper split's test trials.
@@ -117,8 +133,21 @@ pub fn score_dir(pred: &Path, ds: &Dataset) -> anyhow::Result<EvalReport> {
 
 /// Runs `m2v eval`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(j) = &args.json
+        && j.exists()
+    {
+        anyhow::bail!(
+            "{}: already exists (refusing to overwrite an existing file)",
+            j.display()
+        );
+    }
     let ds = Dataset::open(&args.root, "Suturing")?;
-    let r = score_selected(&args.pred, &ds, &args.trials)?;
+    let ends = if args.f1_2019 {
+        EvalPy::Published2019
+    } else {
+        EvalPy::Current
+    };
+    let r = score_selected_as(&args.pred, &ds, &args.trials, ends)?;
     println!(
         "{} trials, {} frames: accuracy {:.3}  edit {:.1}  F1@10 {:.3}  F1@25 {:.3}  F1@50 {:.3}",
         r.trials, r.frames, r.accuracy, r.edit, r.f1_10, r.f1_25, r.f1_50

@@ -53,11 +53,16 @@ fn python_default() -> PathBuf {
     }
 }
 
-fn torch_side(python: &Path, c: &Case, steps: u64, threads: i32) -> Result<f64, String> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/bench_torch.py");
+fn torch_side(
+    python: &Path,
+    script: &Path,
+    c: &Case,
+    steps: u64,
+    threads: i32,
+) -> Result<f64, String> {
     let s = &c.spec;
     let out = std::process::Command::new(python)
-        .arg(&script)
+        .arg(script)
         .args(["--mode", if c.train { "train" } else { "infer" }])
         .args(["--backbone", s.backbone.name()])
         .args(["--size", &format!("{}x{}", s.input_width, s.input_height)])
@@ -101,6 +106,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         anyhow::bail!("{} already exists: refusing to overwrite it", j.display());
     }
     let python = python.clone().unwrap_or_else(python_default);
+    // the PyTorch side needs torch itself: say how to get it before anything is measured
+    let has_torch = std::process::Command::new(&python)
+        .args(["-c", "import torch"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !has_torch {
+        anyhow::bail!(
+            "{} has no torch: run `M2V_GOLDEN=1 scripts/setup.sh` (installs torch 2.13 + torchvision from PyPI, ~4.7 GB, into $M2V_CACHE/venv-golden), or pass --python PY",
+            python.display()
+        );
+    }
+    let script = super::home_file("scripts/bench_torch.py")?;
     let threads = tch::get_num_threads();
     let quick = NetSpec::from_config(&EmbedConfig::quick().model);
     let inception = NetSpec::from_config(&ModelConfig {
@@ -155,7 +174,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             } else {
                 2 * *steps
             };
-            let t = torch_side(&python, c, s, threads);
+            let t = torch_side(&python, &script, c, s, threads);
             theirs = match (theirs, t) {
                 (Ok(a), Ok(b)) => Ok(a.max(b)),
                 (_, t) => t,

@@ -89,11 +89,50 @@ pub fn write_new(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
         .create_new(true)
         .open(path)
         .map_err(|e| {
-            anyhow::anyhow!(
-                "{}: {e} (refusing to overwrite an existing file)",
-                path.display()
-            )
+            if e.kind() == std::io::ErrorKind::AlreadyExists {
+                anyhow::anyhow!(
+                    "{}: already exists (refusing to overwrite an existing file)",
+                    path.display()
+                )
+            } else {
+                anyhow::anyhow!("{}: {e}", path.display())
+            }
         })?;
     f.write_all(text.as_bytes())
         .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+}
+
+/// `given`, or the shipped model of the checkout found at run time (`m2v_home`).
+pub fn model_or_shipped(given: Option<&std::path::Path>) -> anyhow::Result<std::path::PathBuf> {
+    match given {
+        Some(m) => Ok(m.to_owned()),
+        None => Ok(m2v_home::shipped(
+            "model directory",
+            "--model DIR",
+            m2v_home::Home::shipped_model,
+        )?),
+    }
+}
+
+/// `given`, or the shipped test bag of the checkout found at run time (`m2v_home`).
+pub fn bag_or_shipped(given: Option<&std::path::Path>) -> anyhow::Result<std::path::PathBuf> {
+    match given {
+        Some(b) => Ok(b.to_owned()),
+        None => Ok(m2v_home::shipped(
+            "bag",
+            "--bag FILE",
+            m2v_home::Home::shipped_bag,
+        )?),
+    }
+}
+
+/// A file of the checkout found at run time (a script, a sample config), or an error that
+/// says where it was looked for.
+pub fn home_file(rel: &str) -> anyhow::Result<std::path::PathBuf> {
+    let home = m2v_home::Home::find()?;
+    let p = home.join(rel);
+    if !p.exists() {
+        anyhow::bail!("{} not found in {}", rel, home.describe());
+    }
+    Ok(p)
 }

@@ -226,6 +226,14 @@ pub fn load_split(
         .filter(|n| present(n))
         .map(|n| load(embed, ds, n, classes))
         .collect::<anyhow::Result<_>>()?;
+    if train.is_empty() || test.is_empty() {
+        bail!(
+            "{}: needs embeddings of the paper split's training and test trials (found {} and {}); `m2v embed --trials all` writes them",
+            embed.display(),
+            train.len(),
+            test.len()
+        );
+    }
     if let Some(s) = train
         .iter()
         .chain(&test)
@@ -237,14 +245,6 @@ pub fn load_split(
             s.x.ncols(),
             train[0].name,
             train[0].x.ncols()
-        );
-    }
-    if train.is_empty() || test.is_empty() {
-        bail!(
-            "{}: needs embeddings of the paper split's training and test trials (found {} and {}); `m2v embed --trials all` writes them",
-            embed.display(),
-            train.len(),
-            test.len()
         );
     }
     Ok((train, test))

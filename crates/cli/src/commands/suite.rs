@@ -20,14 +20,6 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use tokio::io::AsyncBufReadExt as _;
 
-/// The shipped test bag.
-pub const SHIPPED_BAG: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../bags/suturing_B001_3fps.mcap"
-);
-/// The shipped model.
-pub const SHIPPED_MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/suturing-quick");
-
 use super::positive;
 
 /// Arguments of `m2v suite`.
@@ -45,9 +37,10 @@ pub struct Args {
     /// The segmenter's look-ahead in frames (0 = causal).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=63))]
     pub look_ahead: u64,
-    /// The model directory the three nodes load.
-    #[arg(long, default_value = SHIPPED_MODEL)]
-    pub model: PathBuf,
+    /// The model directory the three nodes load (default: the checkout's shipped
+    /// `models/suturing-quick`, found at run time as the end of `--help` says).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// A ROS 2 parameters file for the nodes (`/**` and per-node sections).
     #[arg(long)]
     pub params_file: Option<PathBuf>,
@@ -73,11 +66,26 @@ pub struct Args {
 
 /// Runs `m2v suite`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(j) = &args.json
+        && j.exists()
+    {
+        bail!(
+            "{}: already exists (refusing to overwrite a summary)",
+            j.display()
+        );
+    }
     let summary = m2v_nodes::runtime::runtime()?.block_on(run_suite(args))?;
     print_summary(&summary);
     if let Some(j) = &args.json {
         super::write_new(j, &(serde_json::to_string_pretty(&summary)? + "\n"))?;
         println!("summary: {}", j.display());
+    }
+    if !summary.complete {
+        bail!(
+            "the suite lost labels: {} of {} stereo frames labelled (exit 1; the node logs say where)",
+            summary.segments,
+            summary.left_images
+        );
     }
     Ok(())
 }
@@ -228,13 +236,7 @@ pub(crate) fn spawn_node(
     domain: u16,
     logs: &Path,
 ) -> anyhow::Result<NodeProc> {
-    let exe = dir.join(name);
-    if !exe.is_file() {
-        bail!(
-            "node binary {} not found: build the suite with `cargo build --workspace` (or pass --nodes-dir)",
-            exe.display()
-        );
-    }
+    let exe = node_binary(dir, name)?;
     let mut child = tokio::process::Command::new(&exe)
         .arg("--ros-args")
         .args(ros_args)
@@ -327,6 +329,24 @@ pub(crate) async fn stop_nodes(nodes: &mut [NodeProc]) {
     }
 }
 
+/// The node binary `name` in `dir`, checked to be built from the same sources as this
+/// `m2v` (`m2v_home::BUILD_ID`); an error that says what to run otherwise.
+pub(crate) fn node_binary(dir: &Path, name: &str) -> anyhow::Result<PathBuf> {
+    let exe = dir.join(name);
+    if !exe.is_file() {
+        bail!(
+            "node binary {} not found: build the suite with `cargo build --workspace --bins` (scripts/run.sh does), or pass --nodes-dir",
+            exe.display()
+        );
+    }
+    if let Err(why) = m2v_home::check_same_build(&exe) {
+        bail!(
+            "refusing to start the {name} node: {why}; rebuild with `cargo build --workspace --bins` (scripts/run.sh does), or pass --nodes-dir"
+        );
+    }
+    Ok(exe)
+}
+
 /// Where the node binaries are.
 pub fn nodes_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
     if let Some(d) = given {
@@ -342,12 +362,31 @@ pub fn nodes_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
     })
 }
 
+/// The node binaries the suite starts.
+pub const NODES: [&str; 3] = ["segmenter", "pose", "embedder"];
+
+/// The bag is a file or directory and the model a directory with a `model.toml`: one line
+/// naming the path and what to pass otherwise.
+pub fn check_inputs(bag: &Path, model: &Path) -> anyhow::Result<()> {
+    if !bag.exists() {
+        bail!("the bag {} does not exist: pass --bag FILE", bag.display());
+    }
+    if !model.join("model.toml").is_file() {
+        bail!(
+            "the model {} is not a model directory (no model.toml): pass --model DIR",
+            model.display()
+        );
+    }
+    Ok(())
+}
+
 /// Runs the suite once (nodes, player, monitor, recorder) and returns its summary.
 pub async fn run_suite(args: &Args) -> anyhow::Result<Summary> {
     let bag = std::fs::canonicalize(&args.bag)
         .with_context(|| format!("the bag {}", args.bag.display()))?;
-    let model = std::fs::canonicalize(&args.model)
-        .with_context(|| format!("the model {}", args.model.display()))?;
+    let model = super::model_or_shipped(args.model.as_deref())?;
+    let model =
+        std::fs::canonicalize(&model).with_context(|| format!("the model {}", model.display()))?;
     let model_toml = m2v_learn::checkpoint::read_model(&model)?;
     if let Some(r) = &args.record
         && r.exists()
@@ -376,6 +415,9 @@ pub async fn run_suite(args: &Args) -> anyhow::Result<Summary> {
             .keep(),
     };
     let dir = nodes_dir(args.nodes_dir.as_deref())?;
+    for n in NODES {
+        node_binary(&dir, n)?;
+    }
     let mut ros_args = vec!["-p".to_owned(), format!("model:={}", model.display())];
     if let Some(f) = &args.params_file {
         ros_args.push("--params-file".into());

@@ -14,9 +14,7 @@
 //!
 //! It measures; it does not pass or fail.
 
-use super::suite::{
-    NodeProc, SHIPPED_BAG, SHIPPED_MODEL, nodes_dir, quantile, spawn_node, stop_nodes, wait_ready,
-};
+use super::suite::{NodeProc, nodes_dir, quantile, spawn_node, stop_nodes, wait_ready};
 use anyhow::Context as _;
 use m2v_nodes::embedder::{EmbedCore, Fusion, Rgb, StereoRgb};
 use m2v_nodes::qos::TopicQos;
@@ -28,15 +26,15 @@ use motion2vec_msgs::sensor_msgs::Image;
 use motion2vec_msgs::std_msgs::Header;
 use motion2vec_msgs::topics;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// Arguments of `m2v suite-bench`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// The model directory.
-    #[arg(long, default_value = SHIPPED_MODEL)]
-    model: PathBuf,
+    /// The model directory (default: the checkout's shipped model, see `--help`'s end).
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Seconds of stream per node scenario.
     #[arg(long, default_value_t = 15.0, value_parser = super::positive)]
     seconds: f64,
@@ -49,9 +47,9 @@ pub struct Args {
     /// Look-ahead values for the accuracy/latency table (empty: skip it).
     #[arg(long, value_delimiter = ',', default_value = "0,2,4,8,16,32", num_args = 0..)]
     look_aheads: Vec<u64>,
-    /// Bag for the look-ahead table.
-    #[arg(long, default_value = SHIPPED_BAG)]
-    bag: PathBuf,
+    /// Bag for the look-ahead table (default: the checkout's shipped test bag).
+    #[arg(long)]
+    bag: Option<PathBuf>,
     /// Playback rate of the look-ahead runs (1 = real time, so latencies are real).
     #[arg(long, default_value_t = 1.0, value_parser = super::positive)]
     bag_rate: f64,
@@ -99,10 +97,26 @@ fn pattern(w: u32, h: u32, k: u64, right: bool) -> Vec<u8> {
 }
 
 /// Runs `m2v suite-bench`.
+impl Args {
+    fn model(&self) -> &Path {
+        self.model.as_deref().unwrap_or(Path::new(""))
+    }
+    fn bag(&self) -> &Path {
+        self.bag.as_deref().unwrap_or(Path::new(""))
+    }
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    // the defaults, found at run time, before anything starts
+    let mut args = args.clone();
+    args.model = Some(super::model_or_shipped(args.model.as_deref())?);
+    if !args.look_aheads.is_empty() {
+        args.bag = Some(super::bag_or_shipped(args.bag.as_deref())?);
+    }
+    let args = &args;
     let (w, h) = args.size;
     eprintln!("bare forward: {} pairs of {w}x{h}", args.pairs);
-    let mut core = EmbedCore::load(&args.model)?;
+    let mut core = EmbedCore::load(args.model())?;
     let rgb = |k: u64, right: bool| Rgb {
         data: pattern(w, h, k, right),
         width: w,
@@ -153,11 +167,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     for &l in &args.look_aheads {
         eprintln!(
             "suite on {} at {}x, look-ahead {l}",
-            args.bag.display(),
+            args.bag().display(),
             args.bag_rate
         );
         let a = super::suite::Args {
-            bag: args.bag.clone(),
+            bag: args.bag().to_owned(),
             rate: args.bag_rate,
             record: None,
             look_ahead: l,
@@ -231,7 +245,7 @@ async fn scenario(args: &Args, name: &str, hz: f64, embed_rate: f64) -> anyhow::
         .prefix("m2v-suite-bench-")
         .tempdir()?;
     let dir = nodes_dir(None)?;
-    let model = format!("model:={}", std::fs::canonicalize(&args.model)?.display());
+    let model = format!("model:={}", std::fs::canonicalize(args.model())?.display());
     let mut nodes: Vec<NodeProc> = vec![
         spawn_node(
             &dir,

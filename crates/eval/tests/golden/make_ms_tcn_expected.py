@@ -1,8 +1,13 @@
 #!/usr/bin/env python3
 """Expected edit scores and F1@{10,25,50} counts for `crates/eval/tests/ms_tcn.rs`,
-from a port of MS-TCN's eval.py (yabufarha/ms-tcn, eval.py: get_labels_start_end_time,
-levenstein, edit_score, f_score), kept line for line, with bg_class empty (IDLE is a
-class like any other), on random label sequences with segment structure.
+from a port of MS-TCN's eval.py (yabufarha/ms-tcn, eval.py at commit
+5b046e96736616d2560b8fd9f7d67ad9a778c1ea: get_labels_start_end_time, levenstein,
+edit_score, f_score), kept line for line, with bg_class empty (IDLE is a class like any
+other), on random label sequences with segment structure.
+
+`f1@k` is today's eval.py: the last segment ends at `i + 1` (upstream PR #28,
+2020-07-29). `f1_2019@k` is the eval.py first published in 2019, whose only difference
+is `ends.append(i)` for the last segment (`m2v eval --f1-2019`). Nothing is fetched.
 
 Run: python3 crates/eval/tests/golden/make_ms_tcn_expected.py > crates/eval/tests/golden/ms_tcn_expected.json
 """
@@ -12,7 +17,7 @@ import random
 import numpy as np
 
 
-def get_labels_start_end_time(frame_wise_labels, bg_class=()):
+def get_labels_start_end_time(frame_wise_labels, bg_class=(), published_2019=False):
     labels = []
     starts = []
     ends = []
@@ -29,7 +34,10 @@ def get_labels_start_end_time(frame_wise_labels, bg_class=()):
                 ends.append(i)
             last_label = frame_wise_labels[i]
     if last_label not in bg_class:
-        ends.append(i)
+        if published_2019:
+            ends.append(i)  # the 2019 line
+        else:
+            ends.append(i + 1)  # today's line (PR #28)
     return labels, starts, ends
 
 
@@ -60,9 +68,9 @@ def edit_score(recognized, ground_truth, norm=True, bg_class=()):
     return levenstein(P, Y, norm)
 
 
-def f_score(recognized, ground_truth, overlap, bg_class=()):
-    p_label, p_start, p_end = get_labels_start_end_time(recognized, bg_class)
-    y_label, y_start, y_end = get_labels_start_end_time(ground_truth, bg_class)
+def f_score(recognized, ground_truth, overlap, bg_class=(), published_2019=False):
+    p_label, p_start, p_end = get_labels_start_end_time(recognized, bg_class, published_2019)
+    y_label, y_start, y_end = get_labels_start_end_time(ground_truth, bg_class, published_2019)
     tp = 0
     fp = 0
     hits = np.zeros(len(y_label))
@@ -102,6 +110,7 @@ def main():
         case = {"truth": truth, "pred": pred, "edit": edit_score(pred, truth)}
         for o in (0.1, 0.25, 0.5):
             case[f"f1@{int(o * 100)}"] = f_score(pred, truth, o)
+            case[f"f1_2019@{int(o * 100)}"] = f_score(pred, truth, o, published_2019=True)
         cases.append(case)
     print(json.dumps(cases))
 

@@ -120,7 +120,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let theirs: Option<serde_json::Value> = if python == "none" {
         None
     } else {
-        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bags/bench_rosbags.py");
+        let script = crate::commands::home_file("bags/bench_rosbags.py")?;
         let out = std::process::Command::new(&python)
             .arg(&script)
             .arg(tmp.path())
