@@ -396,6 +396,23 @@ pub async fn run_suite(args: &Args) -> anyhow::Result<Summary> {
             r.display()
         );
     }
+    // outputs checked before the run, not after it
+    for out in args.record.iter().chain(&args.json) {
+        let parent = match out.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        let probe = tempfile::Builder::new()
+            .prefix(".m2v-write-check-")
+            .tempfile_in(&parent);
+        if let Err(e) = probe {
+            bail!(
+                "{}: cannot write there ({}: {e})",
+                out.display(),
+                parent.display()
+            );
+        }
+    }
     let dds = {
         let mut d = DdsConfig::default();
         if let Some(id) = args.domain_id {
