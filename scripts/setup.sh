@@ -90,6 +90,10 @@ if [ "${M2V_SCCACHE:-1}" = 1 ]; then
     "$py" -m venv "$sv"
     "$sv/bin/pip" install -q --disable-pip-version-check "sccache==${sccache_version}"
   fi
+  # its server, started here with no terminal: one that cargo started would hold the
+  # caller's stdout and stderr open for its idle timeout (10 min), and a pipe reading the
+  # build's output would wait for it
+  SCCACHE_DIR="$cache/sccache" "$sv/bin/sccache" --start-server </dev/null >/dev/null 2>&1 || true
   wrapper="rustc-wrapper = \"$sv/bin/sccache\""
 else
   wrapper="# rustc-wrapper: none (M2V_SCCACHE=0)"

@@ -14,6 +14,13 @@ step "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 step "cargo build"
 cargo build --workspace --quiet
+step "cargo build -p m2v --no-default-features (bag, kin, msgs, data, synth, eval without libtorch)"
+cargo build -p m2v --no-default-features --quiet --target-dir "${CARGO_TARGET_DIR:-$PWD/target}/no-torch"
+if ldd "${CARGO_TARGET_DIR:-$PWD/target}/no-torch/debug/m2v" | grep -q 'libtorch'; then
+  echo "the --no-default-features m2v links libtorch" >&2
+  exit 1
+fi
+"${CARGO_TARGET_DIR:-$PWD/target}/no-torch/debug/m2v" msgs list >/dev/null
 step "cargo test"
 cargo test --workspace
 step "python interop checks"

@@ -129,24 +129,35 @@ pub fn schema_text(root: &str, deps: &[(&str, &str)]) -> String {
     s
 }
 
+/// The suite's message types, the one table of them: expands `$callback! { Variant =>
+/// path::Type, ... }` (the variant names are the type names). [`known_types`], the bag
+/// tools' any-type publishers (`m2v_ros::any`) and the round-trip test all expand it, so
+/// a type added here is known everywhere.
+#[macro_export]
+macro_rules! with_message_types {
+    ($callback:ident) => {
+        $callback! {
+            Time => $crate::builtin_interfaces::Time,
+            Header => $crate::std_msgs::Header,
+            String => $crate::std_msgs::String,
+            Clock => $crate::rosgraph_msgs::Clock,
+            Image => $crate::sensor_msgs::Image,
+            JointState => $crate::sensor_msgs::JointState,
+            Point => $crate::geometry_msgs::Point,
+            Quaternion => $crate::geometry_msgs::Quaternion,
+            Pose => $crate::geometry_msgs::Pose,
+            PoseStamped => $crate::geometry_msgs::PoseStamped,
+            Embedding => $crate::motion2vec::Embedding,
+            Segment => $crate::motion2vec::Segment,
+        }
+    };
+}
+
 /// Every message type of the suite by ROS type name, with its schema text:
 /// what a bag writer registers and what `m2v bag info` can decode.
 pub fn known_types() -> Vec<(&'static str, String)> {
     macro_rules! all {
-        ($($t:ty),* $(,)?) => { vec![$((<$t>::TYPE_NAME, <$t>::schema_text())),*] };
+        ($($v:ident => $t:ty),* $(,)?) => { vec![$((<$t>::TYPE_NAME, <$t>::schema_text())),*] };
     }
-    all!(
-        builtin_interfaces::Time,
-        std_msgs::Header,
-        std_msgs::String,
-        rosgraph_msgs::Clock,
-        sensor_msgs::Image,
-        sensor_msgs::JointState,
-        geometry_msgs::Point,
-        geometry_msgs::Quaternion,
-        geometry_msgs::Pose,
-        geometry_msgs::PoseStamped,
-        motion2vec::Embedding,
-        motion2vec::Segment,
-    )
+    with_message_types!(all)
 }

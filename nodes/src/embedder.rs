@@ -3,16 +3,13 @@
 //! network exactly as training preprocessed frames (`m2v_data::image::resize_rgb8` to
 //! the input size, the model's normalisation), the cameras fused.
 
-use crate::params::{ParamSpec, ParamValue, Range};
-use crate::setup::{Direction, model_spec, qos_specs};
-use crate::transport::NodeError;
+use crate::CoreError;
 use m2v_learn::embed::CameraPolicy;
 use m2v_learn::nets::EmbeddingNet;
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::Embedding;
 use motion2vec_msgs::sensor_msgs::Image;
 use motion2vec_msgs::std_msgs::Header;
-use motion2vec_msgs::topics;
 use std::collections::VecDeque;
 use std::path::Path;
 
@@ -273,9 +270,9 @@ pub fn embed_model_id(model: &m2v_learn::checkpoint::ModelToml) -> String {
 
 impl EmbedCore {
     /// Loads the embedding part of `dir`.
-    pub fn load(dir: &Path) -> Result<Self, NodeError> {
+    pub fn load(dir: &Path) -> Result<Self, CoreError> {
         let (model, net) = m2v_learn::checkpoint::load_embedding(dir, m2v_learn::train::device())
-            .map_err(|e| NodeError::Model {
+            .map_err(|e| CoreError::Model {
             dir: dir.display().to_string(),
             detail: e.to_string(),
         })?;
@@ -311,7 +308,7 @@ impl EmbedCore {
         &mut self,
         pairs: &[StereoRgb],
         fusion: Fusion,
-    ) -> Result<Vec<Embedding>, NodeError> {
+    ) -> Result<Vec<Embedding>, CoreError> {
         if pairs.is_empty() {
             return Ok(Vec::new());
         }
@@ -321,7 +318,7 @@ impl EmbedCore {
                     left: (p.left.width, p.left.height),
                     right: (p.right.width, p.right.height),
                 };
-                return Err(NodeError::Input {
+                return Err(CoreError::Input {
                     what: "stereo pair".into(),
                     detail: f.to_string(),
                 });
@@ -359,80 +356,6 @@ impl EmbedCore {
             })
             .collect())
     }
-}
-
-/// The node's parameters (declared, with ranges; `--help` lists them).
-pub fn param_specs() -> Vec<ParamSpec> {
-    let mut s = vec![
-        model_spec(),
-        ParamSpec::new(
-            "slop_s",
-            ParamValue::Double(0.0),
-            Range::Double { min: 0.0, max: 1.0 },
-            "pair left and right stamps within this many seconds (0 = exactly equal)",
-        )
-        .dynamic(),
-        ParamSpec::new(
-            "rate_hz",
-            ParamValue::Double(0.0),
-            Range::Double {
-                min: 0.0,
-                max: 1000.0,
-            },
-            "embed one pair per 1/rate_hz of stamp time (0 = the model's rate)",
-        ),
-        ParamSpec::new(
-            "fusion",
-            ParamValue::String("mean".into()),
-            Range::Choice(vec!["mean", "left", "right"]),
-            "mean of the two unit vectors renormalised, or one camera",
-        )
-        .dynamic(),
-        ParamSpec::new(
-            "when_behind",
-            ParamValue::String("batch".into()),
-            Range::Choice(vec!["batch", "newest"]),
-            "embed the waiting pairs together, or only the newest (dropping the rest)",
-        ),
-        ParamSpec::new(
-            "max_batch",
-            ParamValue::Integer(16),
-            Range::Integer { min: 1, max: 256 },
-            "pairs per forward pass when behind",
-        ),
-        ParamSpec::new(
-            "max_queue",
-            ParamValue::Integer(64),
-            Range::Integer { min: 1, max: 4096 },
-            "pairs waiting at most; beyond, the oldest is dropped (counted)",
-        ),
-        ParamSpec::new(
-            "max_image_side",
-            ParamValue::Integer(8192),
-            Range::Integer { min: 1, max: 65535 },
-            "images wider or taller than this are dropped as absurd",
-        ),
-        ParamSpec::new(
-            "missing_camera_s",
-            ParamValue::Double(3.0),
-            Range::Double {
-                min: 0.1,
-                max: 3600.0,
-            },
-            "report a missing camera after this long with images on one side only",
-        ),
-        ParamSpec::new(
-            "torch_threads",
-            ParamValue::Integer(0),
-            Range::Integer { min: 0, max: 256 },
-            "libtorch intra-op threads (0 = libtorch's default)",
-        ),
-    ];
-    for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
-        s.extend(qos_specs(t, Direction::Subscription));
-    }
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Publisher));
-    s
 }
 
 #[cfg(test)]

@@ -1,22 +1,17 @@
-//! The Motion2Vec ROS 2 suite over the pure-Rust `ros2-client`: the embedder, segmenter
-//! and pose nodes (`src/bin/`), their transport-free logic, and the bag player and
-//! recorder behind `m2v bag play/record`.
+//! The Motion2Vec ROS 2 suite: the embedder, segmenter and pose nodes (`src/bin/`) and
+//! their logic, which imports no transport at all (neither ros2-client nor the ROS layer
+//! `m2v-ros`), as in openrr's `arci`.
 //!
-//! Nodes speak real DDS (RTPS): topic `rt/<name>`, type `pkg::msg::dds_::Type_`, CDR,
-//! as ROS 2 does, so ROS 2 tools and nodes see them. By default a participant uses the
-//! loopback interface only.
-//!
-//! The logic takes messages in and gives messages out, with no transport inside, so
-//! node, replay and tests drive the same code:
+//! The logic takes messages in and gives messages out, so node, replay and tests drive
+//! the same code:
 //! - [`stereo`]: pairing left and right images by stamp (exact or within a slop) and
 //!   subsampling to the model's rate;
 //! - [`embedder`]: image checks, the bounded pair queue, the embedding network;
 //! - [`segmenter`]: the online biLSTM over the embedding stream, resets on gaps;
 //! - [`pose`]: decoded poses through the IK to CRTK joint commands.
 //!
-//! The adapters: [`setup`] (ROS arguments, [`params`], DDS, `/rosout`), [`typed`]
-//! publishers and subscriptions, [`qos`], [`runtime`], [`transport`]; [`any`], [`play`]
-//! and [`record`] for bags.
+//! The binaries wire them to topics through `m2v-ros` (ROS arguments, parameters, DDS,
+//! `/rosout`, typed pub/sub); [`specs`] declares each node's parameters.
 //!
 //! ```
 //! use m2v_nodes::stereo::{RateGate, Side, StereoPairer};
@@ -35,20 +30,36 @@
 //! assert_eq!(kept, [0, 10, 20]);
 //! ```
 
-pub mod any;
+pub mod bench;
 pub mod embedder;
-pub mod msgdef;
-pub mod params;
-pub mod play;
+pub mod offline;
 pub mod pose;
-pub mod qos;
-pub mod record;
-pub mod rosargs;
-pub mod runtime;
 pub mod segmenter;
-pub mod setup;
+pub mod specs;
 pub mod stereo;
-pub mod transport;
-pub mod typed;
+pub mod suite;
 
-pub use transport::{DdsConfig, NodeError};
+/// Errors of the node logic, naming the model directory or the message.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// A model directory that does not fit the node.
+    #[error("model {dir}: {detail}")]
+    Model {
+        /// The model directory.
+        dir: String,
+        /// What does not fit.
+        detail: String,
+    },
+    /// A message the node cannot use (counted and dropped by the node).
+    #[error("{what}: {detail}")]
+    Input {
+        /// The message or field.
+        what: String,
+        /// Why.
+        detail: String,
+    },
+    /// The learning core (inference) failed.
+    #[error(transparent)]
+    Learn(#[from] m2v_learn::LearnError),
+}

@@ -3,9 +3,7 @@
 //! through the warm-started IK of `m2v-kinematics` to joint commands within the limits,
 //! as the dVRK's CRTK topics and `/joint_states` carry them.
 
-use crate::params::{ParamSpec, ParamValue, Range};
-use crate::setup::{Direction, model_spec, qos_specs};
-use crate::transport::NodeError;
+use crate::CoreError;
 use m2v_kinematics::ARM_JOINTS;
 use m2v_learn::checkpoint::PoseModels;
 use m2v_learn::imitation::{ARMS, PoseCommander};
@@ -47,8 +45,8 @@ impl PoseCore {
     /// Loads the pose part of `dir` and picks the network of `surgeon` ("" = the
     /// all-surgeon one). A model without a pose part, or without that surgeon's
     /// network, is refused.
-    pub fn load(dir: &Path, surgeon: &str, frame_id: &str) -> Result<Self, NodeError> {
-        let model_err = |detail: String| NodeError::Model {
+    pub fn load(dir: &Path, surgeon: &str, frame_id: &str) -> Result<Self, CoreError> {
+        let model_err = |detail: String| CoreError::Model {
             dir: dir.display().to_string(),
             detail,
         };
@@ -78,10 +76,10 @@ impl PoseCore {
     }
 
     /// Decodes one embedding and solves the IK.
-    pub fn push(&mut self, e: &Embedding) -> Result<PoseOutputs, NodeError> {
+    pub fn push(&mut self, e: &Embedding) -> Result<PoseOutputs, CoreError> {
         let d = self.input_dim as usize;
         if e.vector.len() != d || e.vector.iter().any(|x| !x.is_finite()) {
-            return Err(NodeError::Input {
+            return Err(CoreError::Input {
                 what: "embedding".into(),
                 detail: format!(
                     "vector of {} values (want {d} finite values)",
@@ -102,12 +100,12 @@ impl PoseCore {
             .models
             .nets
             .get(&self.key)
-            .ok_or_else(|| NodeError::Input {
+            .ok_or_else(|| CoreError::Input {
                 what: "pose".into(),
                 detail: format!("no network {}", self.key),
             })?;
         let poses = m2v_learn::posetrain::decode(net, &self.models.scale, &x)?;
-        let pose = poses.first().ok_or_else(|| NodeError::Input {
+        let pose = poses.first().ok_or_else(|| CoreError::Input {
             what: "pose".into(),
             detail: "the network gave no pose".into(),
         })?;
@@ -180,28 +178,4 @@ pub fn out_topics() -> Vec<String> {
     }
     t.push(topics::JOINT_STATES.to_owned());
     t
-}
-
-/// The node's parameters (declared, with ranges; `--help` lists them).
-pub fn param_specs() -> Vec<ParamSpec> {
-    let mut s = vec![
-        model_spec(),
-        ParamSpec::new(
-            "surgeon",
-            ParamValue::String(String::new()),
-            Range::Any,
-            "the per-surgeon pose network of this surgeon (\"\" = the all-surgeon one)",
-        ),
-        ParamSpec::new(
-            "frame_id",
-            ParamValue::String(topics::ECM_FRAME.into()),
-            Range::Any,
-            "URDF frame the decoded poses are in (the kinematics files' frame)",
-        ),
-    ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
-    for t in out_topics() {
-        s.extend(qos_specs(&t, Direction::Publisher));
-    }
-    s
 }

@@ -4,15 +4,12 @@
 //! backwards ends the stream: the frames still waiting for their look-ahead are labelled
 //! from the last window, then the state starts over.
 
-use crate::params::{ParamSpec, ParamValue, Range};
-use crate::setup::{Direction, model_spec, qos_specs};
-use crate::transport::NodeError;
+use crate::CoreError;
 use m2v_learn::policy::{FrameLabel, Online};
 use m2v_learn::segmenter::Segmenter;
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
 use motion2vec_msgs::std_msgs::Header;
-use motion2vec_msgs::topics;
 use std::path::Path;
 
 /// A loaded segmenter part and what it needs to know about the model.
@@ -28,8 +25,8 @@ pub struct SegmenterModel {
 
 impl SegmenterModel {
     /// Loads the segmenter part of `dir`; a model without one is refused.
-    pub fn load(dir: &Path) -> Result<Self, NodeError> {
-        let model_err = |detail: String| NodeError::Model {
+    pub fn load(dir: &Path) -> Result<Self, CoreError> {
+        let model_err = |detail: String| CoreError::Model {
             dir: dir.display().to_string(),
             detail,
         };
@@ -123,7 +120,7 @@ impl<'a> SegmentCore<'a> {
         look_ahead: usize,
         max_gap_s: f64,
         check_model_id: bool,
-    ) -> Result<Self, NodeError> {
+    ) -> Result<Self, CoreError> {
         Ok(Self {
             online: Online::new(&model.seg, look_ahead)?,
             model,
@@ -201,8 +198,8 @@ impl<'a> SegmentCore<'a> {
 
     /// Adds the next embedding; returns the labels now due. A malformed embedding is an
     /// error and leaves the state as it was.
-    pub fn push(&mut self, e: &Embedding) -> Result<Pushed, NodeError> {
-        self.check(e).map_err(|f| NodeError::Input {
+    pub fn push(&mut self, e: &Embedding) -> Result<Pushed, CoreError> {
+        self.check(e).map_err(|f| CoreError::Input {
             what: "embedding".into(),
             detail: f.to_string(),
         })?;
@@ -234,7 +231,7 @@ impl<'a> SegmentCore<'a> {
     }
 
     /// Ends the stream: labels the frames still waiting (from the last window) and starts over.
-    pub fn flush(&mut self) -> Result<Vec<Segment>, NodeError> {
+    pub fn flush(&mut self) -> Result<Vec<Segment>, CoreError> {
         let out = self.flush_pending()?;
         if !self.frames.is_empty() {
             self.resets += 1;
@@ -248,57 +245,15 @@ impl<'a> SegmentCore<'a> {
     /// Labels the frames still waiting for their look-ahead from the last window, without
     /// ending the stream (the node's idle flush: if the stream goes on, the next frames are
     /// labelled as usual and none twice).
-    pub fn flush_pending(&mut self) -> Result<Vec<Segment>, NodeError> {
+    pub fn flush_pending(&mut self) -> Result<Vec<Segment>, CoreError> {
         let rest = self.online.finish()?;
         Ok(rest.iter().map(|l| self.segment(l)).collect())
     }
 
     /// Changes the look-ahead: the stream is flushed first (its labels returned).
-    pub fn set_look_ahead(&mut self, look_ahead: usize) -> Result<Vec<Segment>, NodeError> {
+    pub fn set_look_ahead(&mut self, look_ahead: usize) -> Result<Vec<Segment>, CoreError> {
         let out = self.flush()?;
         self.online = Online::new(&self.model.seg, look_ahead)?;
         Ok(out)
     }
-}
-
-/// The node's parameters (declared, with ranges; `--help` lists them).
-pub fn param_specs() -> Vec<ParamSpec> {
-    let mut s = vec![
-        model_spec(),
-        ParamSpec::new(
-            "look_ahead",
-            ParamValue::Integer(0),
-            Range::Integer { min: 0, max: 63 },
-            "future frames each label waits for (0 = causal); a change flushes the stream",
-        )
-        .dynamic(),
-        ParamSpec::new(
-            "max_gap_s",
-            ParamValue::Double(2.0),
-            Range::Double {
-                min: 0.001,
-                max: 86_400.0,
-            },
-            "a larger step between stamps (or one going backwards) ends the stream and starts over",
-        ),
-        ParamSpec::new(
-            "flush_after_s",
-            ParamValue::Double(1.0),
-            Range::Double {
-                min: 0.01,
-                max: 3600.0,
-            },
-            "with no embedding for this long (wall time), label the frames still waiting",
-        ),
-        ParamSpec::new(
-            "check_model_id",
-            ParamValue::Bool(true),
-            Range::Any,
-            "drop embeddings of another embedding model (model_id)",
-        ),
-    ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
-    s.extend(qos_specs(topics::SEGMENT, Direction::Publisher));
-    s.extend(qos_specs(topics::SEGMENT_NAME, Direction::Publisher));
-    s
 }

@@ -5,9 +5,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use m2v_nodes::qos::TopicQos;
-use m2v_nodes::typed::{Incoming, TypedPublisher, subscribe};
-use m2v_nodes::{DdsConfig, transport};
+use m2v_ros::qos::TopicQos;
+use m2v_ros::typed::{Incoming, TypedPublisher, subscribe};
+use m2v_ros::{DdsConfig, transport};
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
 use motion2vec_msgs::sensor_msgs::Image;
@@ -126,7 +126,7 @@ fn test_node(
 }
 
 fn runtime() -> tokio::runtime::Runtime {
-    m2v_nodes::runtime::runtime().unwrap()
+    m2v_ros::runtime::runtime().unwrap()
 }
 
 /// Receives what arrives on `rx` for `secs`.
@@ -431,19 +431,15 @@ fn the_sample_params_file_parses_for_every_node() {
     )
     .join("../launch_scripts/suite_params.yaml");
     for (name, specs) in [
-        ("/motion2vec/embedder", m2v_nodes::embedder::param_specs()),
-        ("/motion2vec/segmenter", m2v_nodes::segmenter::param_specs()),
-        ("/motion2vec/pose", m2v_nodes::pose::param_specs()),
+        ("/motion2vec/embedder", m2v_nodes::specs::embedder()),
+        ("/motion2vec/segmenter", m2v_nodes::specs::segmenter()),
+        ("/motion2vec/pose", m2v_nodes::specs::pose()),
     ] {
-        let p = m2v_nodes::params::Params::resolve(
-            specs.clone(),
-            std::slice::from_ref(&file),
-            &[],
-            name,
-        )
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let p =
+            m2v_ros::params::Params::resolve(specs.clone(), std::slice::from_ref(&file), &[], name)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
         // the file states the defaults
-        assert_eq!(p, m2v_nodes::params::Params::defaults(specs), "{name}");
+        assert_eq!(p, m2v_ros::params::Params::defaults(specs), "{name}");
     }
 }
 

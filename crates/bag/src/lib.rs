@@ -32,6 +32,8 @@
 //! # Ok::<(), m2v_bag::BagError>(())
 //! ```
 
+pub mod bench;
+mod file;
 mod metadata;
 mod qos;
 mod read;
@@ -39,12 +41,15 @@ mod recover;
 mod set;
 mod write;
 
+pub use file::BagFile;
 pub use metadata::{BagMetadata, TopicMetadata};
 pub use qos::{Durability, History, Qos, QosDuration, Reliability};
-pub use read::{Bag, BagFile, ChannelInfo, Messages, RawMessage, TopicInfo};
-pub use recover::{RecoverReport, recover};
+pub use read::{Bag, ChannelInfo, Messages, RawMessage, TopicInfo};
+pub use recover::{RecoverReport, recover, recover_into, storage_files};
 pub use set::{BagSet, SetMessages, storage_files_in};
-pub use write::{BagSummary, BagWriter, ChannelId, Compression, FileOut, SplitLimits, WriteConfig};
+pub use write::{
+    BagSummary, BagWriter, ChannelId, Compression, FileOut, SplitLimits, WriteConfig, is_mcap_path,
+};
 
 /// Everything that can go wrong with a bag.
 #[derive(Debug, thiserror::Error)]

@@ -2,10 +2,11 @@
 //! (truncated, or partly corrupt) MCAP into a new, valid bag.
 
 use crate::read::{Records, channel_info, check_magic, chunk_records, decompress_chunk};
-use crate::{BagError, BagWriter, ChannelId};
+use crate::{BagError, BagSummary, BagWriter, ChannelId, WriteConfig};
 use mcap::records::{Record, op};
 use std::collections::{BTreeMap, HashMap};
 use std::io::{Seek, Write};
+use std::path::{Path, PathBuf};
 
 /// What recovery found and copied.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -255,4 +256,106 @@ fn summary_declarations(data: &[u8], name: &str) -> Option<Vec<Record<'static>>>
         }
     }
     Some(out)
+}
+
+/// The storage files of `input`: itself, or those of the directory.
+pub fn storage_files(input: &Path) -> Result<Vec<PathBuf>, BagError> {
+    if !input.is_dir() {
+        return Ok(vec![input.to_owned()]);
+    }
+    let listed = std::fs::read_to_string(input.join("metadata.yaml"))
+        .ok()
+        .and_then(|t| crate::BagMetadata::from_file_yaml(&t).ok())
+        .map(|md| {
+            md.relative_file_paths
+                .iter()
+                .map(|r| input.join(r))
+                .filter(|p| {
+                    let there = p.is_file();
+                    if !there {
+                        log::warn!(
+                            "{}: listed in metadata.yaml but missing: not recovered",
+                            p.display()
+                        );
+                    }
+                    there
+                })
+                .collect::<Vec<_>>()
+        })
+        .filter(|v| !v.is_empty());
+    let files = match listed {
+        Some(f) => f,
+        None => crate::storage_files_in(input)?,
+    };
+    if files.is_empty() {
+        return Err(BagError::Usage {
+            detail: format!("{}: no .mcap file in the directory", input.display()),
+        });
+    }
+    Ok(files)
+}
+
+/// Recovers each of `inputs` (the bytes of a file and its name), in order, into one new
+/// bag at `output` (`*.mcap` for a bare file, otherwise a rosbag2 directory; an existing
+/// one is refused). The output is ours until it holds something: a failed recovery, or
+/// one that recovers no message, leaves nothing behind, so that a retry does not meet
+/// "already exists".
+pub fn recover_into(
+    inputs: &[(Vec<u8>, String)],
+    output: &Path,
+) -> Result<(Vec<(String, RecoverReport)>, BagSummary), BagError> {
+    if output.exists() {
+        return Err(BagError::Usage {
+            detail: format!(
+                "{}: already exists (refusing to overwrite)",
+                output.display()
+            ),
+        });
+    }
+    let remove_output = || {
+        let _ = if output.is_dir() {
+            std::fs::remove_dir_all(output)
+        } else {
+            std::fs::remove_file(output)
+        };
+    };
+    let cfg = WriteConfig::default();
+    let mut out = BagWriter::create(output, cfg)?;
+    let mut reports = Vec::new();
+    for (data, name) in inputs {
+        match recover(data, name, &mut out) {
+            Ok(r) => reports.push((name.clone(), r)),
+            Err(e) => {
+                drop(out);
+                remove_output();
+                return Err(e);
+            }
+        }
+    }
+    let summary = match out.finish() {
+        Ok(s) => s,
+        Err(e) => {
+            remove_output();
+            return Err(e);
+        }
+    };
+    if reports.iter().all(|(_, r)| r.messages == 0) {
+        remove_output();
+        let why: Vec<String> = reports
+            .iter()
+            .map(|(name, r)| match &r.stopped_at {
+                Some((offset, w)) => {
+                    format!("{name}: readable records end at byte offset {offset}: {w}")
+                }
+                None => format!("{name}: no message in any intact chunk"),
+            })
+            .collect();
+        return Err(BagError::Usage {
+            detail: format!(
+                "no message could be recovered ({}); nothing written",
+                why.join("; ")
+            ),
+        });
+    }
+    Ok((reports, summary))
 }

@@ -213,10 +213,26 @@ fn create_new(path: &Path) -> Result<File, BagError> {
         })
 }
 
+/// Whether `path` names a bare bag file (`*.mcap`) rather than a rosbag2 directory.
+pub fn is_mcap_path(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()) == Some("mcap")
+}
+
 impl BagWriter<FileOut> {
+    /// Creates a bag at `path`, the one place that decides its form: a path ending in
+    /// `.mcap` is a bare file ([`create_file`](Self::create_file)), anything else a rosbag2
+    /// directory ([`create_dir`](Self::create_dir)). Never overwrites.
+    pub fn create(path: &Path, config: WriteConfig) -> Result<Self, BagError> {
+        if is_mcap_path(path) {
+            Self::create_file(path, config)
+        } else {
+            Self::create_dir(path, config)
+        }
+    }
+
     /// Creates a bare `.mcap` file; never overwrites an existing one.
     pub fn create_file(path: &Path, config: WriteConfig) -> Result<Self, BagError> {
-        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
+        if !is_mcap_path(path) {
             return Err(BagError::Usage {
                 detail: format!("{}: a bare bag file must end in .mcap", path.display()),
             });

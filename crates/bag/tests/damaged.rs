@@ -135,13 +135,14 @@ fn m2v_bag_magic() -> &'static [u8; 8] {
     b"\x89MCAP0\r\n"
 }
 
-/// Child mode: write frames forever to the file named in M2V_BAG_CHILD, flushing
-/// every 20 frames and printing how many frames were written before each flush.
+/// Not a test of its own: the child process of
+/// `a_sigkilled_writer_loses_at_most_the_open_chunk`, which runs it with `--ignored`. It
+/// writes frames forever to the file named in M2V_BAG_CHILD, flushing every 20 frames and
+/// printing how many frames were written before each flush.
 #[test]
+#[ignore = "the child process of a_sigkilled_writer_loses_at_most_the_open_chunk"]
 fn child_writer() {
-    let Some(path) = std::env::var_os("M2V_BAG_CHILD") else {
-        return;
-    };
+    let path = std::env::var_os("M2V_BAG_CHILD").expect("M2V_BAG_CHILD names the bag to write");
     let mut w =
         BagWriter::create_file(std::path::Path::new(&path), WriteConfig::default()).unwrap();
     let img = w
@@ -167,7 +168,13 @@ fn a_sigkilled_writer_loses_at_most_the_open_chunk() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("killed.mcap");
     let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "child_writer", "--nocapture", "--test-threads=1"])
+        .args([
+            "--exact",
+            "child_writer",
+            "--ignored",
+            "--nocapture",
+            "--test-threads=1",
+        ])
         .env("M2V_BAG_CHILD", &path)
         .stdout(std::process::Stdio::piped())
         .spawn()

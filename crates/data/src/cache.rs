@@ -363,3 +363,104 @@ impl Frames {
         }
     }
 }
+
+/// What [`build_dir`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DirReport {
+    /// Cache files written.
+    pub written: usize,
+    /// Of those, how many replaced a damaged or stale one.
+    pub rebuilt: usize,
+    /// Current ones kept.
+    pub kept: usize,
+}
+
+/// Builds the frame caches of both cameras of `names` into `out` (what `m2v data cache`
+/// does): a current cache is kept, a damaged or stale one of ours rebuilt, and one built
+/// for another trial, camera, size or rate refused (nothing is overwritten); `mapping.txt`
+/// is written once. `progress` is called once per cache file.
+pub fn build_dir(
+    ds: &Dataset,
+    names: &[String],
+    fps: f64,
+    size: (u32, u32),
+    out: &Path,
+    progress: &mut dyn FnMut(),
+) -> Result<DirReport, DataError> {
+    let refuse = |path: &Path, detail: String| DataError::Layout {
+        path: path.display().to_string(),
+        detail,
+    };
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let mut r = DirReport::default();
+    for n in names {
+        let t = ds.trial(n)?;
+        for cam in 0..2 {
+            let path = out.join(format!("{n}_capture{}.m2vc", cam + 1));
+            progress();
+            if path.exists() {
+                // an existing cache is kept only if it is what was asked for
+                match CacheFile::open(&path) {
+                    Ok(c) => {
+                        let h = &c.header;
+                        let camera = format!("capture{}", cam + 1);
+                        if h.trial != *n || h.camera != camera {
+                            return Err(refuse(
+                                &path,
+                                format!(
+                                    "holds {} {}, not {n} {camera}: remove it or choose another --out",
+                                    h.trial, h.camera
+                                ),
+                            ));
+                        }
+                        if (h.width, h.height) != size || (h.fps - fps).abs() > 1e-9 {
+                            return Err(refuse(
+                                &path,
+                                format!(
+                                    "built at {}x{} and {} fps, but --size {}x{} --fps {fps} was asked: remove it or choose another --out (nothing was overwritten)",
+                                    h.width, h.height, h.fps, size.0, size.1
+                                ),
+                            ));
+                        }
+                        if is_current(h, ds, t, cam, fps, size)? {
+                            r.kept += 1;
+                            log::info!("{} is current: kept", path.display());
+                            continue;
+                        }
+                        // derived data of an older version of this trial: ours to rebuild
+                        log::warn!(
+                            "{}: stale (the trial's frames, labels or poses changed since it was built): rebuilding it",
+                            path.display()
+                        );
+                        drop(c);
+                        std::fs::remove_file(&path).map_err(io_err(&path))?;
+                        r.rebuilt += 1;
+                    }
+                    Err(e) => {
+                        // damaged (cut short, not a cache of this version): ours to rebuild
+                        log::warn!("{e}: rebuilding it");
+                        std::fs::remove_file(&path).map_err(io_err(&path))?;
+                        r.rebuilt += 1;
+                    }
+                }
+            }
+            let h = build(ds, t, cam, fps, size, &path)?;
+            r.written += 1;
+            log::debug!("{}: {} frames", path.display(), h.labels.len());
+        }
+    }
+    // mapping.txt: written once; a different one already there is left alone
+    let mapping = out.join("mapping.txt");
+    let text = crate::classes::ClassMap::suturing().to_mapping_txt();
+    match std::fs::read_to_string(&mapping) {
+        Ok(existing) if existing != text => {
+            log::warn!(
+                "{} differs from the suturing class map: left as it is",
+                mapping.display()
+            )
+        }
+        Ok(_) => {}
+        Err(_) => std::fs::write(&mapping, text).map_err(io_err(&mapping))?,
+    }
+    Ok(r)
+}

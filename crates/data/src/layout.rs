@@ -61,6 +61,10 @@ pub struct Dataset {
     pub missing: Vec<String>,
 }
 
+/// The rate of JIGSAWS' kinematics rows and video frames (Hz): frame `n` of a trial is
+/// kinematics row `n`, at `n / SOURCE_FPS` seconds.
+pub const SOURCE_FPS: f64 = 30.0;
+
 /// Trials known to be unusable: Suturing_H002 lacks a skill label and has corrupt raw labels.
 pub const CORRUPT_TRIALS: &[&str] = &["Suturing_H002"];
 

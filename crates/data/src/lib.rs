@@ -20,11 +20,13 @@
 //! ```
 
 pub mod cache;
+pub mod calibrate;
 pub mod classes;
 pub mod formats;
 pub mod image;
 pub mod layout;
 pub mod resample;
+pub mod to_bag;
 pub mod video;
 
 /// Everything that can go wrong reading or writing data.
@@ -65,6 +67,12 @@ pub enum DataError {
         /// What is missing or wrong.
         detail: String,
     },
+    /// A bag could not be written.
+    #[error(transparent)]
+    Bag(#[from] m2v_bag::BagError),
+    /// A message could not be built or encoded.
+    #[error(transparent)]
+    Msg(#[from] motion2vec_msgs::MsgError),
     /// An output exists and would be overwritten.
     #[error("{path} already exists: refusing to overwrite it")]
     Exists {

@@ -20,6 +20,7 @@ pub mod ipca;
 pub mod metrics;
 pub mod pose;
 pub mod score;
+pub mod scoring;
 pub mod tsne;
 
 /// Everything that can go wrong evaluating.

@@ -8,6 +8,7 @@ use crate::metrics::{Confusion, EvalPy, F1Counts, edit_score, f1_counts_as};
 use crate::pose::{ArmPose, PoseScores, score as pose_score};
 use m2v_data::cache::psm_pose_targets;
 use m2v_data::classes::{ClassMap, Gesture};
+use m2v_data::layout::SOURCE_FPS;
 use m2v_data::layout::TrialData;
 use m2v_data::resample::source_indices;
 use std::collections::BTreeMap;
@@ -208,7 +209,7 @@ fn truth_of(
     }
     // the rate the CSV is at, from its frame step; it must cover the whole trial
     let step = pred.frames.get(1).map_or(1, |f| f - pred.frames[0]).max(1);
-    let expected = source_indices(n, 30.0, 30.0 / step as f64);
+    let expected = source_indices(n, SOURCE_FPS, SOURCE_FPS / step as f64);
     if pred.frames != expected {
         return Err(EvalError::File {
             file: file.to_owned(),
@@ -217,7 +218,7 @@ fn truth_of(
                 pred.frames.len(),
                 trial.files.name,
                 expected.len(),
-                30.0 / step as f64
+                SOURCE_FPS / step as f64
             ),
         });
     }

@@ -690,12 +690,43 @@ impl EmbedConfig {
         if self.semi.max_rounds < 1 || self.semi.top_k < 1 || self.semi.epochs < 1 {
             return bad("semi.max_rounds, top_k and epochs must be >= 1".into());
         }
-        crate::data::parse_split(&self.data.split).map_err(|detail| LearnError::Config {
+        parse_split(&self.data.split).map_err(|detail| LearnError::Config {
             file: file.into(),
             detail,
         })?;
         Ok(())
     }
+}
+
+/// A train/test split of a JIGSAWS root.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Split {
+    /// The paper's: one trial per surgeon held out.
+    Paper,
+    /// `Experimental_setup` SuperTrialOut fold (1..=5).
+    Loso(usize),
+    /// `Experimental_setup` UserOut fold (1..=8).
+    Louo(usize),
+}
+
+/// Parses `paper`, `loso:K` or `louo:K`.
+pub fn parse_split(s: &str) -> Result<Split, String> {
+    if s == "paper" {
+        return Ok(Split::Paper);
+    }
+    let fold = |k: &str, max: usize, name: &str| -> Result<usize, String> {
+        match k.parse::<usize>() {
+            Ok(k) if (1..=max).contains(&k) => Ok(k),
+            _ => Err(format!("split {s:?}: {name} folds are 1..={max}")),
+        }
+    };
+    if let Some(k) = s.strip_prefix("loso:") {
+        return Ok(Split::Loso(fold(k, 5, "loso")?));
+    }
+    if let Some(k) = s.strip_prefix("louo:") {
+        return Ok(Split::Louo(fold(k, 8, "louo")?));
+    }
+    Err(format!("split {s:?}: expected paper, loso:K or louo:K"))
 }
 
 #[cfg(test)]

@@ -34,9 +34,15 @@ fn a_linear_model_learns_y_equals_3x_minus_1() {
 
 #[test]
 fn cuda_is_available_when_expected() {
-    // Set by scripts/setup.sh's CUDA path (M2V_CUDA=1) on a GPU machine.
+    // M2V_EXPECT_CUDA: set on a GPU machine after `M2V_CUDA=1 scripts/setup.sh`.
     let info = m2v_learn::runtime_info();
+    assert_eq!(info.cuda, info.cuda_devices > 0, "{info:?}");
+    assert!(info.threads >= 1, "{info:?}");
+    let cuda_build = std::env::var("LIBTORCH").is_ok_and(|l| l.contains("venv-torch-cuda"));
     if std::env::var_os("M2V_EXPECT_CUDA").is_some() {
         assert!(info.cuda && info.cuda_devices > 0, "{info:?}");
+    } else if !cuda_build {
+        // scripts/setup.sh's CPU libtorch links no libtorch_cuda: it must not see a GPU
+        assert!(!info.cuda, "a CPU-only libtorch reports CUDA: {info:?}");
     }
 }

@@ -80,7 +80,7 @@ impl Default for SynthConfig {
             stitches: 4,
             width: 320,
             height: 240,
-            fps: 30.0,
+            fps: m2v_data::layout::SOURCE_FPS,
             seed: 2020,
             drop_trial: None,
             video: true,

@@ -28,6 +28,7 @@ use m2v_data::DataError;
 use m2v_data::classes::Gesture;
 use m2v_data::formats::{self, Arm, ArmState, Interval, KINEMATICS_COLUMNS};
 use m2v_data::layout::Dataset;
+use m2v_data::layout::SOURCE_FPS;
 use m2v_data::video::FrameWriter;
 use m2v_kinematics::Isometry3;
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -328,7 +329,7 @@ pub fn twin(
             });
         }
     }
-    let stage = Stage::new(width, height, 30.0)?;
+    let stage = Stage::new(width, height, SOURCE_FPS)?;
     for d in ["video", "kinematics/AllGestures", "transcriptions"] {
         std::fs::create_dir_all(task_dir.join(d)).map_err(io_err(&task_dir))?;
     }
@@ -363,7 +364,7 @@ pub fn twin(
                 &task_dir.join(format!("video/{}_capture{c}.avi", t.name)),
                 width,
                 height,
-                30.0,
+                SOURCE_FPS,
             )?);
         }
         let mut rgb = vec![0u8; width as usize * height as usize * 3];

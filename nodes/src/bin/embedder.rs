@@ -3,11 +3,11 @@
 
 use anyhow::Context as _;
 use m2v_nodes::embedder::{Backlog, EmbedCore, Fusion, ImageFault, PairQueue, StereoRgb, into_rgb};
-use m2v_nodes::params::ParamValue;
-use m2v_nodes::setup::{Faults, NodeSetup, node_main};
 use m2v_nodes::stereo::{RateGate, Side, StereoPairer};
-use m2v_nodes::transport::spawn_spinner;
-use m2v_nodes::typed::Incoming;
+use m2v_ros::params::ParamValue;
+use m2v_ros::setup::{Faults, NodeSetup, node_main};
+use m2v_ros::transport::spawn_spinner;
+use m2v_ros::typed::Incoming;
 use motion2vec_msgs::motion2vec::Embedding;
 use motion2vec_msgs::sensor_msgs::Image;
 use motion2vec_msgs::topics;
@@ -31,12 +31,12 @@ struct Done {
 }
 
 fn main() -> std::process::ExitCode {
-    node_main("embedder", ABOUT, m2v_nodes::embedder::param_specs(), serve)
+    node_main("embedder", ABOUT, m2v_nodes::specs::embedder(), serve)
 }
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
-    let model_dir = m2v_nodes::setup::model_dir(&p)?;
+    let model_dir = m2v_ros::setup::model_dir(&p)?;
     let threads = p.i64("torch_threads");
     if threads > 0 {
         tch::set_num_threads(threads as i32);
@@ -133,7 +133,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let mut last_rx: [Option<Instant>; 2] = [None, None];
     let mut missing_reported = false;
     let mut tick = tokio::time::interval(Duration::from_millis(500));
-    let mut stop = std::pin::pin!(m2v_nodes::runtime::shutdown_signal());
+    let mut stop = std::pin::pin!(m2v_ros::runtime::shutdown_signal());
     loop {
         tokio::select! {
             _ = &mut stop => break,

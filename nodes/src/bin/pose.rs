@@ -4,9 +4,9 @@
 
 use m2v_learn::imitation::ARMS;
 use m2v_nodes::pose::PoseCore;
-use m2v_nodes::setup::{Faults, NodeSetup, node_main};
-use m2v_nodes::transport::spawn_spinner;
-use m2v_nodes::typed::Incoming;
+use m2v_ros::setup::{Faults, NodeSetup, node_main};
+use m2v_ros::transport::spawn_spinner;
+use m2v_ros::typed::Incoming;
 use motion2vec_msgs::geometry_msgs::PoseStamped;
 use motion2vec_msgs::motion2vec::Embedding;
 use motion2vec_msgs::sensor_msgs::JointState;
@@ -17,12 +17,12 @@ pose network, solves the da Vinci IK (warm-started, within joint limits) and pub
 dVRK CRTK commands and /joint_states.";
 
 fn main() -> std::process::ExitCode {
-    node_main("pose", ABOUT, m2v_nodes::pose::param_specs(), serve)
+    node_main("pose", ABOUT, m2v_nodes::specs::pose(), serve)
 }
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
-    let model_dir = m2v_nodes::setup::model_dir(&p)?;
+    let model_dir = m2v_ros::setup::model_dir(&p)?;
     let mut core = PoseCore::load(&model_dir, p.str("surgeon"), p.str("frame_id"))?;
     let in_topic = s.topic(topics::EMBEDDING);
     let spin = spawn_spinner(&mut s.node)?;
@@ -52,7 +52,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     ));
     let mut faults = Faults::default();
     let (mut received, mut published, mut unreached) = (0u64, 0u64, [0u64; 2]);
-    let mut stop = std::pin::pin!(m2v_nodes::runtime::shutdown_signal());
+    let mut stop = std::pin::pin!(m2v_ros::runtime::shutdown_signal());
     loop {
         tokio::select! {
             _ = &mut stop => break,

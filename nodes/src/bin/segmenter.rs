@@ -1,11 +1,11 @@
 //! The segmenter node: `/motion2vec/embedding` -> `/motion2vec/segment` and
 //! `/motion2vec/segment_name`. Thin: wiring only; the logic is `m2v_nodes::segmenter`.
 
-use m2v_nodes::params::ParamValue;
 use m2v_nodes::segmenter::{SegmentCore, SegmenterModel};
-use m2v_nodes::setup::{Faults, NodeSetup, node_main};
-use m2v_nodes::transport::spawn_spinner;
-use m2v_nodes::typed::{Incoming, TypedPublisher};
+use m2v_ros::params::ParamValue;
+use m2v_ros::setup::{Faults, NodeSetup, node_main};
+use m2v_ros::transport::spawn_spinner;
+use m2v_ros::typed::{Incoming, TypedPublisher};
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
 use motion2vec_msgs::std_msgs::String as RosString;
 use motion2vec_msgs::topics;
@@ -16,12 +16,7 @@ const ABOUT: &str = "segmenter: labels the embedding stream online with the Moti
 /motion2vec/segment_name.";
 
 fn main() -> std::process::ExitCode {
-    node_main(
-        "segmenter",
-        ABOUT,
-        m2v_nodes::segmenter::param_specs(),
-        serve,
-    )
+    node_main("segmenter", ABOUT, m2v_nodes::specs::segmenter(), serve)
 }
 
 struct Outputs {
@@ -49,7 +44,7 @@ impl Outputs {
 
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
-    let model_dir = m2v_nodes::setup::model_dir(&p)?;
+    let model_dir = m2v_ros::setup::model_dir(&p)?;
     let model = SegmenterModel::load(&model_dir)?;
     let mut core = SegmentCore::new(
         &model,
@@ -80,7 +75,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let mut received = 0u64;
     let mut last_msg = Instant::now();
     let mut tick = tokio::time::interval(Duration::from_millis(50));
-    let mut stop = std::pin::pin!(m2v_nodes::runtime::shutdown_signal());
+    let mut stop = std::pin::pin!(m2v_ros::runtime::shutdown_signal());
     loop {
         tokio::select! {
             _ = &mut stop => break,

@@ -58,8 +58,8 @@ pub struct DdsArgs {
 }
 
 impl DdsArgs {
-    fn config(&self) -> m2v_nodes::DdsConfig {
-        let mut c = m2v_nodes::DdsConfig::default();
+    fn config(&self) -> m2v_ros::DdsConfig {
+        let mut c = m2v_ros::DdsConfig::default();
         if let Some(d) = self.domain_id {
             c.domain_id = d;
         }
@@ -68,9 +68,9 @@ impl DdsArgs {
     }
 }
 
-pub(crate) use m2v_nodes::runtime::shutdown_signal;
+pub(crate) use m2v_ros::runtime::shutdown_signal;
 
 /// A tokio runtime for the DDS commands.
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
-    Ok(m2v_nodes::runtime::runtime()?)
+    Ok(m2v_ros::runtime::runtime()?)
 }

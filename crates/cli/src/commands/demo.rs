@@ -5,6 +5,7 @@
 //! frame accuracy against the bag's `/jigsaws/gesture` and the latency figures.
 
 use anyhow::Context as _;
+use m2v_nodes::suite;
 use std::path::PathBuf;
 
 /// Arguments of `m2v demo`.
@@ -37,10 +38,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // every input checked before anything is written or started
     let bag = super::bag_or_shipped(args.bag.as_deref())?;
     let model = super::model_or_shipped(args.model.as_deref())?;
-    super::suite::check_inputs(&bag, &model)?;
-    let dir = super::suite::nodes_dir(None)?;
-    for n in super::suite::NODES {
-        super::suite::node_binary(&dir, n)?;
+    suite::check_inputs(&bag, &model)?;
+    let dir = suite::nodes_dir(None)?;
+    for n in suite::NODES {
+        suite::node_binary(&dir, n)?;
     }
     let out = match &args.out {
         Some(o) => o.clone(),
@@ -77,12 +78,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         println!("files of {}", home.describe());
     }
     println!("echo of /motion2vec/segment_name (as `ros2 topic echo` prints it):");
-    let suite = super::suite::Args {
+    let cfg = suite::SuiteConfig {
         bag,
         rate: args.rate,
         record: Some(out.join("suite.mcap")),
         look_ahead: args.look_ahead,
-        model: Some(model),
+        model,
         params_file: None,
         domain_id: Some(args.domain_id),
         no_echo: false,
@@ -91,5 +92,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         nodes_dir: None,
         timeout: 60.0,
     };
-    super::suite::run(&suite)
+    let summary = m2v_ros::runtime::runtime()?.block_on(suite::run_suite(&cfg))?;
+    print!("{}", summary.report());
+    let json = out.join("summary.json");
+    super::write_new(&json, &(serde_json::to_string_pretty(&summary)? + "\n"))?;
+    println!("summary: {}", json.display());
+    if !summary.complete {
+        anyhow::bail!(
+            "the suite lost labels: {} of {} stereo frames labelled (exit 1; the node logs say where)",
+            summary.segments,
+            summary.left_images
+        );
+    }
+    Ok(())
 }

@@ -2,14 +2,12 @@
 //! scored against ROOT's transcriptions at the frames they name (`m2v_eval::score`):
 //! accuracy pooled over frames, MS-TCN's edit (0..100, averaged over trials) and
 //! F1@{10,25,50} (TP/FP/FN summed over trials), per trial, per class, and pose errors.
+//! The scoring is [`m2v_eval::scoring`]'s; this module is its arguments and report.
 
-use anyhow::Context as _;
-use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
 use m2v_eval::metrics::EvalPy;
-use m2v_eval::score::{EvalReport, Predictions, evaluate_as, parse_predictions};
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use m2v_eval::scoring::score_selected_as;
+use std::path::PathBuf;
 
 /// Arguments of `m2v eval`.
 #[derive(Debug, clap::Args)]
@@ -33,102 +31,6 @@ pub struct Args {
     /// (yabufarha/ms-tcn PR #28, 2020-07-29).
     #[arg(long)]
     f1_2019: bool,
-}
-
-/// The trials `--trials` names, or `None` for `present`.
-fn expected_trials(sel: &str, ds: &Dataset) -> anyhow::Result<Option<Vec<String>>> {
-    Ok(match sel {
-        "present" => None,
-        "test" => Some(ds.paper_split().1),
-        "all" => Some(ds.trials.iter().map(|t| t.name.clone()).collect()),
-        names => {
-            let v: Vec<String> = names
-                .split(',')
-                .map(str::trim)
-                .filter(|n| !n.is_empty())
-                .map(String::from)
-                .collect();
-            anyhow::ensure!(!v.is_empty(), "--trials {names:?}: no trial named");
-            Some(v)
-        }
-    })
-}
-
-/// Scores the CSVs in `pred` of the trials `sel` names (see `--trials`) against `ds`'s
-/// transcriptions.
-pub fn score_selected(pred: &Path, ds: &Dataset, sel: &str) -> anyhow::Result<EvalReport> {
-    score_selected_as(pred, ds, sel, EvalPy::Current)
-}
-
-/// [`score_selected`] with the F1 segment ends of a given eval.py.
-pub fn score_selected_as(
-    pred: &Path,
-    ds: &Dataset,
-    sel: &str,
-    ends: EvalPy,
-) -> anyhow::Result<EvalReport> {
-    let mut csvs: Vec<PathBuf> = std::fs::read_dir(pred)
-        .with_context(|| format!("reading {}", pred.display()))?
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
-        .collect();
-    csvs.sort();
-    anyhow::ensure!(!csvs.is_empty(), "{}: no .csv predictions", pred.display());
-    if let Some(want) = expected_trials(sel, ds)? {
-        let stem = |p: &PathBuf| {
-            p.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        };
-        let have: std::collections::BTreeSet<String> = csvs.iter().map(stem).collect();
-        let missing: Vec<&String> = want.iter().filter(|n| !have.contains(*n)).collect();
-        if !missing.is_empty() {
-            anyhow::bail!(
-                "{}: no predictions of {} of the {} trials --trials {sel} names: {} (nothing scored)",
-                pred.display(),
-                missing.len(),
-                want.len(),
-                missing
-                    .iter()
-                    .map(|s| s.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-        }
-        let (kept, left): (Vec<PathBuf>, Vec<PathBuf>) =
-            csvs.into_iter().partition(|p| want.contains(&stem(p)));
-        if !left.is_empty() {
-            log::warn!(
-                "left out (not among --trials {sel}): {}",
-                left.iter().map(stem).collect::<Vec<_>>().join(", ")
-            );
-        }
-        csvs = kept;
-    }
-    let classes = ClassMap::suturing();
-    let mut preds: Vec<(String, String, Predictions)> = Vec::new();
-    let mut trials = BTreeMap::new();
-    for p in &csvs {
-        let file = p.display().to_string();
-        let text = std::fs::read_to_string(p).with_context(|| format!("reading {file}"))?;
-        let name = p
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let pred = parse_predictions(&text, &file, &classes)?;
-        let t = ds
-            .trial(&name)
-            .with_context(|| format!("{file}: the trial it names"))?;
-        trials.insert(name.clone(), ds.load(t)?);
-        preds.push((name, file, pred));
-    }
-    Ok(evaluate_as(&preds, &trials, ends)?)
-}
-
-/// Scores a directory holding the paper split's test trials.
-pub fn score_dir(pred: &Path, ds: &Dataset) -> anyhow::Result<EvalReport> {
-    score_selected(pred, ds, "test")
 }
 
 /// Runs `m2v eval`.

@@ -1,22 +1,30 @@
 //! One module per subcommand, each with `run(args) -> Result`.
 
 pub mod bag;
-pub mod calibrate;
 pub mod data;
+#[cfg(feature = "learn")]
 pub mod demo;
+#[cfg(feature = "learn")]
 pub mod embed;
 pub mod eval;
+#[cfg(feature = "learn")]
 pub mod experiment;
 pub mod kin;
+#[cfg(feature = "learn")]
 pub mod learn;
+#[cfg(feature = "learn")]
 pub mod model;
 pub mod msgs;
+#[cfg(feature = "learn")]
 pub mod predict;
+#[cfg(feature = "learn")]
 pub mod seqmodel;
-pub mod stats;
+#[cfg(feature = "learn")]
 pub mod suite;
+#[cfg(feature = "learn")]
 pub mod suite_bench;
 pub mod synth;
+#[cfg(feature = "learn")]
 pub mod train;
 
 use crate::cli::{Cli, Command};
@@ -26,19 +34,29 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Bag(args) => bag::run(&args),
         Command::Data(args) => data::run(&args),
+        #[cfg(feature = "learn")]
         Command::Demo(args) => demo::run(&args),
         Command::Synth(args) => synth::run(&args),
         Command::Kin(args) => kin::run(&args),
         Command::Msgs(args) => msgs::run(&args),
+        #[cfg(feature = "learn")]
         Command::Train(args) => train::run(&args),
+        #[cfg(feature = "learn")]
         Command::Model(args) => model::run(&args),
+        #[cfg(feature = "learn")]
         Command::Embed(args) => embed::run(&args),
+        #[cfg(feature = "learn")]
         Command::Learn(args) => learn::run(&args),
+        #[cfg(feature = "learn")]
         Command::Predict(args) => predict::run(&args),
         Command::Eval(args) => eval::run(&args),
+        #[cfg(feature = "learn")]
         Command::Seqmodel(args) => seqmodel::run(&args),
+        #[cfg(feature = "learn")]
         Command::Experiment(args) => experiment::run(&args),
+        #[cfg(feature = "learn")]
         Command::Suite(args) => suite::run(&args),
+        #[cfg(feature = "learn")]
         Command::SuiteBench(args) => suite_bench::run(&args),
     }
 }
@@ -103,6 +121,7 @@ pub fn write_new(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
 }
 
 /// `given`, or the shipped model of the checkout found at run time (`m2v_home`).
+#[cfg(feature = "learn")]
 pub fn model_or_shipped(given: Option<&std::path::Path>) -> anyhow::Result<std::path::PathBuf> {
     match given {
         Some(m) => Ok(m.to_owned()),
@@ -115,6 +134,7 @@ pub fn model_or_shipped(given: Option<&std::path::Path>) -> anyhow::Result<std::
 }
 
 /// `given`, or the shipped test bag of the checkout found at run time (`m2v_home`).
+#[cfg(feature = "learn")]
 pub fn bag_or_shipped(given: Option<&std::path::Path>) -> anyhow::Result<std::path::PathBuf> {
     match given {
         Some(b) => Ok(b.to_owned()),

@@ -10,8 +10,7 @@
 use anyhow::{Context as _, bail};
 use m2v_learn::embed::{CameraPolicy, TrialSelection, embed_trial, resolve_trials};
 use m2v_learn::predict::{Policy, Predictor, write_csv};
-use motion2vec_msgs::{RosMessage, sensor_msgs::Image, topics};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 /// Arguments of `m2v predict`.
@@ -48,7 +47,7 @@ pub struct Args {
     #[arg(long)]
     surgeon: Option<char>,
     /// Source frame rate of a bag's stamps.
-    #[arg(long, default_value_t = 30.0, value_parser = super::frame_rate)]
+    #[arg(long, default_value_t = m2v_data::layout::SOURCE_FPS, value_parser = super::frame_rate)]
     source_fps: f64,
     /// Frame cache directory (with --root).
     #[arg(long)]
@@ -142,9 +141,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// An rgb8 frame and its (width, height).
-type Frame = (Vec<u8>, (u32, u32));
-
 fn predict_bag(
     args: &Args,
     p: &Predictor,
@@ -159,82 +155,21 @@ fn predict_bag(
     if csv.exists() {
         bail!("{} already exists: refusing to overwrite it", csv.display());
     }
-    let file = m2v_bag::BagFile::open(path)?;
-    let bag = file.bag()?;
-    let topics_here: Vec<String> = bag.topics().iter().map(|t| t.topic.clone()).collect();
-    for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
-        if !topics_here.iter().any(|x| x == t) {
-            bail!(
-                "{}: no {t} topic (it has: {}): predict needs both stereo topics",
-                path.display(),
-                topics_here.join(", ")
-            );
-        }
-    }
-    // stereo pairs by header stamp
-    let mut sides: [BTreeMap<u64, Frame>; 2] = [BTreeMap::new(), BTreeMap::new()];
-    let mut bad = 0usize;
-    for m in bag.messages() {
-        let m = m?;
-        let cam = match m.channel.topic.as_str() {
-            topics::LEFT_IMAGE => 0,
-            topics::RIGHT_IMAGE => 1,
-            _ => continue,
-        };
-        if m.channel.type_name != Image::TYPE_NAME {
-            bail!(
-                "{}: {} has type {}, expected {}",
-                path.display(),
-                m.channel.topic,
-                m.channel.type_name,
-                Image::TYPE_NAME
-            );
-        }
-        let img: Image = m.decode()?;
-        match img.to_rgb8() {
-            Ok(rgb) => {
-                sides[cam].insert(img.header.stamp.to_nanos(), (rgb, (img.width, img.height)));
-            }
-            Err(e) => {
-                bad += 1;
-                log::warn!(
-                    "{}: {} at {} ns: {e} (skipped)",
-                    path.display(),
-                    m.channel.topic,
-                    m.log_time_ns
-                );
-            }
-        }
-    }
-    let stamps: Vec<u64> = sides[0]
-        .keys()
-        .filter(|s| sides[1].contains_key(s))
-        .copied()
-        .collect();
-    let unpaired = sides[0].len() + sides[1].len() - 2 * stamps.len();
-    if unpaired > 0 || bad > 0 {
+    let sp = m2v_nodes::offline::read_stereo_pairs(path)?;
+    if sp.unpaired > 0 || sp.undecodable > 0 {
         eprintln!(
-            "{}: {unpaired} images without a partner of the same stamp, {bad} undecodable: skipped",
-            path.display()
+            "{}: {} images without a partner of the same stamp, {} undecodable: skipped",
+            path.display(),
+            sp.unpaired,
+            sp.undecodable
         );
     }
-    let pairs: Vec<m2v_learn::predict::StereoFrame<'_>> = stamps
+    let stamps = &sp.stamps;
+    let pairs: Vec<m2v_learn::predict::StereoFrame<'_>> = sp
+        .pairs
         .iter()
-        .map(|s| {
-            let (l, ls) = &sides[0][s];
-            let (r, rs) = &sides[1][s];
-            anyhow::ensure!(
-                ls == rs,
-                "{}: left {}x{} and right {}x{} images at {s} ns differ in size",
-                path.display(),
-                ls.0,
-                ls.1,
-                rs.0,
-                rs.1
-            );
-            Ok(([l.as_slice(), r.as_slice()], *ls))
-        })
-        .collect::<anyhow::Result<_>>()?;
+        .map(|([l, r], size)| ([l.as_slice(), r.as_slice()], *size))
+        .collect();
     let emb = p.embed_pairs(&pairs, args.camera)?;
     let labels = p.label(&emb, policy)?;
     let poses = p.poses(&emb, args.surgeon)?;

@@ -51,7 +51,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         stitches: args.stitches,
         width: args.size.0,
         height: args.size.1,
-        fps: 30.0,
+        fps: m2v_data::layout::SOURCE_FPS,
         seed: args.seed,
         drop_trial: args.drop_trial.clone(),
         video: !args.no_video,
@@ -72,7 +72,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "wrote {} trials ({} stereo frames, {:.1} min of video at 30 fps) to {} in {:.1} s",
         report.trials.len(),
         frames,
-        frames as f64 / 30.0 / 60.0,
+        frames as f64 / m2v_data::layout::SOURCE_FPS / 60.0,
         args.out.display(),
         t0.elapsed().as_secs_f64()
     );

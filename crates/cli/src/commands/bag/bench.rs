@@ -2,10 +2,9 @@
 //! compression, beside rosbags doing the same in the same run (bags/bench_rosbags.py).
 
 use anyhow::{Context as _, bail};
-use m2v_bag::{BagFile, BagWriter, Compression, Qos, WriteConfig};
-use motion2vec_msgs::{builtin_interfaces::Time, sensor_msgs::Image, std_msgs::Header};
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use m2v_bag::Compression;
+use m2v_bag::bench::{frames, read, write};
+use std::path::PathBuf;
 
 /// Arguments of `m2v bag bench`.
 #[derive(Debug, clap::Args)]
@@ -19,64 +18,6 @@ pub struct Args {
     /// Also write the table as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
-}
-
-fn frames(n: u64) -> anyhow::Result<Vec<Image>> {
-    let size = 640 * 480 * 3;
-    // textured like video (compressible, not trivially): shifted windows of a noisy gradient
-    let mut s = 0x9e37_79b9_u32;
-    let base: Vec<u8> = (0..2 * size)
-        .map(|k| {
-            s ^= s << 13;
-            s ^= s >> 17;
-            s ^= s << 5;
-            (((k % 1920) / 8 + (k / 1920) / 4) as u32 + (s & 7)) as u8
-        })
-        .collect();
-    (0..n)
-        .map(|i| {
-            let off = (i as usize * 3 * 13) % size;
-            let h = Header {
-                stamp: Time::from_nanos(i * 33_333_333),
-                frame_id: "camera_left_optical".into(),
-            };
-            Ok(Image::packed(
-                h,
-                640,
-                480,
-                "rgb8",
-                base[off..off + size].to_vec(),
-            )?)
-        })
-        .collect()
-}
-
-fn write(path: &Path, frames: &[Image], compression: Compression) -> anyhow::Result<f64> {
-    let t0 = Instant::now();
-    let mut w = BagWriter::create_file(
-        path,
-        WriteConfig {
-            compression,
-            ..Default::default()
-        },
-    )?;
-    let ch = w.add_topic::<Image>(motion2vec_msgs::topics::LEFT_IMAGE, &Qos::default())?;
-    for f in frames {
-        w.write(ch, f.header.stamp.to_nanos(), f)?;
-    }
-    w.finish()?;
-    Ok(t0.elapsed().as_secs_f64())
-}
-
-fn read(path: &Path) -> anyhow::Result<(f64, usize)> {
-    let t0 = Instant::now();
-    let file = BagFile::open(path)?;
-    let bag = file.bag()?;
-    let mut n = 0;
-    for m in bag.messages() {
-        n += m?.decode::<Image>()?.data.len();
-    }
-    Ok((t0.elapsed().as_secs_f64(), n))
 }
 
 /// The project venv's Python (scripts/setup.sh), else `python3`.

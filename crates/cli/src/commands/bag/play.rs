@@ -38,7 +38,7 @@ pub struct Args {
 
 /// Runs `m2v bag play`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let cfg = m2v_nodes::play::PlayConfig {
+    let cfg = m2v_ros::play::PlayConfig {
         bag: args.bag.clone(),
         rate: args.rate,
         loop_playback: args.loop_playback,
@@ -50,7 +50,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         wait_for_subscribers_s: args.wait_for_subscribers,
         dds: args.dds.config(),
     };
-    let report = runtime()?.block_on(m2v_nodes::play::play(&cfg, shutdown_signal()))?;
+    let report = runtime()?.block_on(m2v_ros::play::play(&cfg, shutdown_signal()))?;
     let total: u64 = report.published.values().sum();
     println!("published {total} messages in {:.2} s", report.wall_s);
     for (topic, n) in &report.published {

@@ -39,7 +39,7 @@ pub struct Args {
 /// Runs `m2v bag record`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     if (args.max_bag_size.is_some() || args.max_bag_duration.is_some())
-        && args.output.extension().is_some_and(|e| e == "mcap")
+        && m2v_bag::is_mcap_path(&args.output)
     {
         bail!(
             "{}: --max-bag-size and --max-bag-duration split a directory bag; give a directory, not *.mcap",
@@ -53,12 +53,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             // the suite's topics have their types; any other takes the DDS graph's
             None => (
                 t.clone(),
-                m2v_nodes::record::known_topic_type(t).map(str::to_owned),
+                m2v_ros::record::known_topic_type(t).map(str::to_owned),
             ),
         };
         topics.push((topic, ty));
     }
-    let cfg = m2v_nodes::record::RecordConfig {
+    let cfg = m2v_ros::record::RecordConfig {
         out: args.output.clone(),
         topics,
         compression: args.compression,
@@ -69,7 +69,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         },
         dds: args.dds.config(),
     };
-    let report = runtime()?.block_on(m2v_nodes::record::record(&cfg, shutdown_signal()))?;
+    let report = runtime()?.block_on(m2v_ros::record::record(&cfg, shutdown_signal()))?;
     let total: u64 = report.recorded.values().sum();
     println!("recorded {total} messages to {}", report.out.display());
     if report.files.len() > 1 {

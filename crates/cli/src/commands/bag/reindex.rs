@@ -79,7 +79,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     }
                 }
                 let (reports, summary) =
-                    match super::recover::recover_into(&[(bytes, name.clone())], &out_path) {
+                    match m2v_bag::recover_into(&[(bytes, name.clone())], &out_path) {
                         Ok(r) => r,
                         Err(e) => {
                             // nothing in it could be kept (killed before its first chunk

@@ -12,18 +12,15 @@
 //! experiment from running in the same OUT at once.
 //! Training and evaluation stay apart: every score is read back from the saved
 //! embeddings (`m2v embed` format) and prediction CSVs (`m2v eval`'s input).
+//!
+//! The experiments are `m2v_experiment`'s ([`m2v_experiment::table1`],
+//! [`m2v_experiment::fraction`], [`m2v_experiment::pose`]); this module is their
+//! arguments.
 
-pub mod figures;
-pub mod fraction;
-pub mod pose;
-pub mod table1;
-
-use anyhow::{Context as _, bail};
-use m2v_data::layout::Dataset;
-use m2v_learn::config::{EmbedConfig, LossKind};
-use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
-use m2v_learn::train::{TrainRequest, train_embedding, write_untrained};
-use std::path::{Path, PathBuf};
+use m2v_experiment::seqmodel::Kind;
+use m2v_experiment::table1::Row;
+use m2v_learn::config::Labelled;
+use std::path::PathBuf;
 
 /// Arguments of `m2v experiment`.
 #[derive(Debug, clap::Args)]
@@ -37,20 +34,38 @@ pub struct Args {
 #[derive(Debug, clap::Subcommand)]
 pub enum Which {
     /// Table I: every embedding row x every sequence column, averaged over seeds.
-    Table1(table1::Args),
+    Table1(Table1Args),
     /// Fig. 5: accuracy against the fraction of labelled demonstrations.
-    LabeledFraction(fraction::Args),
+    LabeledFraction(FractionArgs),
     /// Table II: pose imitation from images and from Motion2Vec, with and without noise.
-    Pose(pose::Args),
+    Pose(PoseArgs),
 }
 
-/// Runs `m2v experiment`.
+/// Runs `m2v experiment`: the experiment's markdown table and where its figures went on
+/// stdout.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    let mut stdout = std::io::stdout();
     match &args.which {
-        Which::Table1(a) => table1::run(a),
-        Which::LabeledFraction(a) => fraction::run(a),
-        Which::Pose(a) => pose::run(a),
+        Which::Table1(a) => {
+            m2v_experiment::table1::run(
+                &a.common.settings(),
+                a.rows.as_deref(),
+                a.columns.as_deref(),
+                &mut stdout,
+            )?;
+        }
+        Which::LabeledFraction(a) => {
+            m2v_experiment::fraction::run(
+                &a.common.settings(),
+                a.fractions.as_deref(),
+                &mut stdout,
+            )?;
+        }
+        Which::Pose(a) => {
+            m2v_experiment::pose::run(&a.common.settings(), a.model.as_deref(), &mut stdout)?;
+        }
     }
+    Ok(())
 }
 
 /// The options every experiment shares.
@@ -84,233 +99,52 @@ pub struct Common {
 }
 
 impl Common {
-    /// The seeds.
-    pub fn seed_list(&self, full: u64) -> Vec<u64> {
-        (0..self.seeds.unwrap_or(if self.quick { 1 } else { full })).collect()
-    }
-
-    /// The embedding configuration of this size for `loss` and `seed`.
-    pub fn embed_config(&self, loss: LossKind, seed: u64) -> EmbedConfig {
-        let mut c = if self.quick {
-            let mut c = EmbedConfig::quick();
-            c.train.epochs = self.quick_epochs;
-            c
-        } else {
-            EmbedConfig::default()
-        };
-        c.loss.kind = loss;
-        c.train.seed = seed;
-        if let Some(w) = &self.weights {
-            c.model.weights = Some(w.clone());
+    /// The library's settings, with the commit this binary was built from.
+    fn settings(&self) -> m2v_experiment::cells::Common {
+        m2v_experiment::cells::Common {
+            root: self.root.clone(),
+            out: self.out.clone(),
+            quick: self.quick,
+            seeds: self.seeds,
+            weights: self.weights.clone(),
+            cache: self.cache.clone(),
+            quick_epochs: self.quick_epochs,
+            rnn_steps: self.rnn_steps,
+            commit: env!("M2V_GIT_COMMIT").into(),
         }
-        if let Some(d) = &self.cache {
-            c.data.cache_dir = Some(d.clone());
-        }
-        c
-    }
-
-    /// The sequence models' settings of this size (and `--rnn-steps`).
-    pub fn seq_options(&self, seed: u64) -> crate::commands::seqmodel::SeqOptions {
-        let mut o = table1::seq_options(self.quick, seed);
-        if let Some(n) = self.rnn_steps {
-            o.rnn.steps = n;
-        }
-        o
-    }
-
-    /// The settings every cell depends on, recorded in `experiment.json`: the
-    /// experiments of one OUT share their cells (Table I's M2V and svTCN embeddings are
-    /// Fig. 5's and Table II's), so they must agree on these.
-    pub fn settings_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "root": self.root.display().to_string(),
-            "quick": self.quick,
-            "quick_epochs": self.quick_epochs,
-            "weights": self.weights.as_ref().map(|w| w.display().to_string()),
-            "rnn_steps": self.rnn_steps,
-        })
-    }
-
-    /// Opens OUT for one experiment: takes its lock (one experiment at a time per OUT)
-    /// and records or checks the shared settings.
-    pub fn open_out(&self) -> anyhow::Result<OutLock> {
-        std::fs::create_dir_all(&self.out)
-            .with_context(|| format!("creating {}", self.out.display()))?;
-        let lock = OutLock::take(&self.out)?;
-        settings(&self.out, &self.settings_json())?;
-        Ok(lock)
-    }
-
-    /// Opens the root.
-    pub fn dataset(&self) -> anyhow::Result<Dataset> {
-        Dataset::open(&self.root, "Suturing")
-            .with_context(|| format!("opening {}", self.root.display()))
     }
 }
 
-/// An exclusive lock on `OUT/.lock`, held while an experiment runs (released when
-/// dropped, or when the process ends however it ends).
-#[derive(Debug)]
-pub struct OutLock {
-    _file: std::fs::File,
+/// Arguments of `m2v experiment table1`.
+#[derive(Debug, clap::Args)]
+pub struct Table1Args {
+    #[command(flatten)]
+    common: Common,
+    /// Only these rows (ipca, tcc, svtcn, images, npairs, m2v, m2v-t; default all).
+    #[arg(long, value_delimiter = ',')]
+    rows: Option<Vec<Row>>,
+    /// Only these columns (knn, hmm, hsmm, crf, rnn; default all).
+    #[arg(long, value_delimiter = ',', value_enum)]
+    columns: Option<Vec<Kind>>,
 }
 
-impl OutLock {
-    fn take(out: &Path) -> anyhow::Result<Self> {
-        let path = out.join(".lock");
-        let file = std::fs::File::options()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .with_context(|| format!("opening {}", path.display()))?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => bail!(
-                "{}: another m2v experiment is running in this directory (one at a time: they share its cells)",
-                out.display()
-            ),
-            Err(std::fs::TryLockError::Error(e)) => {
-                return Err(e).with_context(|| format!("locking {}", path.display()));
-            }
-        }
-        Ok(Self { _file: file })
-    }
+/// Arguments of `m2v experiment labeled-fraction`.
+#[derive(Debug, clap::Args)]
+pub struct FractionArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Labelled shares: a trial count, a fraction in (0, 1) or `all`, separated by
+    /// commas (default: 1,0.25,0.5,all with --quick; 1,0.1,0.25,0.5,0.75,all without).
+    #[arg(long, value_delimiter = ',')]
+    fractions: Option<Vec<Labelled>>,
 }
 
-/// The commit the binary was built from.
-pub fn commit() -> String {
-    env!("M2V_GIT_COMMIT").into()
-}
-
-/// Records the settings in `out/experiment.json`, or checks them against an earlier run.
-pub fn settings(out: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let path = out.join("experiment.json");
-    let text = serde_json::to_string_pretty(value)?;
-    if path.exists() {
-        let old = std::fs::read_to_string(&path)
-            .with_context(|| format!("reading {}", path.display()))?;
-        let old: serde_json::Value =
-            serde_json::from_str(&old).with_context(|| format!("{}: not JSON", path.display()))?;
-        if &old != value {
-            bail!(
-                "{}: this directory holds a run with other settings ({}); choose a new --out",
-                path.display(),
-                serde_json::to_string(&old)?
-            );
-        }
-        return Ok(());
-    }
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
-}
-
-/// `dir`, made once: `fill` writes into `dir.partial`, which becomes `dir` when it
-/// returns. A leftover `.partial` of an interrupted run is removed first. Returns
-/// whether it ran.
-pub fn once(dir: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<bool> {
-    if dir.exists() {
-        return Ok(false);
-    }
-    let tmp = partial(dir);
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
-    }
-    fill(&tmp)?;
-    std::fs::rename(&tmp, dir)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), dir.display()))?;
-    Ok(true)
-}
-
-/// A JSON file, written once: `make` computes it unless it exists, in which case it is
-/// read back.
-pub fn once_json<T: serde::Serialize + serde::de::DeserializeOwned>(
-    path: &Path,
-    make: impl FnOnce() -> anyhow::Result<T>,
-) -> anyhow::Result<T> {
-    if path.exists() {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        return serde_json::from_str(&text)
-            .with_context(|| format!("{}: not a result", path.display()));
-    }
-    let v = make()?;
-    let tmp = path.with_extension("json.partial");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&v)?)
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {}", tmp.display()))?;
-    Ok(v)
-}
-
-fn partial(dir: &Path) -> PathBuf {
-    let mut s = dir.as_os_str().to_owned();
-    s.push(".partial");
-    PathBuf::from(s)
-}
-
-/// A trained embedding model directory, made once; an interrupted training continues
-/// from its last finished epoch.
-pub fn trained_model(dir: &Path, root: &Path, cfg: &EmbedConfig) -> anyhow::Result<()> {
-    if dir.exists() {
-        return Ok(());
-    }
-    let tmp = partial(dir);
-    let resume = tmp.join("train_state.json").is_file();
-    if tmp.exists() && !resume {
-        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
-    }
-    let mut req = TrainRequest::new(root.to_owned(), tmp.clone(), cfg.clone(), commit());
-    req.resume = resume;
-    req.progress = false;
-    train_embedding(&req).with_context(|| format!("training {}", tmp.display()))?;
-    std::fs::rename(&tmp, dir).with_context(|| format!("renaming {}", tmp.display()))?;
-    Ok(())
-}
-
-/// The untrained network's model directory ("Images"), made once.
-pub fn untrained_model(dir: &Path, root: &Path, cfg: &EmbedConfig) -> anyhow::Result<()> {
-    once(dir, |tmp| {
-        let req = TrainRequest::new(root.to_owned(), tmp.to_owned(), cfg.clone(), commit());
-        Ok(write_untrained(&req)?)
-    })?;
-    Ok(())
-}
-
-/// Every trial embedded with `model` (fused cameras) into `dir`, made once.
-pub fn embedded(dir: &Path, model: &Path, root: &Path, cache: Option<&Path>) -> anyhow::Result<()> {
-    once(dir, |tmp| {
-        embed_trials(&EmbedRequest {
-            model: model.to_owned(),
-            root: root.to_owned(),
-            trials: TrialSelection::All,
-            out: tmp.to_owned(),
-            camera: CameraPolicy::Fused,
-            cache_dir: cache.map(Path::to_owned),
-            progress: false,
-        })?;
-        Ok(())
-    })?;
-    Ok(())
-}
-
-/// A progress bar over an experiment's cells (stderr).
-pub fn cells_bar(len: u64, what: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(len);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{what} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} cells {{msg}}"
-        ))
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    pb
-}
-
-/// Mean and (population) standard deviation.
-pub fn mean_std(v: &[f64]) -> (f64, f64) {
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64;
-    (m, var.sqrt())
+/// Arguments of `m2v experiment pose`.
+#[derive(Debug, clap::Args)]
+pub struct PoseArgs {
+    #[command(flatten)]
+    common: Common,
+    /// A trained Motion2Vec model directory to decode from, instead of training one.
+    #[arg(long)]
+    model: Option<PathBuf>,
 }

@@ -1,6 +1,6 @@
-//! `m2v experiment labeled-fraction --root ROOT --out OUT [--quick] [--fractions ...]`:
-//! Fig. 5, test frame accuracy against the fraction of labelled training demonstrations
-//! (paper Sec. IV-D) for five methods:
+//! Fig. 5 of Motion2Vec (Sec. IV-D, Tanwani et al., ICRA 2020, arXiv:2006.00545): test
+//! frame accuracy against the fraction of labelled training demonstrations for five
+//! methods (`m2v experiment labeled-fraction`):
 //!
 //! - `triplet-rnn-ss`: Motion2Vec with the semi-supervised rounds (Sec. III-C): the
 //!   triplet embedding and biLSTM of the labelled trials, then pseudo-labels of the
@@ -23,29 +23,19 @@
 //! (`model`, `embed`, `pred-*`, `ss/` the semi-supervised model; `cells/m2v/` at 100 %),
 //! `fig5.json`, `fig5.md`, `figures/fig5_labeled_fraction.png`.
 
-use super::table1::{Row, column_score, row_embedding};
-use super::{Common, cells_bar, embedded, mean_std, once, once_json, trained_model};
-use crate::commands::eval::score_dir;
-use crate::commands::seqmodel::{Kind, load_split, to_tensor, write_predictions};
+use crate::cells::{Common, cells_bar, embedded, mean_std, once, once_json, trained_model};
+use crate::seqmodel::{HmmCache, Kind, load_split, to_tensor, write_predictions};
+use crate::table1::{Row, column_score, row_embedding};
 use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
+use m2v_eval::scoring::score_dir;
 use m2v_learn::checkpoint::{EMBED_FILE, MODEL_TOML, load_segmenter, read_model};
 use m2v_learn::config::{Labelled, LossKind};
 use m2v_learn::pipeline::{StageRequest, stage_segmenter, stage_semi};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
 use std::path::Path;
-
-/// Arguments of `m2v experiment labeled-fraction`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    #[command(flatten)]
-    common: Common,
-    /// Labelled shares: a trial count, a fraction in (0, 1) or `all`, separated by
-    /// commas (default: 1,0.25,0.5,all with --quick; 1,0.1,0.25,0.5,0.75,all without).
-    #[arg(long, value_delimiter = ',')]
-    fractions: Option<Vec<Labelled>>,
-}
 
 /// The methods, in the figure's order.
 pub const METHODS: [&str; 5] = [
@@ -129,7 +119,7 @@ fn semi_model(model: &Path, dir: &Path, c: &Common, quick: bool) -> anyhow::Resu
             dir: tmp.to_owned(),
             root: c.root.clone(),
             config,
-            commit: super::commit(),
+            commit: c.commit.clone(),
             progress: false,
         };
         stage_segmenter(&req)?;
@@ -139,13 +129,19 @@ fn semi_model(model: &Path, dir: &Path, c: &Common, quick: bool) -> anyhow::Resu
     Ok(())
 }
 
-/// Runs `m2v experiment labeled-fraction`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
+/// Fig. 5 at the labelled shares `fractions` (default: 1, 0.25, 0.5, all with `quick`;
+/// 1, 0.1, 0.25, 0.5, 0.75, all without) into `c.out`, cells made once: `fig5.json`,
+/// `fig5.md` and the figure. The markdown table and where the figure went are written to
+/// `report` (`m2v experiment labeled-fraction` gives it stdout).
+pub fn run(
+    c: &Common,
+    fractions: Option<&[Labelled]>,
+    report: &mut dyn Write,
+) -> anyhow::Result<Fig5> {
     let t0 = std::time::Instant::now();
-    let c = &args.common;
     let ds = c.dataset()?;
     let seeds = c.seed_list(5);
-    let fractions = args.fractions.clone().unwrap_or_else(|| {
+    let fractions = fractions.map(<[Labelled]>::to_vec).unwrap_or_else(|| {
         if c.quick {
             vec![
                 Labelled::Count(1),
@@ -170,6 +166,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let pb = cells_bar((seeds.len() * (1 + fractions.len() * 6)) as u64, "fig5  ");
     // method -> fraction index -> (labelled count, accuracies)
     let mut acc: BTreeMap<&str, BTreeMap<usize, (usize, Vec<f64>)>> = BTreeMap::new();
+    let mut hmm = HmmCache::new();
     for &seed in &seeds {
         pb.set_message(format!("svTCN seed {seed}"));
         let svtcn = row_embedding(Row::Svtcn, seed, c, &ds)?;
@@ -181,7 +178,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         pb.set_message(format!("triplet, all labelled, seed {seed}"));
         let mut full_cfg = c.embed_config(LossKind::Triplet, seed);
         full_cfg.data.labelled = Labelled::All;
-        trained_model(&full_cell.join("model"), &c.root, &full_cfg)?;
+        trained_model(&full_cell.join("model"), &c.root, &full_cfg, &c.commit)?;
         let full_steps = steps_per_epoch(&full_cell.join("model"))?;
         for (fi, &f) in fractions.iter().enumerate() {
             // with every trial labelled, the triplet embedding is Table I's M2V row
@@ -202,7 +199,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 cfg.train.steps_per_epoch = full_steps;
             }
             let model = cell.join("model");
-            trained_model(&model, &c.root, &cfg)?;
+            trained_model(&model, &c.root, &cfg, &c.commit)?;
             let embed = cell.join("embed");
             embedded(&embed, &model, &c.root, c.cache.as_deref())?;
             pb.inc(1);
@@ -239,7 +236,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 } else {
                     format!("{}{suffix}", kind.name())
                 };
-                let r = column_score(emb, kind, Some(&labelled), &opts, &ds, out, &t)
+                let r = column_score(emb, kind, Some(&labelled), &opts, &ds, out, &t, &mut hmm)
                     .with_context(|| format!("{m}, {f} labelled, seed {seed}"))?;
                 put(m, r.accuracy);
                 pb.inc(1);
@@ -268,7 +265,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                         .collect::<anyhow::Result<_>>()?;
                     write_predictions(tmp, &test, &p, &classes)
                 })?;
-                once_json(&cell.join("ss.json"), || score_dir(&pred, &ds))?.accuracy
+                once_json(&cell.join("ss.json"), || Ok(score_dir(&pred, &ds)?))?.accuracy
             };
             put("triplet-rnn-ss", ss);
             pb.inc(1);
@@ -305,7 +302,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     std::fs::write(c.out.join("fig5.json"), serde_json::to_string_pretty(&fig)?)?;
     let md = markdown(&fig);
     std::fs::write(c.out.join("fig5.md"), &md)?;
-    print!("{md}");
+    write!(report, "{md}")?;
     let figs = c.out.join("figures");
     std::fs::create_dir_all(&figs)?;
     let series: Vec<(String, Vec<(f64, f64)>)> = METHODS
@@ -319,7 +316,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             })
         })
         .collect();
-    super::figures::curve_png(
+    crate::figures::curve_png(
         &format!(
             "Fig. 5: labelled demonstrations ({} training trials, {} seed(s))",
             fig.train_trials,
@@ -328,8 +325,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         &series,
         &figs.join("fig5_labeled_fraction.png"),
     )?;
-    println!("figures: {}; {:.1} min", figs.display(), fig.seconds / 60.0);
-    Ok(())
+    writeln!(
+        report,
+        "figures: {}; {:.1} min",
+        figs.display(),
+        fig.seconds / 60.0
+    )?;
+    Ok(fig)
 }
 
 /// The markdown table: one row per method, one column per labelled share.

@@ -1,19 +1,20 @@
-//! `m2v experiment pose --root ROOT --out OUT [--quick] [--model DIR]`: Table II, pose
-//! imitation (Sec. III-D) on the test trials: images-all (the pose network on Table I's
-//! "Images" features: the untrained network's backbone, no metric learning), M2V-all (one network for all surgeons on the
-//! Motion2Vec embedding) and M2V-per (one per surgeon), each without and with Gaussian
-//! noise of variance 0.15 on the normalised images (training and test). Median cosine
-//! quaternion loss, median angle error and position RMSE per arm, with the paper's.
+//! Table II of Motion2Vec (Sec. IV, Tanwani et al., ICRA 2020, arXiv:2006.00545), pose
+//! imitation (Sec. III-D) on the test trials (`m2v experiment pose`): images-all (the
+//! pose network on Table I's "Images" features: the untrained network's backbone, no
+//! metric learning), M2V-all (one network for all surgeons on the Motion2Vec embedding)
+//! and M2V-per (one per surgeon), each without and with Gaussian noise of variance 0.15
+//! on the normalised images (training and test). Median cosine quaternion loss, median
+//! angle error and position RMSE per arm, with the paper's.
 //! Fig. 4 (`figures/fig4_pose.png`): decoded against ground-truth positions of the first
 //! test trial, images-all and M2V-all without noise.
 //!
 //! Layout of OUT (shared with `table1`, whose seed-0 M2V and Images models these are):
-//! `cells/m2v/seed0/model` (the embedding, trained unless `--model` names one),
+//! `cells/m2v/seed0/model` (the embedding, trained unless [`run`] is given a model),
 //! `cells/images/seed0/model`, `cells/<row>-noise<v>/` (a copy of the embedding with its
 //! pose networks, `pose.json`), `table2.json`, `table2.md`, `figures/`.
 
-use super::{Common, cells_bar, once, trained_model, untrained_model};
-use crate::commands::seqmodel::{Seq, load, load_split, to_tensor};
+use crate::cells::{Common, cells_bar, once, trained_model, untrained_model};
+use crate::seqmodel::{Seq, load, load_split, to_tensor};
 use anyhow::Context as _;
 use m2v_data::cache::psm_pose_targets;
 use m2v_data::classes::ClassMap;
@@ -26,17 +27,8 @@ use m2v_learn::posetrain::{decode, evaluate, key_for, train_pose};
 use m2v_learn::sequences::TrialSeq;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-/// Arguments of `m2v experiment pose`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    #[command(flatten)]
-    common: Common,
-    /// A trained Motion2Vec model directory to decode from, instead of training one.
-    #[arg(long)]
-    model: Option<PathBuf>,
-}
+use std::io::Write;
+use std::path::Path;
 
 /// Rows of Table II: (name, label, embedding, per surgeon).
 const ROWS: [(&str, &str, &str, bool); 3] = [
@@ -111,27 +103,29 @@ fn read_cell(dir: &Path, noise: f64, paper: (f64, f64)) -> anyhow::Result<PoseCe
     })
 }
 
-/// Runs `m2v experiment pose`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
+/// Table II into `c.out`, cells made once, decoding from `model` (a trained Motion2Vec
+/// model directory) or, without it, from the M2V embedding trained here: `table2.json`,
+/// `table2.md` and Fig. 4. The markdown table and where the figures went are written to
+/// `report` (`m2v experiment pose` gives it stdout).
+pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::Result<Table2> {
     let t0 = std::time::Instant::now();
-    let c = &args.common;
     let ds = c.dataset()?;
     let _lock = c.open_out()?;
     let cells = c.out.join("cells");
     let pb = cells_bar(2 + 6, "pose  ");
     let cfg = c.embed_config(LossKind::Triplet, 0);
-    let m2v = match &args.model {
-        Some(m) => m.clone(),
+    let m2v = match model {
+        Some(m) => m.to_owned(),
         None => {
             pb.set_message("M2V embedding");
             let dir = cells.join("m2v/seed0/model");
-            trained_model(&dir, &c.root, &cfg)?;
+            trained_model(&dir, &c.root, &cfg, &c.commit)?;
             dir
         }
     };
     pb.inc(1);
     let images = cells.join("images/seed0/model");
-    untrained_model(&images, &c.root, &cfg)?;
+    untrained_model(&images, &c.root, &cfg, &c.commit)?;
     pb.inc(1);
     let mut rows = BTreeMap::new();
     for (ri, (name, label, emb, per)) in ROWS.iter().enumerate() {
@@ -154,7 +148,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                         dir: tmp.to_owned(),
                         root: c.root.clone(),
                         config,
-                        commit: super::commit(),
+                        commit: c.commit.clone(),
                         progress: false,
                     })?;
                     m2v_trace(c, &ds, tmp)
@@ -181,16 +175,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     )?;
     let md = markdown(&table);
     std::fs::write(c.out.join("table2.md"), &md)?;
-    print!("{md}");
+    write!(report, "{md}")?;
     let figs = c.out.join("figures");
     std::fs::create_dir_all(&figs)?;
     fig4(&ds, &cells, &figs.join("fig4_pose.png")).context("drawing Fig. 4")?;
-    println!(
+    writeln!(
+        report,
         "figures: {}; {:.1} min",
         figs.display(),
         table.seconds / 60.0
-    );
-    Ok(())
+    )?;
+    Ok(table)
 }
 
 /// A decoded trajectory of the first test trial, saved with its cell for Fig. 4.
@@ -286,7 +281,7 @@ fn images_cell(
         cell.join("embed")
     };
     let noise_std = (noise > 0.0).then(|| (noise.sqrt(), cfg.train.seed ^ 0xfeed));
-    super::table1::images_embedding(ds, c, model, noise_std, &embed)?;
+    crate::table1::images_embedding(ds, c, model, noise_std, &embed)?;
     let classes = ClassMap::suturing();
     let (train, test) = load_split(&embed, ds, &classes)?;
     let train: Vec<TrialSeq> = train
@@ -351,7 +346,7 @@ fn fig4(ds: &Dataset, cells: &Path, out: &Path) -> anyhow::Result<()> {
         .collect();
     series.insert(0, ("ground truth".to_owned(), truth));
     let time_s: Vec<f64> = frames.iter().map(|f| *f as f64 / 30.0).collect();
-    super::figures::pose_png(
+    crate::figures::pose_png(
         &format!("{trial}: decoded positions against the ground truth (test trial)"),
         &time_s,
         &series,

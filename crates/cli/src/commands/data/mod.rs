@@ -1,6 +1,10 @@
 //! `m2v data info|cache|calibrate|stats`: the JIGSAWS layout (real or synthetic).
 
-use anyhow::{Context as _, bail};
+use anyhow::bail;
+
+pub mod calibrate;
+pub mod stats;
+
 use m2v_data::classes::{ClassMap, Gesture};
 use m2v_data::layout::Dataset;
 use std::collections::BTreeMap;
@@ -61,10 +65,10 @@ enum Cmd {
         size: (u32, u32),
     },
     /// The generator's calibration: 1-NN on raw pixels vs a simple sequence model on kinematics.
-    Calibrate(crate::commands::calibrate::Args),
+    Calibrate(calibrate::Args),
     /// Label and motion statistics beside real JIGSAWS Suturing's (gestures per trial,
     /// segment lengths, shares, transitions, tool-tip speed, gripper, classifiers).
-    Stats(crate::commands::stats::Args),
+    Stats(stats::Args),
 }
 
 /// Runs `m2v data`.
@@ -79,8 +83,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             size,
             out,
         } => cache(root, task, split, *fps, *size, out),
-        Cmd::Calibrate(a) => crate::commands::calibrate::run(a),
-        Cmd::Stats(a) => crate::commands::stats::run(a),
+        Cmd::Calibrate(a) => calibrate::run(a),
+        Cmd::Stats(a) => stats::run(a),
         Cmd::Bench { video, fps, size } => bench::run(video, *fps, *size),
     }
 }
@@ -120,7 +124,7 @@ fn info(root: &std::path::Path, task: &str, json: bool) -> anyhow::Result<()> {
         let v = serde_json::json!({
             "root": root.display().to_string(), "task": task,
             "trials": rows.iter().map(|(n, f, g, th, v)| serde_json::json!({
-                "trial": n, "frames": f, "duration_s": *f as f64 / 30.0, "gestures": g,
+                "trial": n, "frames": f, "duration_s": *f as f64 / m2v_data::layout::SOURCE_FPS, "gestures": g,
                 "labels": th.iter().map(|(k, c)| (k.code().to_owned(), *c)).collect::<BTreeMap<_, _>>(),
                 "video": v,
             })).collect::<Vec<_>>(),
@@ -144,7 +148,7 @@ fn info(root: &std::path::Path, task: &str, json: bool) -> anyhow::Result<()> {
     for (n, f, g, _, v) in &rows {
         println!(
             "{n:<16} {f:>7} {:>8.1} {g:>9}  {}",
-            *f as f64 / 30.0,
+            *f as f64 / m2v_data::layout::SOURCE_FPS,
             v.join(" | ")
         );
     }
@@ -193,85 +197,14 @@ fn cache(
         "all" => ds.trials.iter().map(|t| t.name.clone()).collect(),
         other => bail!("--split {other}: expected train, test or all"),
     };
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let bar = indicatif::ProgressBar::new((names.len() * 2) as u64);
-    let (mut written, mut kept, mut rebuilt) = (0, 0, 0);
-    for n in &names {
-        let t = ds.trial(n)?;
-        for cam in 0..2 {
-            let path = out.join(format!("{n}_capture{}.m2vc", cam + 1));
-            bar.inc(1);
-            if path.exists() {
-                // an existing cache is kept only if it is what was asked for
-                match m2v_data::cache::CacheFile::open(&path) {
-                    Ok(c) => {
-                        let h = &c.header;
-                        let camera = format!("capture{}", cam + 1);
-                        if h.trial != *n || h.camera != camera {
-                            bail!(
-                                "{}: holds {} {}, not {n} {camera}: remove it or choose another --out",
-                                path.display(),
-                                h.trial,
-                                h.camera
-                            );
-                        }
-                        if (h.width, h.height) != size || (h.fps - fps).abs() > 1e-9 {
-                            bail!(
-                                "{}: built at {}x{} and {} fps, but --size {}x{} --fps {fps} was asked: remove it or choose another --out (nothing was overwritten)",
-                                path.display(),
-                                h.width,
-                                h.height,
-                                h.fps,
-                                size.0,
-                                size.1
-                            );
-                        }
-                        if m2v_data::cache::is_current(h, &ds, t, cam, fps, size)? {
-                            kept += 1;
-                            log::info!("{} is current: kept", path.display());
-                            continue;
-                        }
-                        // derived data of an older version of this trial: ours to rebuild
-                        log::warn!(
-                            "{}: stale (the trial's frames, labels or poses changed since it was built): rebuilding it",
-                            path.display()
-                        );
-                        drop(c);
-                        std::fs::remove_file(&path)
-                            .with_context(|| format!("removing {}", path.display()))?;
-                        rebuilt += 1;
-                    }
-                    Err(e) => {
-                        // damaged (cut short, not a cache of this version): ours to rebuild
-                        log::warn!("{e}: rebuilding it");
-                        std::fs::remove_file(&path)
-                            .with_context(|| format!("removing {}", path.display()))?;
-                        rebuilt += 1;
-                    }
-                }
-            }
-            let h = m2v_data::cache::build(&ds, t, cam, fps, size, &path)?;
-            written += 1;
-            log::debug!("{}: {} frames", path.display(), h.labels.len());
-        }
-    }
+    let r = m2v_data::cache::build_dir(&ds, &names, fps, size, out, &mut || bar.inc(1))?;
     bar.finish_and_clear();
-    // mapping.txt: written once; a different one already there is left alone
-    let mapping = out.join("mapping.txt");
-    let text = ClassMap::suturing().to_mapping_txt();
-    match std::fs::read_to_string(&mapping) {
-        Ok(existing) if existing != text => {
-            log::warn!(
-                "{} differs from the suturing class map: left as it is",
-                mapping.display()
-            )
-        }
-        Ok(_) => {}
-        Err(_) => std::fs::write(&mapping, text)
-            .with_context(|| format!("writing {}", mapping.display()))?,
-    }
     println!(
-        "wrote {written} cache files ({rebuilt} of them replacing damaged or stale ones), kept {kept} current ones, for {} trials in {}",
+        "wrote {} cache files ({} of them replacing damaged or stale ones), kept {} current ones, for {} trials in {}",
+        r.written,
+        r.rebuilt,
+        r.kept,
         names.len(),
         out.display()
     );

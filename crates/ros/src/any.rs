@@ -3,9 +3,7 @@
 
 use crate::transport::{NodeError, topic_name};
 use futures::StreamExt as _;
-use motion2vec_msgs::{
-    RosMessage, builtin_interfaces, geometry_msgs, motion2vec, rosgraph_msgs, sensor_msgs, std_msgs,
-};
+use motion2vec_msgs::RosMessage;
 use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, Subscription};
 
 /// A received message, re-encoded as a CDR payload (header included).
@@ -96,20 +94,7 @@ macro_rules! any_types {
     };
 }
 
-any_types! {
-    Time => builtin_interfaces::Time,
-    Header => std_msgs::Header,
-    String => std_msgs::String,
-    Clock => rosgraph_msgs::Clock,
-    Image => sensor_msgs::Image,
-    JointState => sensor_msgs::JointState,
-    Point => geometry_msgs::Point,
-    Quaternion => geometry_msgs::Quaternion,
-    Pose => geometry_msgs::Pose,
-    PoseStamped => geometry_msgs::PoseStamped,
-    Embedding => motion2vec::Embedding,
-    Segment => motion2vec::Segment,
-}
+motion2vec_msgs::with_message_types!(any_types);
 
 /// The error of creating an endpoint on `topic`.
 pub(crate) fn create_err(topic: &str, e: impl std::fmt::Debug) -> NodeError {

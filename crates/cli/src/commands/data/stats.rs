@@ -13,7 +13,7 @@ pub struct Args {
     #[arg(long)]
     root: PathBuf,
     /// Rate the statistics are taken at (the paper's: 3).
-    #[arg(long, default_value_t = 3.0, value_parser = super::frame_rate)]
+    #[arg(long, default_value_t = 3.0, value_parser = crate::commands::frame_rate)]
     fps: f64,
     /// Print JSON (the statistics, the real figures and each comparison) instead of the table.
     #[arg(long)]
@@ -38,7 +38,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut all: Vec<TrialSeries> = Vec::new();
     for t in &usable {
         let d = ds.load(t).with_context(|| format!("loading {}", t.name))?;
-        all.push(stats::at_rate(&d, 30.0, args.fps));
+        all.push(stats::at_rate(&d, m2v_data::layout::SOURCE_FPS, args.fps));
         bar.inc(1);
     }
     bar.finish_and_clear();

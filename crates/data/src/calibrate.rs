@@ -1,31 +1,33 @@
-//! `m2v data calibrate`: how hard a JIGSAWS-layout set is, measured two ways on the
+//! How hard a JIGSAWS-layout set is, measured two ways on the
 //! paper's split at 3 fps: (a) frame accuracy of 1-nearest-neighbour on raw
 //! downsampled pixels (capture1, 32x24 grey), (b) frame accuracy of a simple
 //! sequence model on the ground-truth kinematics (k-NN over a +-1.3 s window of
 //! standardised PSM positions, velocities and grippers, then a temporal majority
 //! filter). A set where (a) is well below (b) shows gestures through motion, not
-//! through appearance. Results go to stdout and, with --json, to a file.
+//! through appearance. `m2v data calibrate` prints it.
 
-use anyhow::Context as _;
-use m2v_data::classes::Gesture;
-use m2v_data::formats::{Arm, ArmState};
-use m2v_data::layout::Dataset;
-use m2v_data::resample::aligned_len;
-use m2v_data::video::{ResampledReader, probe};
-use std::path::PathBuf;
+use crate::DataError;
+use crate::classes::Gesture;
+use crate::formats::{Arm, ArmState};
+use crate::layout::Dataset;
+use crate::resample::aligned_len;
+use crate::video::{ResampledReader, probe};
 
-/// Arguments of `m2v data calibrate`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Dataset root (containing Suturing/).
-    #[arg(long)]
-    root: PathBuf,
+/// The two figures of a set, on the paper split.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Calibration {
     /// Rate of the evaluation.
-    #[arg(long, default_value_t = 3.0, value_parser = super::frame_rate)]
-    fps: f64,
-    /// Write the figures as JSON here.
-    #[arg(long)]
-    json: Option<PathBuf>,
+    pub fps: f64,
+    /// The paper split's training trials.
+    pub train_trials: Vec<String>,
+    /// Its test trials.
+    pub test_trials: Vec<String>,
+    /// (a): 1-NN on raw 32x24 grey pixels.
+    pub pixel_1nn_accuracy: f64,
+    /// (b): windowed k-NN on kinematics + smoothing.
+    pub kinematics_sequence_accuracy: f64,
+    /// Test frames scored.
+    pub test_frames: usize,
 }
 
 struct TrialSamples {
@@ -34,7 +36,7 @@ struct TrialSamples {
     labels: Vec<Gesture>,
 }
 
-fn load(ds: &Dataset, name: &str, fps: f64) -> anyhow::Result<TrialSamples> {
+fn load(ds: &Dataset, name: &str, fps: f64) -> Result<TrialSamples, DataError> {
     let t = ds.trial(name)?;
     let d = ds.load(t)?;
     let info = probe(&t.video[0])?;
@@ -115,26 +117,30 @@ fn majority(labels: &[Gesture], half: usize) -> Vec<Gesture> {
         .collect()
 }
 
-/// Runs `m2v data calibrate`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    let ds = Dataset::open(&args.root, "Suturing")?;
+/// Calibrates `ds` at `fps` on the paper split; `progress` is called after each trial is
+/// loaded.
+pub fn calibrate(
+    ds: &Dataset,
+    fps: f64,
+    progress: &mut dyn FnMut(),
+) -> Result<Calibration, DataError> {
     let (train, test) = ds.paper_split();
-    anyhow::ensure!(
-        !train.is_empty() && !test.is_empty(),
-        "the paper split needs at least 2 trials per surgeon"
-    );
-    let bar = indicatif::ProgressBar::new((train.len() + test.len()) as u64);
+    if train.is_empty() || test.is_empty() {
+        return Err(DataError::Layout {
+            path: ds.root.display().to_string(),
+            detail: "the paper split needs at least 2 trials per surgeon".into(),
+        });
+    }
     let mut tr = Vec::new();
     for n in &train {
-        tr.push(load(&ds, n, args.fps).with_context(|| format!("loading {n}"))?);
-        bar.inc(1);
+        tr.push(load(ds, n, fps)?);
+        progress();
     }
     let mut te = Vec::new();
     for n in &test {
-        te.push(load(&ds, n, args.fps).with_context(|| format!("loading {n}"))?);
-        bar.inc(1);
+        te.push(load(ds, n, fps)?);
+        progress();
     }
-    bar.finish_and_clear();
     // (a) 1-NN on pixels
     let train_px: Vec<(&Vec<f32>, Gesture)> = tr
         .iter()
@@ -164,7 +170,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 .max(1e-6)
         })
         .collect();
-    let half = (args.fps * 1.3).round() as isize;
+    let half = (fps * 1.3).round() as isize;
     let train_w: Vec<(Vec<f32>, Gesture)> = tr
         .iter()
         .flat_map(|t| {
@@ -200,23 +206,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             n_b += 1;
         }
     }
-    let acc_a = ok_a as f64 / n_a.max(1) as f64;
-    let acc_b = ok_b as f64 / n_b.max(1) as f64;
-    println!(
-        "calibration of {} at {} fps, paper split ({} train / {} test trials):",
-        args.root.display(),
-        args.fps,
-        train.len(),
-        test.len()
-    );
-    println!(
-        "  (a) 1-NN on raw 32x24 grey pixels:            frame accuracy {acc_a:.3} ({n_a} test frames)"
-    );
-    println!("  (b) windowed k-NN on kinematics + smoothing:  frame accuracy {acc_b:.3}");
-    if let Some(p) = &args.json {
-        let v = serde_json::json!({"fps": args.fps, "train_trials": train, "test_trials": test,
-            "pixel_1nn_accuracy": acc_a, "kinematics_sequence_accuracy": acc_b, "test_frames": n_a});
-        crate::commands::write_new(p, &serde_json::to_string_pretty(&v)?)?;
-    }
-    Ok(())
+    Ok(Calibration {
+        fps,
+        train_trials: train,
+        test_trials: test,
+        pixel_1nn_accuracy: ok_a as f64 / n_a.max(1) as f64,
+        kinematics_sequence_accuracy: ok_b as f64 / n_b.max(1) as f64,
+        test_frames: n_a,
+    })
 }

@@ -1,41 +1,30 @@
-//! `m2v experiment table1 --root ROOT --out OUT [--quick] [--seeds N]`: Table I, every
-//! embedding row (iPCA, TCC, svTCN, Images, N-pairs, M2V = triplet, M2V-T) x every
+//! Table I of Motion2Vec (Sec. IV, Tanwani et al., ICRA 2020, arXiv:2006.00545):
+//! every embedding row (iPCA, TCC, svTCN, Images, N-pairs, M2V = triplet, M2V-T) x every
 //! sequence column (KNN, HMM, HSMM, CRF, RNN) on the paper split, test frame accuracy
-//! averaged over seeds, with MS-TCN's edit and F1@25 beside it in the JSON.
+//! averaged over seeds, with MS-TCN's edit and F1@25 beside it in the JSON
+//! (`m2v experiment table1`).
 //!
 //! Layout of OUT: `cells/<row>/seed<S>/{model,embed}` (the embedding, `m2v embed`
 //! format), `cells/<row>/seed<S>/pred-<column>/` (test CSVs) and `<column>.json` (their
 //! `m2v eval` report); `table1.json`, `table1.md`, `figures/` (Fig. 1 t-SNE, Fig. 2
 //! ribbons, Fig. 3 confusion of M2V + RNN, all of seed 0).
 
-use super::{Common, cells_bar, embedded, mean_std, once, once_json};
-use crate::commands::eval::score_dir;
-use crate::commands::seqmodel::{Kind, SeqOptions, fit_predict, load_split, write_predictions};
+use crate::cells::{Common, cells_bar, embedded, mean_std, once, once_json};
+use crate::seqmodel::{HmmCache, Kind, SeqOptions, fit_predict, load_split, write_predictions};
 use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
 use m2v_eval::ipca::IncrementalPca;
 use m2v_eval::score::EvalReport;
+use m2v_eval::scoring::score_dir;
 use m2v_learn::config::{LossKind, SegmenterConfig};
 use m2v_learn::data::{FrameSet, FrameSpec, default_cache_dir};
 use m2v_learn::embed::{CameraPolicy, EmbedIndex};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// Arguments of `m2v experiment table1`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    #[command(flatten)]
-    common: Common,
-    /// Only these rows (ipca, tcc, svtcn, images, npairs, m2v, m2v-t; default all).
-    #[arg(long, value_delimiter = ',')]
-    rows: Option<Vec<Row>>,
-    /// Only these columns (knn, hmm, hsmm, crf, rnn; default all).
-    #[arg(long, value_delimiter = ',', value_enum)]
-    columns: Option<Vec<Kind>>,
-}
 
 impl std::str::FromStr for Row {
     type Err = String;
@@ -391,11 +380,11 @@ pub fn row_embedding(row: Row, seed: u64, c: &Common, ds: &Dataset) -> anyhow::R
             })?;
         }
         Row::Images => {
-            super::untrained_model(&model, &c.root, &base)?;
+            crate::cells::untrained_model(&model, &c.root, &base, &c.commit)?;
             images_embedding(ds, c, &model, None, &embed)?;
         }
         _ => {
-            super::trained_model(&model, &c.root, &base)?;
+            crate::cells::trained_model(&model, &c.root, &base, &c.commit)?;
             embedded(&embed, &model, &c.root, c.cache.as_deref())?;
         }
     }
@@ -428,7 +417,9 @@ pub fn images_embedding(
     Ok(())
 }
 
-/// One sequence model on one embedding: predictions then their score, each made once.
+/// One sequence model on one embedding: predictions then their score, each made once
+/// (the HMM and HSMM columns through the run's `hmm`).
+#[allow(clippy::too_many_arguments)] // a cell's coordinates, its settings and the run's HMM
 pub fn column_score(
     embed: &Path,
     kind: Kind,
@@ -437,6 +428,7 @@ pub fn column_score(
     ds: &Dataset,
     out_dir: &Path,
     tag: &str,
+    hmm: &mut HmmCache,
 ) -> anyhow::Result<EvalReport> {
     let pred = out_dir.join(format!("pred-{tag}"));
     once(&pred, |tmp| {
@@ -446,23 +438,30 @@ pub fn column_score(
             .iter()
             .map(|s| labelled.is_none_or(|l| l.contains(&s.name)))
             .collect();
-        let p = fit_predict(kind, &train, &mask, &test, &classes, opts)?;
+        let p = fit_predict(kind, &train, &mask, &test, &classes, opts, hmm)?;
         write_predictions(tmp, &test, &p, &classes)
     })?;
     once_json(&out_dir.join(format!("{tag}.json")), || {
-        score_dir(&pred, ds)
+        Ok(score_dir(&pred, ds)?)
     })
 }
 
-/// Runs `m2v experiment table1`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
+/// Table I of `rows` x `columns` (default: all of them) into `c.out`, cells made once:
+/// `table1.json`, `table1.md` and the figures. The markdown table and where the figures
+/// went are written to `report` (`m2v experiment table1` gives it stdout).
+pub fn run(
+    c: &Common,
+    rows: Option<&[Row]>,
+    columns: Option<&[Kind]>,
+    report: &mut dyn Write,
+) -> anyhow::Result<Table1> {
     let t0 = std::time::Instant::now();
-    let c = &args.common;
     let ds = c.dataset()?;
     let seeds = c.seed_list(4);
-    let rows: Vec<Row> = args.rows.clone().unwrap_or_else(|| ROWS.to_vec());
-    let columns: Vec<Kind> = args.columns.clone().unwrap_or_else(|| COLUMNS.to_vec());
+    let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
+    let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
     let _lock = c.open_out()?;
+    let mut hmm = HmmCache::new();
     let total = (seeds.len() * rows.len() * (1 + columns.len())) as u64;
     let pb = cells_bar(total, "table1");
     let mut reports: BTreeMap<(usize, usize), Vec<EvalReport>> = BTreeMap::new();
@@ -492,6 +491,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     &ds,
                     &cell,
                     kind.name(),
+                    &mut hmm,
                 )
                 .with_context(|| format!("{} + {} seed {seed}", row.label(), kind.name()))?;
                 log::info!(
@@ -540,7 +540,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     )?;
     let md = markdown(&table);
     std::fs::write(c.out.join("table1.md"), &md)?;
-    print!("{md}");
+    write!(report, "{md}")?;
     let figs = c.out.join("figures");
     std::fs::create_dir_all(&figs)?;
     // the figures show M2V (or the last row run) with seed 0
@@ -550,14 +550,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         rows.last().copied().unwrap_or(Row::M2v)
     };
     let cell = c.out.join("cells").join(shown.name()).join("seed0");
-    super::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
+    crate::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
         .context("drawing the figures")?;
-    println!(
+    writeln!(
+        report,
         "figures: {}; {:.1} min",
         figs.display(),
         table.seconds / 60.0
-    );
-    Ok(())
+    )?;
+    Ok(table)
 }
 
 /// The markdown table: ours (mean +- std over seeds) with the paper's in parentheses.

@@ -52,9 +52,6 @@ pub enum NodeError {
         /// Why.
         detail: String,
     },
-    /// The learning core (inference) failed.
-    #[error(transparent)]
-    Learn(#[from] m2v_learn::LearnError),
     /// Publishing failed.
     #[error("topic {topic}: {detail}")]
     Publish {

@@ -1,5 +1,6 @@
-//! The paper's figures as PNG (plotters), drawn from saved results only: embeddings
-//! (`m2v embed` format), prediction CSVs and `m2v eval` reports.
+//! The figures of Motion2Vec (Figs. 1-5 of Tanwani et al., ICRA 2020, arXiv:2006.00545,
+//! the experiments of Sec. IV) as PNG (plotters), drawn from saved results only:
+//! embeddings (`m2v embed` format), prediction CSVs and `m2v eval` reports.
 //!
 //! - Fig. 1: t-SNE of test embeddings coloured by surgeme ([`tsne_png`]);
 //! - Fig. 2: segmentation ribbons, ground truth against each sequence model ([`ribbons_png`]);
@@ -10,7 +11,7 @@
 //! Text needs a TrueType font: DejaVu Sans (Debian's `fonts-dejavu-core`, which
 //! `scripts/setup.sh` installs) or the file `M2V_FONT` names.
 
-use crate::commands::seqmodel::{Kind, load};
+use crate::seqmodel::{Kind, load};
 use anyhow::{Context as _, bail};
 use m2v_data::classes::{ClassMap, Gesture};
 use m2v_data::layout::Dataset;

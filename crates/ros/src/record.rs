@@ -99,12 +99,7 @@ pub async fn record(
         split: cfg.split,
         ..Default::default()
     };
-    let is_file = cfg.out.extension().and_then(|e| e.to_str()) == Some("mcap");
-    let mut writer = if is_file {
-        BagWriter::create_file(&cfg.out, wcfg)?
-    } else {
-        BagWriter::create_dir(&cfg.out, wcfg)?
-    };
+    let mut writer = BagWriter::create(&cfg.out, wcfg)?;
     let ctx = transport::context(&cfg.dds)?;
     let mut node = transport::node(&ctx, "bag_recorder")?;
     let spin = transport::spawn_spinner(&mut node)?;

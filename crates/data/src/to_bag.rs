@@ -1,0 +1,186 @@
+//! A JIGSAWS trial as a rosbag2 bag (what `m2v bag from-jigsaws` writes).
+//!
+//! Topics: the stereo pair as sensor_msgs/Image on `/stereo/left/image_raw`
+//! (capture1) and `/stereo/right/image_raw` (capture2), one stamp shared by the
+//! pair; the ground-truth kinematics as `/PSM1/measured_cp`, `/PSM2/measured_cp`
+//! (PoseStamped, in the endoscope frame `ECM_tip`), `/PSM1/jaw/measured_js`,
+//! `/PSM2/jaw/measured_js`, the masters as `/MTML/measured_cp`, `/MTMR/measured_cp`,
+//! `/MTML/gripper/measured_js`, `/MTMR/gripper/measured_js`; and the ground-truth
+//! gesture on `/jigsaws/gesture` (motion2vec_msgs/Segment, confidence 1). Every
+//! message of output frame k is stamped `source_frame(k) / 30 s` (see m2v_data::resample).
+
+use crate::DataError;
+use crate::classes::ClassMap;
+use crate::formats::{Arm, ArmState};
+use crate::layout::{Dataset, TrialFiles};
+use crate::resample::aligned_len;
+use crate::video::{ResampledReader, probe};
+use m2v_bag::{BagWriter, Compression, Qos, WriteConfig};
+use motion2vec_msgs::{
+    builtin_interfaces::Time, geometry_msgs, motion2vec::Segment, sensor_msgs, std_msgs::Header,
+    topics,
+};
+use std::path::Path;
+
+fn header(stamp_ns: u64, frame: &str) -> Header {
+    Header {
+        stamp: Time::from_nanos(stamp_ns),
+        frame_id: frame.to_owned(),
+    }
+}
+
+fn pose(stamp_ns: u64, s: &ArmState) -> geometry_msgs::PoseStamped {
+    let q = m2v_kinematics::quaternion_from_matrix(&s.rotation).coords;
+    geometry_msgs::PoseStamped {
+        header: header(stamp_ns, "ECM_tip"),
+        pose: geometry_msgs::Pose {
+            position: geometry_msgs::Point {
+                x: s.position_m[0],
+                y: s.position_m[1],
+                z: s.position_m[2],
+            },
+            orientation: geometry_msgs::Quaternion {
+                x: q[0],
+                y: q[1],
+                z: q[2],
+                w: q[3],
+            },
+        },
+    }
+}
+
+fn jaw(stamp_ns: u64, name: &str, angle: f64) -> sensor_msgs::JointState {
+    sensor_msgs::JointState {
+        header: header(stamp_ns, ""),
+        name: vec![name.to_owned()],
+        position: vec![angle],
+        velocity: vec![],
+        effort: vec![],
+    }
+}
+
+/// Converts one trial; returns the number of frames written.
+pub fn convert(
+    ds: &Dataset,
+    t: &TrialFiles,
+    fps: f64,
+    size: Option<(u32, u32)>,
+    compression: Compression,
+    out: &Path,
+) -> Result<usize, DataError> {
+    if out.exists() {
+        return Err(DataError::Layout {
+            path: out.display().to_string(),
+            detail: "already exists (refusing to overwrite; nothing was decoded)".into(),
+        });
+    }
+    let data = ds.load(t)?;
+    if data.kinematics.is_empty() {
+        return Err(DataError::Layout {
+            path: t.kinematics.display().to_string(),
+            detail: "no kinematics rows: nothing to convert".into(),
+        });
+    }
+    let info = [probe(&t.video[0])?, probe(&t.video[1])?];
+    let n = aligned_len(
+        &t.name,
+        info[0].frames.min(info[1].frames),
+        data.kinematics.len(),
+    );
+    // for an integer step (30 -> 3 fps) ffmpeg drops the frames that are not kept
+    let mut readers = [
+        ResampledReader::open(&t.video[0], size, n, info[0].fps, fps, true)?,
+        ResampledReader::open(&t.video[1], size, n, info[0].fps, fps, true)?,
+    ];
+    let keep = readers[0].keep().to_vec();
+    let (w, h) = readers[0].size();
+    let cfg = WriteConfig {
+        compression,
+        ..Default::default()
+    };
+    let mut bag = BagWriter::create(out, cfg)?;
+    let qos = Qos::default();
+    let cams = [
+        bag.add_topic::<sensor_msgs::Image>(topics::LEFT_IMAGE, &qos)?,
+        bag.add_topic::<sensor_msgs::Image>(topics::RIGHT_IMAGE, &qos)?,
+    ];
+    let arms = [
+        (
+            Arm::PsmL,
+            "/PSM1/measured_cp",
+            "/PSM1/jaw/measured_js",
+            "jaw",
+        ),
+        (
+            Arm::PsmR,
+            "/PSM2/measured_cp",
+            "/PSM2/jaw/measured_js",
+            "jaw",
+        ),
+        (
+            Arm::MtmL,
+            "/MTML/measured_cp",
+            "/MTML/gripper/measured_js",
+            "gripper",
+        ),
+        (
+            Arm::MtmR,
+            "/MTMR/measured_cp",
+            "/MTMR/gripper/measured_js",
+            "gripper",
+        ),
+    ];
+    let mut arm_ch = Vec::new();
+    for (_, cp, js, _) in &arms {
+        arm_ch.push((
+            bag.add_topic::<geometry_msgs::PoseStamped>(cp, &qos)?,
+            bag.add_topic::<sensor_msgs::JointState>(js, &qos)?,
+        ));
+    }
+    let gesture = bag.add_topic::<Segment>(topics::GESTURE, &qos)?;
+    let classes = ClassMap::suturing();
+    let mut bufs = [Vec::new(), Vec::new()];
+    let mut written = 0usize;
+    for (k, &s) in keep.iter().enumerate() {
+        for (i, r) in readers.iter_mut().enumerate() {
+            if r.next_frame(&mut bufs[i])? != Some(s) {
+                return Err(DataError::Video {
+                    file: t.video[i].display().to_string(),
+                    detail: format!("no frame {s} (expected {n})"),
+                });
+            }
+        }
+        let stamp = (s as f64 * 1e9 / info[0].fps).round() as u64;
+        for (i, ch) in cams.iter().enumerate() {
+            let frame = if i == 0 {
+                "camera_left_optical"
+            } else {
+                "camera_right_optical"
+            };
+            let img =
+                sensor_msgs::Image::packed(header(stamp, frame), w, h, "rgb8", bufs[i].clone())?;
+            bag.write(*ch, stamp, &img)?;
+        }
+        let row = &data.kinematics[s];
+        for ((arm, _, _, jname), (cp, js)) in arms.iter().zip(&arm_ch) {
+            let st = ArmState::from_row(row, *arm);
+            bag.write(*cp, stamp, &pose(stamp, &st))?;
+            bag.write(*js, stamp, &jaw(stamp, jname, st.gripper_angle))?;
+        }
+        let g = data.labels[s];
+        let seg = Segment {
+            header: header(stamp, "camera_left_optical"),
+            frame_index: k as u64,
+            label_index: classes.index(g).map_or(-1, |i| i as i32),
+            surgeme: g.surgeme().to_owned(),
+            gesture: g.code().to_owned(),
+            confidence: 1.0,
+            probabilities: vec![],
+            future_frames: 0,
+        };
+        bag.write(gesture, stamp, &seg)?;
+        written += 1;
+    }
+    bag.finish()?;
+    Ok(written)
+}

@@ -1,0 +1,289 @@
+//! The cells every experiment of Motion2Vec's Sec. IV (Tanwani et al., ICRA 2020,
+//! arXiv:2006.00545) is made of, their resumable store in an output directory OUT, and
+//! the settings they share ([`Common`]).
+//!
+//! Every experiment is a grid of cells (an embedding, a sequence model, a seed, ...),
+//! each computed once: a step fills `NAME.partial` and renames it to `NAME` when done,
+//! so a rerun of the same experiment skips what is finished and redoes only what was
+//! interrupted (an interrupted embedding training continues from its last epoch).
+//! The experiments of one OUT share their cells (Table I's M2V and svTCN embeddings are
+//! the ones Fig. 5 and Table II use); `experiment.json` records the settings the cells
+//! depend on, a run with other settings is refused, and `OUT/.lock` keeps a second
+//! experiment from running in the same OUT at once.
+//! Training and evaluation stay apart: every score is read back from the saved
+//! embeddings (`m2v embed` format) and prediction CSVs (`m2v eval`'s input).
+
+use anyhow::{Context as _, bail};
+use m2v_data::layout::Dataset;
+use m2v_learn::config::{EmbedConfig, LossKind};
+use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
+use m2v_learn::train::{TrainRequest, train_embedding, write_untrained};
+use std::path::{Path, PathBuf};
+
+/// The settings every experiment shares (`m2v experiment`'s common options).
+#[derive(Debug, Clone)]
+pub struct Common {
+    /// Dataset root (containing Suturing/).
+    pub root: PathBuf,
+    /// Output directory (created; a rerun with the same settings resumes it).
+    pub out: PathBuf,
+    /// The size for our 2-core CPUs (small backbone, few epochs, one seed); without it
+    /// the paper's size (Inception-v3 at 320x240, meant for a GPU).
+    pub quick: bool,
+    /// Seeds to average over (default: 1 with `quick`, the paper's 4 without).
+    pub seeds: Option<u64>,
+    /// Backbone weights (safetensors by torchvision name) for the paper size.
+    pub weights: Option<PathBuf>,
+    /// Frame cache directory.
+    pub cache: Option<PathBuf>,
+    /// Embedding epochs with `quick`.
+    pub quick_epochs: usize,
+    /// biLSTM optimiser steps, instead of the size's (400 with `quick`, 1500 without).
+    pub rnn_steps: Option<usize>,
+    /// The commit the running program was built from, recorded in the model directories
+    /// the experiments train.
+    pub commit: String,
+}
+
+impl Common {
+    /// The seeds.
+    pub fn seed_list(&self, full: u64) -> Vec<u64> {
+        (0..self.seeds.unwrap_or(if self.quick { 1 } else { full })).collect()
+    }
+
+    /// The embedding configuration of this size for `loss` and `seed`.
+    pub fn embed_config(&self, loss: LossKind, seed: u64) -> EmbedConfig {
+        let mut c = if self.quick {
+            let mut c = EmbedConfig::quick();
+            c.train.epochs = self.quick_epochs;
+            c
+        } else {
+            EmbedConfig::default()
+        };
+        c.loss.kind = loss;
+        c.train.seed = seed;
+        if let Some(w) = &self.weights {
+            c.model.weights = Some(w.clone());
+        }
+        if let Some(d) = &self.cache {
+            c.data.cache_dir = Some(d.clone());
+        }
+        c
+    }
+
+    /// The sequence models' settings of this size (and `rnn_steps`).
+    pub fn seq_options(&self, seed: u64) -> crate::seqmodel::SeqOptions {
+        let mut o = crate::table1::seq_options(self.quick, seed);
+        if let Some(n) = self.rnn_steps {
+            o.rnn.steps = n;
+        }
+        o
+    }
+
+    /// The settings every cell depends on, recorded in `experiment.json`: the
+    /// experiments of one OUT share their cells (Table I's M2V and svTCN embeddings are
+    /// Fig. 5's and Table II's), so they must agree on these.
+    pub fn settings_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "root": self.root.display().to_string(),
+            "quick": self.quick,
+            "quick_epochs": self.quick_epochs,
+            "weights": self.weights.as_ref().map(|w| w.display().to_string()),
+            "rnn_steps": self.rnn_steps,
+        })
+    }
+
+    /// Opens OUT for one experiment: takes its lock (one experiment at a time per OUT)
+    /// and records or checks the shared settings.
+    pub fn open_out(&self) -> anyhow::Result<OutLock> {
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("creating {}", self.out.display()))?;
+        let lock = OutLock::take(&self.out)?;
+        settings(&self.out, &self.settings_json())?;
+        Ok(lock)
+    }
+
+    /// Opens the root.
+    pub fn dataset(&self) -> anyhow::Result<Dataset> {
+        Dataset::open(&self.root, "Suturing")
+            .with_context(|| format!("opening {}", self.root.display()))
+    }
+}
+
+/// An exclusive lock on `OUT/.lock`, held while an experiment runs (released when
+/// dropped, or when the process ends however it ends).
+#[derive(Debug)]
+pub struct OutLock {
+    _file: std::fs::File,
+}
+
+impl OutLock {
+    fn take(out: &Path) -> anyhow::Result<Self> {
+        let path = out.join(".lock");
+        let file = std::fs::File::options()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .with_context(|| format!("opening {}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => bail!(
+                "{}: another m2v experiment is running in this directory (one at a time: they share its cells)",
+                out.display()
+            ),
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("locking {}", path.display()));
+            }
+        }
+        Ok(Self { _file: file })
+    }
+}
+
+/// Records the settings in `out/experiment.json`, or checks them against an earlier run.
+pub fn settings(out: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let path = out.join("experiment.json");
+    let text = serde_json::to_string_pretty(value)?;
+    if path.exists() {
+        let old = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let old: serde_json::Value =
+            serde_json::from_str(&old).with_context(|| format!("{}: not JSON", path.display()))?;
+        if &old != value {
+            bail!(
+                "{}: this directory holds a run with other settings ({}); choose a new --out",
+                path.display(),
+                serde_json::to_string(&old)?
+            );
+        }
+        return Ok(());
+    }
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// `dir`, made once: `fill` writes into `dir.partial`, which becomes `dir` when it
+/// returns. A leftover `.partial` of an interrupted run is removed first. Returns
+/// whether it ran.
+pub fn once(dir: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<bool> {
+    if dir.exists() {
+        return Ok(false);
+    }
+    let tmp = partial(dir);
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+    }
+    fill(&tmp)?;
+    std::fs::rename(&tmp, dir)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), dir.display()))?;
+    Ok(true)
+}
+
+/// A JSON file, written once: `make` computes it unless it exists, in which case it is
+/// read back.
+pub fn once_json<T: serde::Serialize + serde::de::DeserializeOwned>(
+    path: &Path,
+    make: impl FnOnce() -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    if path.exists() {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        return serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a result", path.display()));
+    }
+    let v = make()?;
+    let tmp = path.with_extension("json.partial");
+    std::fs::write(&tmp, serde_json::to_string_pretty(&v)?)
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {}", tmp.display()))?;
+    Ok(v)
+}
+
+fn partial(dir: &Path) -> PathBuf {
+    let mut s = dir.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+/// A trained embedding model directory, made once; an interrupted training continues
+/// from its last finished epoch. `commit` is recorded in it.
+pub fn trained_model(
+    dir: &Path,
+    root: &Path,
+    cfg: &EmbedConfig,
+    commit: &str,
+) -> anyhow::Result<()> {
+    if dir.exists() {
+        return Ok(());
+    }
+    let tmp = partial(dir);
+    let resume = tmp.join("train_state.json").is_file();
+    if tmp.exists() && !resume {
+        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+    }
+    let mut req = TrainRequest::new(root.to_owned(), tmp.clone(), cfg.clone(), commit.to_owned());
+    req.resume = resume;
+    req.progress = false;
+    train_embedding(&req).with_context(|| format!("training {}", tmp.display()))?;
+    std::fs::rename(&tmp, dir).with_context(|| format!("renaming {}", tmp.display()))?;
+    Ok(())
+}
+
+/// The untrained network's model directory ("Images"), made once. `commit` is recorded
+/// in it.
+pub fn untrained_model(
+    dir: &Path,
+    root: &Path,
+    cfg: &EmbedConfig,
+    commit: &str,
+) -> anyhow::Result<()> {
+    once(dir, |tmp| {
+        let req = TrainRequest::new(
+            root.to_owned(),
+            tmp.to_owned(),
+            cfg.clone(),
+            commit.to_owned(),
+        );
+        Ok(write_untrained(&req)?)
+    })?;
+    Ok(())
+}
+
+/// Every trial embedded with `model` (fused cameras) into `dir`, made once.
+pub fn embedded(dir: &Path, model: &Path, root: &Path, cache: Option<&Path>) -> anyhow::Result<()> {
+    once(dir, |tmp| {
+        embed_trials(&EmbedRequest {
+            model: model.to_owned(),
+            root: root.to_owned(),
+            trials: TrialSelection::All,
+            out: tmp.to_owned(),
+            camera: CameraPolicy::Fused,
+            cache_dir: cache.map(Path::to_owned),
+            progress: false,
+        })?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// A progress bar over an experiment's cells (stderr).
+pub fn cells_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} cells {{msg}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb
+}
+
+/// Mean and (population) standard deviation.
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64;
+    (m, var.sqrt())
+}

@@ -1,0 +1,643 @@
+//! The online suite as one run (what `m2v suite` and `m2v demo` do): the three node
+//! binaries started as processes, the bag played over DDS (loopback), a monitor that
+//! echoes `/motion2vec/segment_name` as `ros2 topic echo` prints it and times every
+//! stage, the outputs recorded, and a [`Summary`] with the frame accuracy against the
+//! bag's `/jigsaws/gesture`. Node binaries built from other sources than this library
+//! (another clone, an older commit) are refused before anything starts (`m2v_home`).
+
+use anyhow::{Context as _, bail};
+use m2v_ros::qos::TopicQos;
+use m2v_ros::transport::{self, DdsConfig};
+use m2v_ros::typed::{Incoming, subscribe};
+use motion2vec_msgs::motion2vec::{Embedding, Segment};
+use motion2vec_msgs::sensor_msgs::{Image, JointState};
+use motion2vec_msgs::std_msgs::String as RosString;
+use motion2vec_msgs::topics;
+use std::collections::BTreeMap;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use tokio::io::AsyncBufReadExt as _;
+
+/// One run of the suite: `m2v suite`'s flags, resolved.
+#[derive(Debug, Clone)]
+pub struct SuiteConfig {
+    /// The bag to play (stereo images; `/jigsaws/gesture` for the accuracy).
+    pub bag: PathBuf,
+    /// Playback speed factor.
+    pub rate: f64,
+    /// Record the outputs (and the bag's ground truth) to this new bag.
+    pub record: Option<PathBuf>,
+    /// The segmenter's look-ahead in frames (0 = causal).
+    pub look_ahead: u64,
+    /// The model directory the three nodes load.
+    pub model: PathBuf,
+    /// A ROS 2 parameters file for the nodes.
+    pub params_file: Option<PathBuf>,
+    /// ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or 0).
+    pub domain_id: Option<u16>,
+    /// Do not echo the labels.
+    pub no_echo: bool,
+    /// Where the caller will write the summary as JSON: checked to be writable first.
+    pub json: Option<PathBuf>,
+    /// Where the nodes' logs go (default: a fresh temporary directory).
+    pub logs: Option<PathBuf>,
+    /// Directory of the node binaries (default: beside the running executable).
+    pub nodes_dir: Option<PathBuf>,
+    /// Give up waiting for the last label this many seconds after the bag has played.
+    pub timeout: f64,
+}
+
+/// What a run gave.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Summary {
+    /// The bag.
+    pub bag: String,
+    /// The model id (model.toml's `id`).
+    pub model_id: String,
+    /// Playback rate.
+    pub rate: f64,
+    /// The segmenter's look-ahead.
+    pub look_ahead: u64,
+    /// Left images seen by the monitor.
+    pub left_images: u64,
+    /// Embeddings seen.
+    pub embeddings: u64,
+    /// Labels seen on `/motion2vec/segment`.
+    pub segments: u64,
+    /// Names seen on `/motion2vec/segment_name`.
+    pub segment_names: u64,
+    /// `/joint_states` messages seen.
+    pub joint_states: u64,
+    /// Labels with a ground-truth gesture at their stamp.
+    pub scored: u64,
+    /// Of those, right.
+    pub correct: u64,
+    /// `correct / scored`.
+    pub accuracy: Option<f64>,
+    /// Left image arrival -> embedding arrival (ms): p50, p99.
+    pub image_to_embedding_ms: [Option<f64>; 2],
+    /// Left image arrival -> label arrival (ms): p50, p99 (includes the look-ahead wait).
+    pub image_to_segment_ms: [Option<f64>; 2],
+    /// Seconds from the first image to the last label.
+    pub wall_s: f64,
+    /// Where the outputs were recorded.
+    pub recorded: Option<String>,
+    /// Messages recorded per topic.
+    pub recorded_counts: BTreeMap<String, u64>,
+    /// Where the nodes' logs are.
+    pub logs: String,
+    /// Whether every embedding got its label and pose before the timeout.
+    pub complete: bool,
+}
+
+/// Quantile `q` of sorted values.
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted.get(i).copied()
+}
+
+impl Summary {
+    /// What `m2v suite` and `m2v demo` print after a run: the counts, the accuracy, the
+    /// latencies and where the recording and the logs are.
+    pub fn report(&self) -> String {
+        use std::fmt::Write as _;
+        let s = self;
+        let mut out = String::new();
+
+        let ms = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.1} ms"));
+        let _ = writeln!(
+            out,
+            "suite: {} stereo frames played at {}x, {} embeddings, {} labels, {} poses ({})",
+            s.left_images,
+            s.rate,
+            s.embeddings,
+            s.segments,
+            s.joint_states,
+            if s.complete {
+                "every frame labelled"
+            } else {
+                "INCOMPLETE: see the node logs"
+            }
+        );
+        let _ = match s.accuracy {
+            Some(a) => writeln!(
+                out,
+                "frame accuracy {a:.3} against {} ({} of {}), look-ahead {} frames",
+                topics::GESTURE,
+                s.correct,
+                s.scored,
+                s.look_ahead
+            ),
+            None => writeln!(out, "frame accuracy: no {} in the bag", topics::GESTURE),
+        };
+        let _ = writeln!(
+            out,
+            "latency: image -> embedding p50 {}, p99 {}; image -> segment p50 {}, p99 {}",
+            ms(s.image_to_embedding_ms[0]),
+            ms(s.image_to_embedding_ms[1]),
+            ms(s.image_to_segment_ms[0]),
+            ms(s.image_to_segment_ms[1])
+        );
+        if let Some(r) = &s.recorded {
+            let total: u64 = s.recorded_counts.values().sum();
+            let _ = writeln!(out, "recorded {total} messages to {r}");
+        }
+        let _ = writeln!(out, "node logs: {}", s.logs);
+        out
+    }
+}
+
+/// The topics the suite records: every output, and the bag's ground truth.
+pub fn recorded_topics() -> Vec<(String, String)> {
+    let mut t: Vec<String> = vec![
+        topics::EMBEDDING.into(),
+        topics::SEGMENT.into(),
+        topics::SEGMENT_NAME.into(),
+        topics::JOINT_STATES.into(),
+        topics::GESTURE.into(),
+    ];
+    for arm in ["PSM1", "PSM2"] {
+        for leaf in ["servo_cp", "servo_jp", "jaw/servo_jp", "measured_cp"] {
+            t.push(topics::psm(arm, leaf));
+        }
+    }
+    t.into_iter()
+        .filter_map(|t| m2v_ros::record::known_topic_type(&t).map(|ty| (t, ty.to_owned())))
+        .collect()
+}
+
+/// The bag topics the suite plays: the stereo images and the ground-truth gestures (and,
+/// when recording, the ground-truth arm poses).
+pub fn played_topics(recording: bool) -> Vec<String> {
+    let mut t = vec![
+        topics::LEFT_IMAGE.to_owned(),
+        topics::RIGHT_IMAGE.to_owned(),
+        topics::GESTURE.to_owned(),
+    ];
+    if recording {
+        t.push(topics::psm("PSM1", "measured_cp"));
+        t.push(topics::psm("PSM2", "measured_cp"));
+    }
+    t
+}
+
+/// A node process of the suite.
+pub struct NodeProc {
+    name: &'static str,
+    child: tokio::process::Child,
+    log: PathBuf,
+    ready: Option<tokio::sync::oneshot::Receiver<()>>,
+}
+
+impl std::fmt::Debug for NodeProc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NodeProc")
+            .field("name", &self.name)
+            .field("pid", &self.child.id())
+            .field("log", &self.log)
+            .finish_non_exhaustive()
+    }
+}
+
+fn tail(path: &Path, n: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+pub fn spawn_node(
+    dir: &Path,
+    name: &'static str,
+    ros_args: &[String],
+    domain: u16,
+    logs: &Path,
+) -> anyhow::Result<NodeProc> {
+    let exe = node_binary(dir, name)?;
+    let mut child = tokio::process::Command::new(&exe)
+        .arg("--ros-args")
+        .args(ros_args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .kill_on_drop(true)
+        .spawn()
+        .with_context(|| format!("starting {}", exe.display()))?;
+    let log = logs.join(format!("{name}.log"));
+    let mut file = std::fs::File::create(&log).with_context(|| log.display().to_string())?;
+    let stderr = child.stderr.take().context("node stderr")?;
+    let (tx, rx) = tokio::sync::oneshot::channel();
+    tokio::spawn(async move {
+        let mut tx = Some(tx);
+        let mut lines = tokio::io::BufReader::new(stderr).lines();
+        while let Ok(Some(line)) = lines.next_line().await {
+            let _ = writeln!(file, "{line}");
+            if line.contains("] ready:")
+                && let Some(tx) = tx.take()
+            {
+                let _ = tx.send(());
+            }
+            if line.contains("WARN") || line.contains("ERROR") {
+                log::warn!("{name}: {line}");
+            }
+        }
+    });
+    Ok(NodeProc {
+        name,
+        child,
+        log,
+        ready: Some(rx),
+    })
+}
+
+pub async fn wait_ready(nodes: &mut [NodeProc]) -> anyhow::Result<()> {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    for n in nodes.iter_mut() {
+        let Some(mut rx) = n.ready.take() else {
+            continue;
+        };
+        loop {
+            tokio::select! {
+                r = &mut rx => {
+                    if r.is_err() {
+                        let st = n.child.wait().await?;
+                        bail!("the {} node exited before it was ready ({st}):\n{}", n.name, tail(&n.log, 8));
+                    }
+                    break;
+                }
+                st = n.child.wait() => {
+                    let st = st?;
+                    // give the log reader a moment to write the last lines
+                    tokio::time::sleep(Duration::from_millis(100)).await;
+                    bail!("the {} node exited before it was ready ({st}):\n{}", n.name, tail(&n.log, 8));
+                }
+                _ = tokio::time::sleep(Duration::from_millis(200)) => {
+                    if Instant::now() > deadline {
+                        bail!("the {} node was not ready after 120 s (log: {})", n.name, n.log.display());
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+pub async fn stop_nodes(nodes: &mut [NodeProc]) {
+    for n in nodes.iter() {
+        if let Some(pid) = n.child.id() {
+            let _ = std::process::Command::new("kill")
+                .args(["-INT", &pid.to_string()])
+                .status();
+        }
+    }
+    for n in nodes.iter_mut() {
+        match tokio::time::timeout(Duration::from_secs(10), n.child.wait()).await {
+            Ok(Ok(st)) if st.success() => {}
+            Ok(Ok(st)) => log::warn!(
+                "the {} node exited with {st} (log: {})",
+                n.name,
+                n.log.display()
+            ),
+            _ => {
+                log::warn!("the {} node did not stop on SIGINT: killed", n.name);
+                let _ = n.child.kill().await;
+            }
+        }
+    }
+}
+
+/// The node binary `name` in `dir`, checked to be built from the same sources as this
+/// `m2v` (`m2v_home::BUILD_ID`); an error that says what to run otherwise.
+pub fn node_binary(dir: &Path, name: &str) -> anyhow::Result<PathBuf> {
+    let exe = dir.join(name);
+    if !exe.is_file() {
+        bail!(
+            "node binary {} not found: build the suite with `cargo build --workspace --bins` (scripts/run.sh does), or pass --nodes-dir",
+            exe.display()
+        );
+    }
+    if let Err(why) = m2v_home::check_same_build(&exe) {
+        bail!(
+            "refusing to start the {name} node: {why}; rebuild with `cargo build --workspace --bins` (scripts/run.sh does), or pass --nodes-dir"
+        );
+    }
+    Ok(exe)
+}
+
+/// Where the node binaries are.
+pub fn nodes_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
+    if let Some(d) = given {
+        return Ok(d.to_owned());
+    }
+    let exe = std::env::current_exe()?;
+    let dir = exe.parent().context("m2v's directory")?;
+    // `cargo test` runs m2v from target/debug; its deps/ holds test binaries only
+    Ok(if dir.ends_with("deps") {
+        dir.parent().unwrap_or(dir).to_owned()
+    } else {
+        dir.to_owned()
+    })
+}
+
+/// The node binaries the suite starts.
+pub const NODES: [&str; 3] = ["segmenter", "pose", "embedder"];
+
+/// The bag is a file or directory and the model a directory with a `model.toml`: one line
+/// naming the path and what to pass otherwise.
+pub fn check_inputs(bag: &Path, model: &Path) -> anyhow::Result<()> {
+    if !bag.exists() {
+        bail!("the bag {} does not exist: pass --bag FILE", bag.display());
+    }
+    if !model.join("model.toml").is_file() {
+        bail!(
+            "the model {} is not a model directory (no model.toml): pass --model DIR",
+            model.display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs the suite once (nodes, player, monitor, recorder) and returns its summary.
+pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
+    let bag = std::fs::canonicalize(&args.bag)
+        .with_context(|| format!("the bag {}", args.bag.display()))?;
+    let model = std::fs::canonicalize(&args.model)
+        .with_context(|| format!("the model {}", args.model.display()))?;
+    let model_toml = m2v_learn::checkpoint::read_model(&model)?;
+    if let Some(r) = &args.record
+        && r.exists()
+    {
+        bail!(
+            "{}: already exists (refusing to overwrite a recording)",
+            r.display()
+        );
+    }
+    // outputs checked before the run, not after it
+    for out in args.record.iter().chain(&args.json) {
+        let parent = match out.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        let probe = tempfile::Builder::new()
+            .prefix(".m2v-write-check-")
+            .tempfile_in(&parent);
+        if let Err(e) = probe {
+            bail!(
+                "{}: cannot write there ({}: {e})",
+                out.display(),
+                parent.display()
+            );
+        }
+    }
+    let dds = {
+        let mut d = DdsConfig::default();
+        if let Some(id) = args.domain_id {
+            d.domain_id = id;
+        }
+        d.loopback_only = true;
+        d
+    };
+    let logs = match &args.logs {
+        Some(l) => {
+            std::fs::create_dir_all(l).with_context(|| l.display().to_string())?;
+            l.clone()
+        }
+        None => tempfile::Builder::new()
+            .prefix("m2v-suite-logs-")
+            .tempdir()?
+            .keep(),
+    };
+    let dir = nodes_dir(args.nodes_dir.as_deref())?;
+    for n in NODES {
+        node_binary(&dir, n)?;
+    }
+    let mut ros_args = vec!["-p".to_owned(), format!("model:={}", model.display())];
+    if let Some(f) = &args.params_file {
+        ros_args.push("--params-file".into());
+        ros_args.push(f.display().to_string());
+    }
+    let mut seg_args = ros_args.clone();
+    seg_args.extend(["-p".to_owned(), format!("look_ahead:={}", args.look_ahead)]);
+    eprintln!(
+        "suite: starting embedder, segmenter and pose on ROS_DOMAIN_ID {} (loopback) with model {} ({}); logs in {}",
+        dds.domain_id,
+        model_toml.id,
+        model.display(),
+        logs.display()
+    );
+    let mut nodes = vec![
+        spawn_node(&dir, "segmenter", &seg_args, dds.domain_id, &logs)?,
+        spawn_node(&dir, "pose", &ros_args, dds.domain_id, &logs)?,
+        spawn_node(&dir, "embedder", &ros_args, dds.domain_id, &logs)?,
+    ];
+    let result = drive(args, &bag, &dds, &mut nodes).await;
+    stop_nodes(&mut nodes).await;
+    let mut summary = result?;
+    summary.model_id = model_toml.id.clone();
+    summary.logs = logs.display().to_string();
+    Ok(summary)
+}
+
+async fn drive(
+    args: &SuiteConfig,
+    bag: &Path,
+    dds: &DdsConfig,
+    nodes: &mut [NodeProc],
+) -> anyhow::Result<Summary> {
+    // the monitor: our `ros2 topic echo`, and the stamps for latency and accuracy
+    let ctx = transport::context(dds)?;
+    let mut node = transport::node(&ctx, "suite_monitor")?;
+    let _spin = transport::spawn_spinner(&mut node)?;
+    let qos = TopicQos::default();
+    let (img_tx, mut img_rx) = tokio::sync::mpsc::channel::<((), Incoming<Image>)>(256);
+    let (emb_tx, mut emb_rx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(1024);
+    let (seg_tx, mut seg_rx) = tokio::sync::mpsc::channel::<(bool, Incoming<Segment>)>(1024);
+    let (name_tx, mut name_rx) = tokio::sync::mpsc::channel::<((), Incoming<RosString>)>(1024);
+    let (js_tx, mut js_rx) = tokio::sync::mpsc::channel::<((), Incoming<JointState>)>(1024);
+    let _subs = [
+        subscribe(&mut node, topics::LEFT_IMAGE, &qos, (), img_tx)?,
+        subscribe(&mut node, topics::EMBEDDING, &qos, (), emb_tx)?,
+        subscribe(&mut node, topics::SEGMENT, &qos, true, seg_tx.clone())?,
+        subscribe(&mut node, topics::GESTURE, &qos, false, seg_tx)?,
+        subscribe(&mut node, topics::SEGMENT_NAME, &qos, (), name_tx)?,
+        subscribe(&mut node, topics::JOINT_STATES, &qos, (), js_tx)?,
+    ];
+    wait_ready(nodes).await?;
+
+    let (rec_stop_tx, rec_stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let recorder = args.record.as_ref().map(|out| {
+        let cfg = m2v_ros::record::RecordConfig {
+            out: out.clone(),
+            topics: recorded_topics()
+                .into_iter()
+                .map(|(t, ty)| (t, Some(ty)))
+                .collect(),
+            compression: m2v_bag::Compression::Zstd,
+            duration_s: None,
+            split: Default::default(),
+            dds: *dds,
+        };
+        tokio::spawn(async move {
+            m2v_ros::record::record(&cfg, async {
+                let _ = rec_stop_rx.await;
+            })
+            .await
+        })
+    });
+    // discovery between the nodes, the recorder and the player
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    // the player is a process of its own, as `ros2 bag play` is
+    let exe = std::env::current_exe()?;
+    let mut player = tokio::process::Command::new(&exe)
+        .args(["bag", "play"])
+        .arg(bag)
+        .args([
+            "--rate",
+            &args.rate.to_string(),
+            "--wait-for-subscribers",
+            "20",
+            "--delay",
+            "0.5",
+        ])
+        .args(["--domain-id", &dds.domain_id.to_string()])
+        .arg("--topics")
+        .args(played_topics(args.record.is_some()))
+        .stdout(std::process::Stdio::null())
+        .kill_on_drop(true)
+        .spawn()
+        .context("starting `m2v bag play`")?;
+    let mut s = Summary {
+        bag: bag.display().to_string(),
+        rate: args.rate,
+        look_ahead: args.look_ahead,
+        ..Default::default()
+    };
+    let mut left_rx_ns: BTreeMap<u64, u64> = BTreeMap::new();
+    let mut truth: BTreeMap<u64, String> = BTreeMap::new();
+    let mut predicted: Vec<(u64, String)> = Vec::new();
+    let (mut to_emb, mut to_seg) = (Vec::new(), Vec::new());
+    let mut first_image: Option<Instant> = None;
+    let mut last_label = Instant::now();
+    let mut played: Option<Instant> = None;
+    let mut last_msg = Instant::now();
+    let mut stdout = std::io::stdout().lock();
+    let mut stop = std::pin::pin!(m2v_ros::runtime::shutdown_signal());
+    loop {
+        if let Some(p) = played {
+            let done = s.embeddings > 0
+                && s.segments >= s.embeddings
+                && s.joint_states >= s.embeddings
+                && s.segment_names >= s.segments
+                && last_msg.elapsed() > Duration::from_millis(500);
+            if done {
+                s.complete = true;
+                break;
+            }
+            if p.elapsed().as_secs_f64() > args.timeout {
+                log::warn!(
+                    "{} s after the bag ended: {} embeddings, {} labels, {} poses: stopping",
+                    args.timeout,
+                    s.embeddings,
+                    s.segments,
+                    s.joint_states
+                );
+                break;
+            }
+        }
+        tokio::select! {
+            _ = &mut stop => {
+                log::warn!("interrupted");
+                break;
+            }
+            st = player.wait(), if played.is_none() => {
+                let st = st.context("the bag player")?;
+                if !st.success() {
+                    bail!("`m2v bag play {}` failed: {st}", bag.display());
+                }
+                played = Some(Instant::now());
+            }
+            Some(((), m)) = img_rx.recv() => {
+                if let Incoming::Msg(d) = m {
+                    first_image.get_or_insert_with(Instant::now);
+                    s.left_images += 1;
+                    left_rx_ns.insert(d.msg.header.stamp.to_nanos(), d.received_ns);
+                }
+                last_msg = Instant::now();
+            }
+            Some(((), m)) = emb_rx.recv() => {
+                if let Incoming::Msg(d) = m {
+                    s.embeddings += 1;
+                    if let Some(t) = left_rx_ns.get(&d.msg.header.stamp.to_nanos()) {
+                        to_emb.push(d.received_ns.saturating_sub(*t) as f64 / 1e6);
+                    }
+                }
+                last_msg = Instant::now();
+            }
+            Some((is_output, m)) = seg_rx.recv() => {
+                if let Incoming::Msg(d) = m {
+                    let stamp = d.msg.header.stamp.to_nanos();
+                    if is_output {
+                        s.segments += 1;
+                        last_label = Instant::now();
+                        if let Some(t) = left_rx_ns.get(&stamp) {
+                            to_seg.push(d.received_ns.saturating_sub(*t) as f64 / 1e6);
+                        }
+                        predicted.push((stamp, d.msg.gesture));
+                    } else {
+                        truth.insert(stamp, d.msg.gesture);
+                    }
+                }
+                last_msg = Instant::now();
+            }
+            Some(((), m)) = name_rx.recv() => {
+                if let Incoming::Msg(d) = m {
+                    s.segment_names += 1;
+                    if !args.no_echo {
+                        let _ = writeln!(stdout, "data: {}\n---", d.msg.data);
+                        let _ = stdout.flush();
+                    }
+                }
+                last_msg = Instant::now();
+            }
+            Some(((), m)) = js_rx.recv() => {
+                if matches!(m, Incoming::Msg(_)) {
+                    s.joint_states += 1;
+                }
+                last_msg = Instant::now();
+            }
+            _ = tokio::time::sleep(Duration::from_millis(100)) => {}
+        }
+    }
+    drop(stdout);
+    if played.is_none() {
+        let _ = player.start_kill();
+    }
+    s.wall_s = first_image.map_or(0.0, |f| {
+        last_label.saturating_duration_since(f).as_secs_f64()
+    });
+    for (stamp, g) in &predicted {
+        if let Some(t) = truth.get(stamp) {
+            s.scored += 1;
+            if t == g {
+                s.correct += 1;
+            }
+        }
+    }
+    s.accuracy = (s.scored > 0).then(|| s.correct as f64 / s.scored as f64);
+    to_emb.sort_by(f64::total_cmp);
+    to_seg.sort_by(f64::total_cmp);
+    s.image_to_embedding_ms = [quantile(&to_emb, 0.5), quantile(&to_emb, 0.99)];
+    s.image_to_segment_ms = [quantile(&to_seg, 0.5), quantile(&to_seg, 0.99)];
+    if let Some(rec) = recorder {
+        // the last messages reach the recorder as they reached us
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let _ = rec_stop_tx.send(());
+        let report = rec.await.context("the recorder")??;
+        s.recorded = Some(report.out.display().to_string());
+        s.recorded_counts = report.recorded;
+    }
+    Ok(s)
+}

@@ -1,0 +1,188 @@
+//! The layering is what ARCHITECTURE.md says: its crate graph equals `cargo metadata`'s,
+//! the torch-free crates link no libtorch, the ROS layer no libtorch, and no module of
+//! the node logic uses the transport.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::collections::{BTreeMap, BTreeSet};
+
+type Graph = BTreeMap<String, BTreeSet<String>>;
+
+/// `cargo metadata`: every workspace crate's normal dependencies (workspace crates only,
+/// plus `tch` and `ros2-client`, whose presence is the point of the layering).
+fn metadata() -> (Graph, Graph) {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--no-deps"])
+        .current_dir(m2v_tests::root())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let members: BTreeSet<String> = v["workspace_members"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap().to_owned())
+        .collect();
+    let mut workspace = Graph::new();
+    let mut heavy = Graph::new();
+    let names: BTreeSet<String> = v["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| members.contains(p["id"].as_str().unwrap()))
+        .map(|p| p["name"].as_str().unwrap().to_owned())
+        .collect();
+    for p in v["packages"].as_array().unwrap() {
+        if !members.contains(p["id"].as_str().unwrap()) {
+            continue;
+        }
+        let name = p["name"].as_str().unwrap().to_owned();
+        let normal = p["dependencies"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|d| d["kind"].is_null());
+        let (mut ws, mut hv) = (BTreeSet::new(), BTreeSet::new());
+        for d in normal {
+            let dn = d["name"].as_str().unwrap().to_owned();
+            if names.contains(&dn) {
+                ws.insert(dn);
+            } else if dn == "tch" || dn == "ros2-client" {
+                hv.insert(dn);
+            }
+        }
+        workspace.insert(name.clone(), ws);
+        heavy.insert(name, hv);
+    }
+    (workspace, heavy)
+}
+
+/// The graph block of ARCHITECTURE.md (`crate -> dep, dep`).
+fn documented() -> Graph {
+    let text = std::fs::read_to_string(m2v_tests::root().join("ARCHITECTURE.md")).unwrap();
+    let after = text
+        .split("## The crate graph")
+        .nth(1)
+        .expect("ARCHITECTURE.md has a '## The crate graph' section");
+    let block = after
+        .split("```text\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("a ```text block in it");
+    block
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let (name, deps) = l.split_once("->").expect("crate -> deps");
+            let deps = deps
+                .split(',')
+                .map(str::trim)
+                .filter(|d| !d.is_empty())
+                .map(String::from)
+                .collect();
+            (name.trim().to_owned(), deps)
+        })
+        .collect()
+}
+
+#[test]
+fn architecture_md_graph_is_cargo_metadata() {
+    let (ws, _) = metadata();
+    assert_eq!(documented(), ws);
+}
+
+#[test]
+fn torch_and_ros_are_apart() {
+    let (ws, heavy) = metadata();
+    // what links a crate, directly or through workspace crates
+    fn closure(ws: &Graph, heavy: &Graph, c: &str, seen: &mut BTreeSet<String>) {
+        for d in heavy.get(c).into_iter().flatten() {
+            seen.insert(d.clone());
+        }
+        for d in ws.get(c).into_iter().flatten() {
+            if seen.insert(d.clone()) {
+                closure(ws, heavy, d, seen);
+            }
+        }
+    }
+    let links = |c: &str| {
+        let mut s = BTreeSet::new();
+        closure(&ws, &heavy, c, &mut s);
+        s
+    };
+    for c in [
+        "motion2vec-msgs",
+        "m2v-home",
+        "m2v-kinematics",
+        "m2v-bag",
+        "m2v-data",
+        "m2v-synth",
+        "m2v-eval",
+    ] {
+        let l = links(c);
+        assert!(
+            !l.contains("tch") && !l.contains("ros2-client"),
+            "{c}: {l:?}"
+        );
+    }
+    let ros = links("m2v-ros");
+    assert!(
+        ros.contains("ros2-client") && !ros.contains("tch"),
+        "m2v-ros: {ros:?}"
+    );
+}
+
+#[test]
+fn the_node_logic_imports_no_transport() {
+    let src = m2v_tests::root().join("nodes/src");
+    for m in ["stereo.rs", "embedder.rs", "segmenter.rs", "pose.rs"] {
+        let text = std::fs::read_to_string(src.join(m)).unwrap();
+        for bad in ["ros2_client", "m2v_ros", "rustdds"] {
+            assert!(!text.contains(bad), "nodes/src/{m} uses {bad}");
+        }
+    }
+}
+
+#[test]
+fn no_command_module_imports_another() {
+    let dir = m2v_tests::root().join("crates/cli/src/commands");
+    let mut files = Vec::new();
+    let mut stack = vec![dir];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    let commands: Vec<String> = files
+        .iter()
+        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .filter(|s| s != "mod")
+        .collect();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for c in &commands {
+            for pat in [
+                format!("super::{c}::"),
+                format!("commands::{c}::"),
+                format!("super::super::{c}::"),
+            ] {
+                assert!(
+                    !text.contains(&pat),
+                    "{} imports the command module {c} ({pat})",
+                    f.display()
+                );
+            }
+        }
+    }
+}
