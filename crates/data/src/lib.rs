@@ -19,6 +19,7 @@
 //! # Ok::<(), m2v_data::DataError>(())
 //! ```
 
+pub mod bench;
 pub mod cache;
 pub mod calibrate;
 pub mod classes;

@@ -14,6 +14,7 @@
 
 pub mod chain;
 pub mod crf;
+pub mod csv;
 pub mod hmm;
 pub mod hsmm;
 pub mod ipca;

@@ -26,7 +26,7 @@ pub struct Predictions {
     pub lines: Vec<usize>,
 }
 
-const POSE_COLUMNS: [&str; 8] = ["x", "y", "z", "qx", "qy", "qz", "qw", "jaw"];
+use crate::csv::POSE_COLUMNS;
 
 /// Parses a predictions CSV (`file` names it in errors). Labels must be in `classes`.
 pub fn parse_predictions(
@@ -68,6 +68,7 @@ pub fn parse_predictions(
         poses: pose_cols.as_ref().map(|_| Vec::new()),
         lines: Vec::new(),
     };
+    let mut pose_rows: Option<bool> = None;
     for (n, line) in lines {
         if line.trim().is_empty() {
             continue;
@@ -107,6 +108,25 @@ pub fn parse_predictions(
                 )
             })?;
         if let (Some(pc), Some(poses)) = (&pose_cols, out.poses.as_mut()) {
+            // empty pose columns mean "no pose" (`m2v predict --no-pose`), in every row
+            let empty = pc.iter().all(|&c| f[c].trim().is_empty());
+            if pose_rows.is_some_and(|had| had == empty) {
+                return Err(row_err(
+                    n,
+                    if empty {
+                        "no pose, but the rows before have poses".into()
+                    } else {
+                        "a pose, but the rows before have empty pose columns".into()
+                    },
+                ));
+            }
+            pose_rows = Some(!empty);
+            if empty {
+                out.frames.push(frame);
+                out.labels.push(g);
+                out.lines.push(n);
+                continue;
+            }
             let mut p = [[0.0; 8]; 2];
             for (k, &c) in pc.iter().enumerate() {
                 p[k / 8][k % 8] = f[c]
@@ -129,6 +149,9 @@ pub fn parse_predictions(
             file: file.to_owned(),
             detail: "no prediction rows".into(),
         });
+    }
+    if pose_rows == Some(false) {
+        out.poses = None;
     }
     Ok(out)
 }

@@ -498,12 +498,7 @@ pub fn table1_figures(
     };
     let classes = ClassMap::suturing();
     let truth = load(&embed, ds, trial, &classes)?;
-    let index_path = embed.join("embed.json");
-    let index: m2v_learn::embed::EmbedIndex = serde_json::from_str(
-        &std::fs::read_to_string(&index_path)
-            .with_context(|| format!("reading {}", index_path.display()))?,
-    )
-    .with_context(|| format!("{}: not an embed.json", index_path.display()))?;
+    let index = m2v_learn::embed_dir::EmbedDir::new(&embed).read_index()?;
     let fps = index.fps;
     let mut rows = vec![("ground truth".to_owned(), truth.y)];
     for k in columns {

@@ -22,7 +22,7 @@
 //! nothing but time).
 
 use anyhow::{Context as _, bail};
-use m2v_data::classes::{ClassMap, Gesture};
+use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
 use m2v_eval::crf::{Crf, CrfTrain};
 use m2v_eval::hmm::{GaussianHmm, fit_state_map};
@@ -31,8 +31,7 @@ use m2v_learn::policy::label_offline;
 use m2v_learn::seqtrain::{Targets, train_segmenter};
 use m2v_learn::sequences::TrialSeq;
 use nalgebra::DMatrix;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Which sequence model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -98,30 +97,10 @@ pub struct Seq {
 
 /// Reads `dir/<name>.npy` and `dir/<name>_frames.npy` with the trial's labels at those frames.
 pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow::Result<Seq> {
-    let read = |p: PathBuf| std::fs::read(&p).with_context(|| format!("reading {}", p.display()));
-    let emb_path = dir.join(format!("{name}.npy"));
-    let (rows, cols, data) = m2v_learn::npy::decode_f32(&read(emb_path.clone())?)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", emb_path.display()))?;
-    let fr_path = dir.join(format!("{name}_frames.npy"));
-    let frames = m2v_learn::npy::decode_i64(&read(fr_path.clone())?)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", fr_path.display()))?;
-    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
-        bail!(
-            "{}: row {}, column {}: {} is not a finite number",
-            emb_path.display(),
-            i / cols.max(1),
-            i % cols.max(1),
-            data[i]
-        );
-    }
-    if frames.len() != rows {
-        bail!(
-            "{}: {} frames for {rows} embedding rows in {}",
-            fr_path.display(),
-            frames.len(),
-            emb_path.display()
-        );
-    }
+    let emb_dir = m2v_learn::embed_dir::EmbedDir::new(dir);
+    let t = emb_dir.read_trial(name)?;
+    let fr_path = emb_dir.frames_path(name);
+    let (rows, cols, data, frames) = (t.rows, t.cols, t.data, t.frames);
     let d = ds.load(ds.trial(name)?)?;
     let mut y = Vec::with_capacity(rows);
     let mut fs = Vec::with_capacity(rows);
@@ -154,20 +133,18 @@ pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow:
 
 /// Writes one trial's predictions (never over an existing file).
 pub fn write_csv(path: &Path, s: &Seq, labels: &[usize], classes: &ClassMap) -> anyhow::Result<()> {
-    let mut f =
-        std::fs::File::create_new(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut text = String::from("frame,time_s,gesture,surgeme,confidence\n");
-    for (fr, &c) in s.frames.iter().zip(labels) {
-        let g: Gesture = classes.gestures[c];
-        text.push_str(&format!(
-            "{fr},{:.6},{},{},1\n",
-            *fr as f64 / 30.0,
-            g.code(),
-            g.surgeme()
-        ));
+    let mut csv = m2v_eval::csv::PredictionCsv::create_labels(path, m2v_data::layout::SOURCE_FPS)?;
+    for (&frame, &c) in s.frames.iter().zip(labels) {
+        csv.write(&m2v_eval::csv::Row {
+            frame,
+            gesture: classes.gestures[c],
+            confidence: 1.0,
+            probabilities: &[],
+            pose: None,
+            embedding: &[],
+        })?;
     }
-    f.write_all(text.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))?;
+    csv.finish()?;
     Ok(())
 }
 

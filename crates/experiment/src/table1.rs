@@ -239,7 +239,8 @@ pub fn pca_embed(
         }
     }
     let pca = pca.context("no training frames to fit the principal components on")?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let emb_dir = m2v_learn::embed_dir::EmbedDir::new(out);
+    emb_dir.create_for(&names)?;
     let mut index = EmbedIndex {
         model_id: model_id.into(),
         camera: CameraPolicy::Fused,
@@ -271,10 +272,6 @@ pub fn pca_embed(
             .flat_map(|i| (0..COMPONENTS).map(move |j| (i, j)))
             .map(|(i, j)| sum[(i, j)] as f32)
             .collect();
-        std::fs::write(
-            out.join(format!("{name}.npy")),
-            m2v_learn::npy::encode_f32(n, COMPONENTS, &data),
-        )?;
         let src: Vec<i64> = vids
             .first()
             .map(|&v| {
@@ -284,16 +281,10 @@ pub fn pca_embed(
                     .collect()
             })
             .unwrap_or_default();
-        std::fs::write(
-            out.join(format!("{name}_frames.npy")),
-            m2v_learn::npy::encode_i64(&src),
-        )?;
+        emb_dir.write_trial(name, n, COMPONENTS, &data, &src)?;
         index.trials.insert(name.clone(), n);
     }
-    std::fs::write(
-        out.join("embed.json"),
-        serde_json::to_string_pretty(&index)?,
-    )?;
+    emb_dir.write_index(&index)?;
     Ok(())
 }
 

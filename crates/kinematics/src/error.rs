@@ -60,6 +60,14 @@ pub enum KinError {
         /// The name asked for.
         name: String,
     },
+    /// One query of a batch (`m2v kin`'s JSON array) failed.
+    #[error("input {index}: {source}")]
+    Query {
+        /// Its 0-based index.
+        index: usize,
+        /// Why.
+        source: Box<KinError>,
+    },
     /// A vector has the wrong length.
     #[error("{what}: expected {expected} values, got {got}")]
     SizeMismatch {

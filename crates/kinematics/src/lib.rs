@@ -26,6 +26,7 @@ mod chain;
 mod error;
 mod model;
 mod psm;
+pub mod query;
 
 pub use chain::SerialChain;
 pub use error::KinError;

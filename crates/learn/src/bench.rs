@@ -5,7 +5,7 @@
 //! rgb8 to float, normalise, forward in training mode, triplets by label (8 classes
 //! of 16 frames, random negatives), the triplet loss, backward, AdamW.
 
-use crate::config::Mining;
+use crate::config::{Backbone, EmbedConfig, Mining, ModelConfig};
 use crate::error::Result;
 use crate::losses::{squared_distances, triplet};
 use crate::nets::{EmbeddingNet, NetSpec};
@@ -71,4 +71,96 @@ pub fn infer_images_per_s(spec: &NetSpec, batch: usize, iters: usize) -> Result<
         let _ = net.embed_images(&imgs)?;
     }
     Ok((iters * batch) as f64 / t0.elapsed().as_secs_f64())
+}
+
+/// One measurement of `m2v learn bench`.
+#[derive(Debug, Clone)]
+pub struct BenchCase {
+    /// Its row name.
+    pub name: String,
+    /// The network.
+    pub spec: NetSpec,
+    /// A training step (else inference).
+    pub train: bool,
+    /// Images per batch.
+    pub batch: usize,
+}
+
+/// The measurements of `m2v learn bench`: a training step of the `--quick` network, and
+/// inference of both backbones at batch 1 and 8.
+pub fn bench_cases() -> Result<Vec<BenchCase>> {
+    let quick = NetSpec::from_config(&EmbedConfig::quick().model);
+    let inception = NetSpec::from_config(&ModelConfig {
+        backbone: Backbone::InceptionV3,
+        size: crate::config::Size {
+            width: 320,
+            height: 240,
+        },
+        ..ModelConfig::default()
+    });
+    let mut cases = vec![BenchCase {
+        name: format!(
+            "train step, small (--quick) {}x{}, batch 128",
+            quick.input_width, quick.input_height
+        ),
+        spec: quick.clone(),
+        train: true,
+        batch: 128,
+    }];
+    for (label, spec) in [
+        ("small (--quick) 128x96", &quick),
+        ("inception-v3 320x240, paper head", &inception),
+    ] {
+        for b in [1, 8] {
+            cases.push(BenchCase {
+                name: format!("inference, {label}, batch {b}"),
+                spec: spec.clone(),
+                train: false,
+                batch: b,
+            });
+        }
+    }
+    Ok(cases)
+}
+
+/// Images/s of the same measurement in PyTorch: `python script` (`scripts/bench_torch.py`)
+/// with the case's network, `steps` timed steps and `threads` threads; `Err` says why
+/// it could not be measured.
+pub fn torch_images_per_s(
+    python: &std::path::Path,
+    script: &std::path::Path,
+    c: &BenchCase,
+    steps: u64,
+    threads: i32,
+) -> std::result::Result<f64, String> {
+    let s = &c.spec;
+    let out = std::process::Command::new(python)
+        .arg(script)
+        .args(["--mode", if c.train { "train" } else { "infer" }])
+        .args(["--backbone", s.backbone.name()])
+        .args(["--size", &format!("{}x{}", s.input_width, s.input_height)])
+        .args(["--batch", &c.batch.to_string()])
+        .args(["--head-channels", &s.head_channels.to_string()])
+        .args(["--head-fc", &s.head_fc.to_string()])
+        .args([
+            "--small-channels",
+            &s.small_channels.map(|x| x.to_string()).join(","),
+        ])
+        .args([
+            "--steps",
+            &steps.to_string(),
+            "--threads",
+            &threads.to_string(),
+        ])
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", python.display()))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        return Err(err.lines().last().unwrap_or("failed").to_owned());
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).map_err(|e| format!("bad output: {e}"))?;
+    v["images_per_s"]
+        .as_f64()
+        .ok_or_else(|| "no images_per_s".into())
 }

@@ -6,13 +6,13 @@
 
 use crate::checkpoint;
 use crate::data::{FrameSet, FrameSpec, default_cache_dir, parse_split, split_trials};
-use crate::error::{LearnError, Result, io_err};
+use crate::error::{LearnError, Result};
 use crate::nets::{EmbeddingNet, head::l2_normalise};
 use crate::train::{device, embed_frames};
 use m2v_data::layout::Dataset;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use tch::Tensor;
 
 /// Which camera's frames make a trial's embedding.
@@ -177,33 +177,13 @@ fn unreachable_none() -> Result<Tensor> {
     Err(LearnError::TrainingSet("no camera selected".into()))
 }
 
-fn write_new(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write as _;
-    crate::error::create_new(path)?
-        .write_all(bytes)
-        .map_err(io_err(path))
-}
-
 /// Embeds the selected trials into `req.out`; never overwrites a file there.
 pub fn embed_trials(req: &EmbedRequest) -> Result<EmbedIndex> {
     let (m, net) = checkpoint::load_embedding(&req.model, device())?;
     let ds = Dataset::open(&req.root, "Suturing")?;
     let names = resolve_trials(&ds, &req.trials, &m.training.split)?;
-    for n in &names {
-        for p in [format!("{n}.npy"), format!("{n}_frames.npy")] {
-            if req.out.join(&p).exists() {
-                return Err(LearnError::Exists {
-                    path: req.out.join(p).display().to_string(),
-                });
-            }
-        }
-    }
-    if req.out.join("embed.json").exists() {
-        return Err(LearnError::Exists {
-            path: req.out.join("embed.json").display().to_string(),
-        });
-    }
-    std::fs::create_dir_all(&req.out).map_err(io_err(&req.out))?;
+    let dir = crate::embed_dir::EmbedDir::new(&req.out);
+    dir.create_for(&names)?;
     let classes = m.class_map(&req.model.join(checkpoint::MODEL_TOML))?;
     let size = (m.embed.net.input_width, m.embed.net.input_height);
     let cache_root = req
@@ -236,19 +216,11 @@ pub fn embed_trials(req: &EmbedRequest) -> Result<EmbedIndex> {
         let (e, src) = embed_trial(&net, &set, 0, req.camera)?;
         let (rows, cols) = e.size2()?;
         let data = Vec::<f32>::try_from(e.f_flatten(0, -1)?)?;
-        write_new(
-            &req.out.join(format!("{name}.npy")),
-            &crate::npy::encode_f32(rows as usize, cols as usize, &data),
-        )?;
-        write_new(
-            &req.out.join(format!("{name}_frames.npy")),
-            &crate::npy::encode_i64(&src),
-        )?;
+        dir.write_trial(name, rows as usize, cols as usize, &data, &src)?;
         index.trials.insert(name.clone(), rows as usize);
         pb.inc(1);
     }
     pb.finish_and_clear();
-    let text = serde_json::to_string_pretty(&index).unwrap_or_default();
-    write_new(&req.out.join("embed.json"), text.as_bytes())?;
+    dir.write_index(&index)?;
     Ok(index)
 }

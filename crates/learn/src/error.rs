@@ -13,6 +13,9 @@ pub enum LearnError {
     /// Reading the data failed.
     #[error(transparent)]
     Data(#[from] m2v_data::DataError),
+    /// Writing or reading a prediction CSV failed.
+    #[error(transparent)]
+    Eval(Box<m2v_eval::EvalError>),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -104,6 +107,12 @@ pub enum LearnError {
         /// The path.
         path: String,
     },
+}
+
+impl From<m2v_eval::EvalError> for LearnError {
+    fn from(e: m2v_eval::EvalError) -> Self {
+        LearnError::Eval(Box::new(e))
+    }
 }
 
 pub(crate) fn io_err(path: &std::path::Path) -> impl Fn(std::io::Error) -> LearnError + '_ {

@@ -36,6 +36,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod data;
 pub mod embed;
+pub mod embed_dir;
 pub mod error;
 pub mod imitation;
 pub mod knn;

@@ -8,12 +8,11 @@
 
 use crate::checkpoint::{self, ModelToml, PoseModels};
 use crate::embed::{CameraPolicy, fuse};
-use crate::error::{LearnError, Result, io_err};
+use crate::error::{LearnError, Result};
 use crate::nets::EmbeddingNet;
 use crate::policy::{FrameLabel, label_offline, label_online};
 use crate::segmenter::Segmenter;
 use m2v_data::classes::ClassMap;
-use std::io::Write;
 use std::path::Path;
 use tch::Tensor;
 
@@ -138,25 +137,9 @@ pub fn embed_stereo(
     fuse(&Tensor::f_cat(&l, 0)?, &Tensor::f_cat(&r, 0)?, camera)
 }
 
-/// The CSV header for a class map.
+/// The header of the prediction CSV (`m2v_eval::csv` owns the layout).
 pub fn csv_header(classes: &ClassMap, dim: i64) -> String {
-    let mut h = vec![
-        "frame".to_owned(),
-        "time_s".into(),
-        "gesture".into(),
-        "surgeme".into(),
-        "confidence".into(),
-    ];
-    h.extend(classes.gestures.iter().map(|g| format!("p_{}", g.code())));
-    for arm in ["psm1", "psm2"] {
-        h.extend(
-            ["x", "y", "z", "qx", "qy", "qz", "qw", "jaw"]
-                .iter()
-                .map(|c| format!("{arm}_{c}")),
-        );
-    }
-    h.extend((0..dim).map(|i| format!("e{i}")));
-    h.join(",")
+    m2v_eval::csv::header(classes, usize::try_from(dim).unwrap_or(0))
 }
 
 /// Writes `PRED/<name>.csv` (never overwriting).
@@ -178,37 +161,93 @@ pub fn write_csv(
         });
     }
     let e = Vec::<f32>::try_from(emb.f_flatten(0, -1)?)?;
-    let f = crate::error::create_new(path)?;
-    let mut w = std::io::BufWriter::new(f);
-    let io = io_err(path);
-    writeln!(w, "{}", csv_header(classes, d)).map_err(&io)?;
+    let d = d as usize;
+    let mut csv = m2v_eval::csv::PredictionCsv::create_full(path, classes, source_fps, d)?;
     for (i, l) in labels.iter().enumerate() {
-        let g = classes.gestures[l.class];
-        let mut row = format!(
-            "{},{:.6},{},{},{:.6}",
-            frames[i],
-            frames[i] as f64 / source_fps,
-            g.code(),
-            g.surgeme(),
-            l.confidence
-        );
-        for p in &l.probs {
-            row.push_str(&format!(",{p:.6}"));
-        }
-        match poses {
-            Some(ps) => {
-                for arm in &ps[i] {
-                    for v in arm {
-                        row.push_str(&format!(",{v:.6}"));
-                    }
-                }
-            }
-            None => row.push_str(&",".repeat(16)),
-        }
-        for v in &e[i * d as usize..(i + 1) * d as usize] {
-            row.push_str(&format!(",{v:.6}"));
-        }
-        writeln!(w, "{row}").map_err(&io)?;
+        csv.write(&m2v_eval::csv::Row {
+            frame: frames[i],
+            gesture: classes.gestures[l.class],
+            confidence: f64::from(l.confidence),
+            probabilities: &l.probs,
+            pose: poses.map(|ps| &ps[i]),
+            embedding: &e[i * d..(i + 1) * d],
+        })?;
     }
-    w.flush().map_err(&io)
+    csv.finish()?;
+    Ok(())
+}
+
+impl Predictor {
+    /// Predicts one trial of `ds` from its frame caches (built under `cache_root` on first
+    /// use) into a new CSV at `csv` (`m2v predict --root`); returns the rows written.
+    pub fn predict_trial(
+        &self,
+        ds: &m2v_data::layout::Dataset,
+        name: &str,
+        cache_root: &Path,
+        policy: Policy,
+        camera: CameraPolicy,
+        csv: &Path,
+    ) -> Result<usize> {
+        let spec = crate::data::FrameSpec {
+            fps: self.model.fps,
+            size: (self.net.spec.input_width, self.net.spec.input_height),
+            cache_root,
+            classes: &self.classes,
+        };
+        let set = crate::data::FrameSet::open(
+            ds,
+            &[name.to_owned()],
+            &std::collections::BTreeSet::new(),
+            &spec,
+            &indicatif::ProgressBar::hidden(),
+        )?;
+        let (emb, src) = crate::embed::embed_trial(&self.net, &set, 0, camera)?;
+        let labels = self.label(&emb, policy)?;
+        let poses = self.poses(&emb, Some(ds.trial(name)?.user))?;
+        let frames: Vec<usize> = src.iter().map(|&s| s as usize).collect();
+        let fps = set.videos[0].cache.header.source_fps;
+        write_csv(
+            csv,
+            &self.classes,
+            &frames,
+            fps,
+            &labels,
+            poses.as_deref(),
+            &emb,
+        )?;
+        Ok(frames.len())
+    }
+
+    /// Predicts stereo pairs stamped `stamps_ns` (`m2v predict --bag`) into a new CSV at
+    /// `csv`, the `frame` column the stamp times `source_fps`; returns the rows written.
+    #[allow(clippy::too_many_arguments)]
+    pub fn predict_pairs(
+        &self,
+        pairs: &[StereoFrame<'_>],
+        stamps_ns: &[u64],
+        source_fps: f64,
+        camera: CameraPolicy,
+        policy: Policy,
+        surgeon: Option<char>,
+        csv: &Path,
+    ) -> Result<usize> {
+        let emb = self.embed_pairs(pairs, camera)?;
+        let labels = self.label(&emb, policy)?;
+        let poses = self.poses(&emb, surgeon)?;
+        let frames: Vec<usize> = stamps_ns
+            .iter()
+            .map(|&s| (s as f64 * source_fps / 1e9).round() as usize)
+            .collect();
+        write_csv(
+            csv,
+            &self.classes,
+            &frames,
+            source_fps,
+            &labels,
+            poses.as_deref(),
+            &emb,
+        )?;
+        Ok(frames.len())
+    }
 }

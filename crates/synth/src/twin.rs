@@ -388,6 +388,15 @@ pub fn twin(
             copy_new(tp, &to)?;
         }
         report.trials.push((t.name.clone(), frames.len()));
+        log::info!(
+            "{}: tool tips centred at ({:.4}, {:.4}, {:.4}) m, spread {:.1} mm, scaled by {:.3}",
+            t.name,
+            map.source_centroid[0],
+            map.source_centroid[1],
+            map.source_centroid[2],
+            map.source_rms_m * 1000.0,
+            map.scale
+        );
         report.maps.push((t.name.clone(), map));
     }
     progress(total, total);

@@ -92,17 +92,5 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         nodes_dir: None,
         timeout: 60.0,
     };
-    let summary = m2v_ros::runtime::runtime()?.block_on(suite::run_suite(&cfg))?;
-    print!("{}", summary.report());
-    let json = out.join("summary.json");
-    super::write_new(&json, &(serde_json::to_string_pretty(&summary)? + "\n"))?;
-    println!("summary: {}", json.display());
-    if !summary.complete {
-        anyhow::bail!(
-            "the suite lost labels: {} of {} stereo frames labelled (exit 1; the node logs say where)",
-            summary.segments,
-            summary.left_images
-        );
-    }
-    Ok(())
+    super::run_and_report(&cfg)
 }

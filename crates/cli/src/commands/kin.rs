@@ -3,8 +3,9 @@
 //! Input is one JSON object, or an array of them (a trajectory: IK then warm-starts
 //! each solve from the previous solution). Output has the same shape on stdout.
 
-use anyhow::{Context as _, bail};
-use m2v_kinematics::{ARM_JOINTS, DaVinci, IkConfig, Isometry3, Psm};
+use anyhow::Context as _;
+use m2v_kinematics::DaVinci;
+use m2v_kinematics::query::{FkRequest, IkRequest, fk, ik};
 use serde::{Deserialize, Serialize};
 use std::io::Read as _;
 use std::path::PathBuf;
@@ -32,44 +33,6 @@ enum Cmd {
     Fk,
     /// Inverse kinematics. stdin: {"position_m": [x,y,z], "orientation_xyzw": [x,y,z,w], "jaw": rad, "seed": [6]} (a missing "jaw" is 0 rad: closed; "seed" is optional)
     Ik,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FkIn {
-    joints: Vec<f64>,
-    #[serde(default)]
-    jaw: f64,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct IkIn {
-    position_m: [f64; 3],
-    orientation_xyzw: [f64; 4],
-    #[serde(default)]
-    jaw: f64,
-    seed: Option<[f64; 6]>,
-}
-
-#[derive(Debug, Serialize)]
-struct PoseOut<'a> {
-    arm: &'a str,
-    frame: &'a str,
-    joint_names: [&'static str; 6],
-    joints: Vec<f64>,
-    jaw: f64,
-    position_m: [f64; 3],
-    orientation_xyzw: [f64; 4],
-}
-
-#[derive(Debug, Serialize)]
-struct IkOut<'a> {
-    arm: &'a str,
-    frame: &'a str,
-    joint_names: [&'static str; 6],
-    #[serde(flatten)]
-    solution: m2v_kinematics::IkSolution,
 }
 
 /// One value or an array of values.
@@ -109,83 +72,26 @@ fn print_out<T: Serialize>(items: &[T], many: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn xyzw(iso: &Isometry3<f64>) -> [f64; 4] {
-    let q = iso.rotation.coords; // (i, j, k, w)
-    [q[0], q[1], q[2], q[3]]
-}
-
 /// Runs `m2v kin`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let dv = match &args.urdf {
         Some(p) => DaVinci::from_urdf_file(p)?,
         None => DaVinci::default_model()?,
     };
-    let psm: &Psm = dv.arm(&args.arm)?;
-    // frame_from_base, and its inverse
-    let frame_from_base = if args.frame == "base" {
-        Isometry3::identity()
-    } else {
-        dv.base_from(&args.arm, &args.frame)
-            .with_context(|| format!("--frame {}: not a fixed frame of the model", args.frame))?
-            .inverse()
-    };
     match args.cmd {
         Cmd::Fk => {
-            let (inputs, many) = read_input::<FkIn>()?;
-            let mut out = Vec::with_capacity(inputs.len());
-            for (i, inp) in inputs.iter().enumerate() {
-                let tip = psm
-                    .chain
-                    .tip_in_base(&inp.joints)
-                    .with_context(|| format!("input {i}"))?;
-                let (lo, hi) = psm.jaw_limits;
-                if !(lo..=hi).contains(&inp.jaw) {
-                    bail!("input {i}: jaw {} is outside [{lo}, {hi}]", inp.jaw);
-                }
-                let pose = frame_from_base * tip;
-                out.push(PoseOut {
-                    arm: &args.arm,
-                    frame: &args.frame,
-                    joint_names: ARM_JOINTS,
-                    joints: inp.joints.clone(),
-                    jaw: inp.jaw,
-                    position_m: pose.translation.vector.into(),
-                    orientation_xyzw: xyzw(&pose),
-                });
-            }
+            let (inputs, many) = read_input::<FkRequest>()?;
+            let out = fk(&dv, &args.arm, &args.frame, &inputs).with_context(|| frame_hint(args))?;
             print_out(&out, many)
         }
         Cmd::Ik => {
-            let (inputs, many) = read_input::<IkIn>()?;
-            let cfg = IkConfig::default();
-            let mut out = Vec::with_capacity(inputs.len());
-            let mut prev: Option<[f64; 6]> = None;
-            for (i, inp) in inputs.iter().enumerate() {
-                let target = Psm::target(inp.position_m, inp.orientation_xyzw, &cfg)
-                    .with_context(|| format!("input {i}"))?;
-                let tip_in_base = frame_from_base.inverse() * target;
-                let seed = inp.seed.or(prev);
-                let sol = psm
-                    .ik(&tip_in_base, inp.jaw, seed.as_ref(), &cfg)
-                    .with_context(|| format!("input {i}"))?;
-                if !sol.reached {
-                    log::warn!(
-                        "input {i}: target not reached, clamped to the closest pose within limits \
-                         ({:.2} mm, {:.2} deg off{})",
-                        sol.position_error_m * 1e3,
-                        sol.orientation_error_rad.to_degrees(),
-                        if sol.jaw_clamped { ", jaw clamped" } else { "" }
-                    );
-                }
-                prev = Some(sol.joints);
-                out.push(IkOut {
-                    arm: &args.arm,
-                    frame: &args.frame,
-                    joint_names: ARM_JOINTS,
-                    solution: sol,
-                });
-            }
+            let (inputs, many) = read_input::<IkRequest>()?;
+            let out = ik(&dv, &args.arm, &args.frame, &inputs).with_context(|| frame_hint(args))?;
             print_out(&out, many)
         }
     }
+}
+
+fn frame_hint(args: &Args) -> String {
+    format!("--arm {} --frame {}", args.arm, args.frame)
 }

@@ -2,10 +2,8 @@
 //! network in PyTorch (`scripts/bench_torch.py`), run alternately in one process tree.
 
 use anyhow::Context as _;
-use m2v_learn::bench::{infer_images_per_s, train_images_per_s};
-use m2v_learn::config::{Backbone, EmbedConfig, ModelConfig};
-use m2v_learn::nets::NetSpec;
-use std::path::{Path, PathBuf};
+use m2v_learn::bench::{bench_cases, infer_images_per_s, torch_images_per_s, train_images_per_s};
+use std::path::PathBuf;
 
 /// Arguments of `m2v learn`.
 #[derive(Debug, clap::Args)]
@@ -33,13 +31,6 @@ enum Cmd {
     },
 }
 
-struct Case {
-    name: String,
-    spec: NetSpec,
-    train: bool,
-    batch: usize,
-}
-
 fn python_default() -> PathBuf {
     let cache = std::env::var_os("M2V_CACHE")
         .map(PathBuf::from)
@@ -51,45 +42,6 @@ fn python_default() -> PathBuf {
     } else {
         PathBuf::from("python3")
     }
-}
-
-fn torch_side(
-    python: &Path,
-    script: &Path,
-    c: &Case,
-    steps: u64,
-    threads: i32,
-) -> Result<f64, String> {
-    let s = &c.spec;
-    let out = std::process::Command::new(python)
-        .arg(script)
-        .args(["--mode", if c.train { "train" } else { "infer" }])
-        .args(["--backbone", s.backbone.name()])
-        .args(["--size", &format!("{}x{}", s.input_width, s.input_height)])
-        .args(["--batch", &c.batch.to_string()])
-        .args(["--head-channels", &s.head_channels.to_string()])
-        .args(["--head-fc", &s.head_fc.to_string()])
-        .args([
-            "--small-channels",
-            &s.small_channels.map(|x| x.to_string()).join(","),
-        ])
-        .args([
-            "--steps",
-            &steps.to_string(),
-            "--threads",
-            &threads.to_string(),
-        ])
-        .output()
-        .map_err(|e| format!("cannot run {}: {e}", python.display()))?;
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        return Err(err.lines().last().unwrap_or("failed").to_owned());
-    }
-    let v: serde_json::Value =
-        serde_json::from_slice(&out.stdout).map_err(|e| format!("bad output: {e}"))?;
-    v["images_per_s"]
-        .as_f64()
-        .ok_or_else(|| "no images_per_s".into())
 }
 
 /// Runs `m2v learn`.
@@ -121,34 +73,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let script = super::home_file("scripts/bench_torch.py")?;
     let threads = tch::get_num_threads();
-    let quick = NetSpec::from_config(&EmbedConfig::quick().model);
-    let inception = NetSpec::from_config(&ModelConfig {
-        backbone: Backbone::InceptionV3,
-        size: "320x240".parse().map_err(anyhow::Error::msg)?,
-        ..ModelConfig::default()
-    });
-    let mut cases = vec![Case {
-        name: format!(
-            "train step, small (--quick) {}x{}, batch 128",
-            quick.input_width, quick.input_height
-        ),
-        spec: quick.clone(),
-        train: true,
-        batch: 128,
-    }];
-    for (label, spec) in [
-        ("small (--quick) 128x96", &quick),
-        ("inception-v3 320x240, paper head", &inception),
-    ] {
-        for b in [1, 8] {
-            cases.push(Case {
-                name: format!("inference, {label}, batch {b}"),
-                spec: spec.clone(),
-                train: false,
-                batch: b,
-            });
-        }
-    }
+    let cases = bench_cases()?;
     eprintln!(
         "{threads} libtorch threads on both sides; python: {}",
         python.display()
@@ -174,7 +99,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             } else {
                 2 * *steps
             };
-            let t = torch_side(&python, &script, c, s, threads);
+            let t = torch_images_per_s(&python, &script, c, s, threads);
             theirs = match (theirs, t) {
                 (Ok(a), Ok(b)) => Ok(a.max(b)),
                 (_, t) => t,

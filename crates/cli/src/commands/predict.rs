@@ -8,9 +8,8 @@
 //! `--source-fps` (the bags of `m2v bag from-jigsaws` stamp source frame / 30 s).
 
 use anyhow::{Context as _, bail};
-use m2v_learn::embed::{CameraPolicy, TrialSelection, embed_trial, resolve_trials};
-use m2v_learn::predict::{Policy, Predictor, write_csv};
-use std::collections::BTreeSet;
+use m2v_learn::embed::{CameraPolicy, TrialSelection, resolve_trials};
+use m2v_learn::predict::{Policy, Predictor};
 use std::path::PathBuf;
 
 /// Arguments of `m2v predict`.
@@ -94,38 +93,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .cache
         .clone()
         .unwrap_or_else(|| m2v_learn::data::default_cache_dir(root));
-    let spec = m2v_learn::data::FrameSpec {
-        fps: p.model.fps,
-        size: (p.net.spec.input_width, p.net.spec.input_height),
-        cache_root: &cache_root,
-        classes: &p.classes,
-    };
     let bar = indicatif::ProgressBar::new(names.len() as u64);
     let mut frames_total = 0;
     for n in &names {
         bar.set_message(n.clone());
-        let set = m2v_learn::data::FrameSet::open(
-            &ds,
-            std::slice::from_ref(n),
-            &BTreeSet::new(),
-            &spec,
-            &indicatif::ProgressBar::hidden(),
-        )?;
-        let (emb, src) = embed_trial(&p.net, &set, 0, args.camera)?;
-        let labels = p.label(&emb, policy)?;
-        let poses = p.poses(&emb, Some(ds.trial(n)?.user))?;
-        let frames: Vec<usize> = src.iter().map(|&s| s as usize).collect();
-        let fps = set.videos[0].cache.header.source_fps;
-        write_csv(
-            &args.out.join(format!("{n}.csv")),
-            &p.classes,
-            &frames,
-            fps,
-            &labels,
-            poses.as_deref(),
-            &emb,
-        )?;
-        frames_total += frames.len();
+        let csv = args.out.join(format!("{n}.csv"));
+        frames_total += p.predict_trial(&ds, n, &cache_root, policy, args.camera, &csv)?;
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -164,32 +137,24 @@ fn predict_bag(
             sp.undecodable
         );
     }
-    let stamps = &sp.stamps;
     let pairs: Vec<m2v_learn::predict::StereoFrame<'_>> = sp
         .pairs
         .iter()
         .map(|([l, r], size)| ([l.as_slice(), r.as_slice()], *size))
         .collect();
-    let emb = p.embed_pairs(&pairs, args.camera)?;
-    let labels = p.label(&emb, policy)?;
-    let poses = p.poses(&emb, args.surgeon)?;
-    let frames: Vec<usize> = stamps
-        .iter()
-        .map(|&s| (s as f64 * args.source_fps / 1e9).round() as usize)
-        .collect();
-    write_csv(
-        &csv,
-        &p.classes,
-        &frames,
+    let rows = p.predict_pairs(
+        &pairs,
+        &sp.stamps,
         args.source_fps,
-        &labels,
-        poses.as_deref(),
-        &emb,
+        args.camera,
+        policy,
+        args.surgeon,
+        &csv,
     )?;
     println!(
         "predicted {} ({} stereo pairs) into {}",
         path.display(),
-        frames.len(),
+        rows,
         csv.display()
     );
     Ok(())

@@ -7,7 +7,7 @@
 //! `/jigsaws/gesture` and the latency figures.
 
 use anyhow::bail;
-use m2v_nodes::suite::{SuiteConfig, run_suite};
+use m2v_nodes::suite::SuiteConfig;
 use std::path::PathBuf;
 
 use super::positive;
@@ -64,21 +64,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             j.display()
         );
     }
-    let cfg = config(args)?;
-    let summary = m2v_ros::runtime::runtime()?.block_on(run_suite(&cfg))?;
-    print!("{}", summary.report());
-    if let Some(j) = &args.json {
-        super::write_new(j, &(serde_json::to_string_pretty(&summary)? + "\n"))?;
-        println!("summary: {}", j.display());
-    }
-    if !summary.complete {
-        bail!(
-            "the suite lost labels: {} of {} stereo frames labelled (exit 1; the node logs say where)",
-            summary.segments,
-            summary.left_images
-        );
-    }
-    Ok(())
+    super::run_and_report(&config(args)?)
 }
 
 /// The run `args` ask for, the defaults found at run time.

@@ -56,10 +56,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         drop_trial: args.drop_trial.clone(),
         video: !args.no_video,
     };
-    let bar = ProgressBar::new(1);
-    bar.set_style(ProgressStyle::with_template(
-        "{spinner} synth [{elapsed_precise}] {bar:40} {pos}/{len} frames ({eta})",
-    )?);
+    let bar = frames_bar("synth")?;
     let t0 = std::time::Instant::now();
     let report = synth::generate(&cfg, &args.out, |done, total| {
         bar.set_length(total);
@@ -80,10 +77,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 }
 
 fn twin(args: &Args, root: &std::path::Path) -> anyhow::Result<()> {
-    let bar = ProgressBar::new(1);
-    bar.set_style(ProgressStyle::with_template(
-        "{spinner} twin [{elapsed_precise}] {bar:40} {pos}/{len} frames ({eta})",
-    )?);
+    let bar = frames_bar("twin")?;
     let t0 = std::time::Instant::now();
     let report = synth::twin::twin(
         root,
@@ -113,16 +107,6 @@ fn twin(args: &Args, root: &std::path::Path) -> anyhow::Result<()> {
         args.out.display(),
         t0.elapsed().as_secs_f64()
     );
-    for (name, m) in &report.maps {
-        log::info!(
-            "{name}: tool tips centred at ({:.4}, {:.4}, {:.4}) m, spread {:.1} mm, scaled by {:.3}",
-            m.source_centroid[0],
-            m.source_centroid[1],
-            m.source_centroid[2],
-            m.source_rms_m * 1000.0,
-            m.scale
-        );
-    }
     for (name, why) in &report.skipped {
         eprintln!("skipped {name}: {why}");
     }
@@ -134,4 +118,12 @@ fn twin(args: &Args, root: &std::path::Path) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+fn frames_bar(what: &str) -> anyhow::Result<ProgressBar> {
+    let bar = ProgressBar::new(1);
+    bar.set_style(ProgressStyle::with_template(&format!(
+        "{{spinner}} {what} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} frames ({{eta}})"
+    ))?);
+    Ok(bar)
 }

@@ -213,49 +213,15 @@ fn cache(
 
 /// `m2v data bench`: reader throughput against ffmpeg alone on the same video.
 pub mod bench {
-    use anyhow::Context as _;
-    use m2v_data::video::{FrameReader, ResampledReader, probe};
     use std::path::Path;
-    use std::time::Instant;
 
     /// Prints frames/s of: ffmpeg alone decoding to null; our reader at the native size;
-    /// our reader scaled and resampled to `fps` (what `data cache` and `bag from-jigsaws` do).
+    /// our reader scaled and resampled to `fps` (`m2v_data::bench`).
     pub fn run(video: &Path, fps: f64, size: (u32, u32)) -> anyhow::Result<()> {
-        let info = probe(video)?;
-        let t0 = Instant::now();
-        let st = std::process::Command::new("ffmpeg")
-            .args(["-v", "error", "-nostdin", "-threads", "1", "-i"])
-            .arg(video)
-            .args(["-f", "null", "-"])
-            .status()
-            .context("running ffmpeg")?;
-        anyhow::ensure!(st.success(), "ffmpeg failed on {}", video.display());
-        let ffmpeg_s = t0.elapsed().as_secs_f64();
-        let mut buf = Vec::new();
-        let t0 = Instant::now();
-        let mut r = FrameReader::open(video, None)?;
-        let mut n = 0usize;
-        while r.next_frame(&mut buf)? {
-            n += 1;
-        }
-        let native_s = t0.elapsed().as_secs_f64();
-        let t0 = Instant::now();
-        let mut r = ResampledReader::open(video, Some(size), info.frames, info.fps, fps, false)?;
-        let mut kept = 0usize;
-        while r.next_frame(&mut buf)?.is_some() {
-            kept += 1;
-        }
-        let resampled_s = t0.elapsed().as_secs_f64();
-        let src = info.frames; // source frames each pass covers
-        // the same with ffmpeg dropping the frames not kept (integer steps: 30 -> 3 fps)
-        let t0 = Instant::now();
-        let mut r = ResampledReader::open(video, Some(size), info.frames, info.fps, fps, true)?;
-        let mut got = 0usize;
-        while r.next_frame(&mut buf)?.is_some() {
-            got += 1;
-        }
-        let every_s = t0.elapsed().as_secs_f64();
-        anyhow::ensure!(got == kept, "select kept {got} frames, the mapping {kept}");
+        let b = m2v_data::bench::reader_throughput(video, fps, size)?;
+        let (info, n, kept, src) = (&b.info, b.frames, b.kept, b.info.frames);
+        let (ffmpeg_s, native_s, resampled_s, every_s) =
+            (b.ffmpeg_s, b.native_s, b.resampled_s, b.select_s);
         println!(
             "{}: {}x{} {} frames at {} fps",
             video.display(),
