@@ -99,6 +99,17 @@ fn table1_cells_resume_and_refuse_other_settings() {
     let t2 = json(&out.join("table1.json"));
     assert_eq!(t["cells"], t2["cells"]);
 
+    // a run of one column over the same OUT keeps every cell in the table (nothing lost)
+    let mut one = a.clone();
+    let i = one
+        .iter()
+        .position(|s| *s == "knn,hmm,hsmm,crf,rnn")
+        .unwrap();
+    one[i] = "hmm";
+    let text = m2v_ok(&one);
+    let t3 = json(&out.join("table1.json"));
+    assert_eq!(t["cells"], t3["cells"], "{text}");
+
     // other settings in the same directory are refused
     let a2 = args("2");
     let b: Vec<&str> = a2.iter().map(String::as_str).collect();

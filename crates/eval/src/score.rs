@@ -28,6 +28,10 @@ pub struct Predictions {
 
 use crate::csv::POSE_COLUMNS;
 
+/// The largest magnitude a pose column may hold: positions are metres within reach of a
+/// da Vinci arm, quaternion components and jaw angles are at most a few units.
+const MAX_POSE_VALUE: f64 = 100.0;
+
 /// Parses a predictions CSV (`file` names it in errors). Labels must be in `classes`.
 pub fn parse_predictions(
     text: &str,
@@ -133,9 +137,15 @@ pub fn parse_predictions(
                     .trim()
                     .parse::<f64>()
                     .ok()
-                    .filter(|v| v.is_finite())
+                    .filter(|v| v.is_finite() && v.abs() <= MAX_POSE_VALUE)
                     .ok_or_else(|| {
-                        row_err(n, format!("{}: {:?} is not a finite number", cols[c], f[c]))
+                        row_err(
+                            n,
+                            format!(
+                                "{}: {:?} is not a pose value (a finite number of at most {MAX_POSE_VALUE} in magnitude: metres, quaternion, radians)",
+                                cols[c], f[c]
+                            ),
+                        )
                     })?;
             }
             poses.push(p);

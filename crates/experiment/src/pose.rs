@@ -109,6 +109,11 @@ fn read_cell(dir: &Path, noise: f64, paper: (f64, f64)) -> anyhow::Result<PoseCe
 /// `report` (`m2v experiment pose` gives it stdout).
 pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::Result<Table2> {
     let t0 = std::time::Instant::now();
+    // every input checked before the first cell: a given model's embedding must load
+    if let Some(m) = model {
+        m2v_learn::checkpoint::load_embedding(m, tch::Device::Cpu)
+            .with_context(|| format!("--model {}", m.display()))?;
+    }
     let ds = c.dataset()?;
     let _lock = c.open_out()?;
     let cells = c.out.join("cells");

@@ -498,6 +498,30 @@ pub fn run(
         }
     }
     pb.finish_and_clear();
+    // the table shows every cell its OUT holds: cells of earlier runs with other --rows or
+    // --columns (same settings: experiment.json) are read back, not dropped
+    for &seed in &seeds {
+        for (ri, row) in ROWS.iter().enumerate() {
+            for (ci, kind) in COLUMNS.iter().enumerate() {
+                if rows.contains(row) && columns.contains(kind) {
+                    continue;
+                }
+                let json = c
+                    .out
+                    .join("cells")
+                    .join(row.name())
+                    .join(format!("seed{seed}"))
+                    .join(format!("{}.json", kind.name()));
+                if json.is_file() {
+                    let text = std::fs::read_to_string(&json)
+                        .with_context(|| format!("reading {}", json.display()))?;
+                    let r: EvalReport = serde_json::from_str(&text)
+                        .with_context(|| format!("{}: not a cell's report", json.display()))?;
+                    reports.entry((ri, ci)).or_default().push(r);
+                }
+            }
+        }
+    }
     let mut cells: BTreeMap<String, BTreeMap<String, CellScore>> = BTreeMap::new();
     let (mut test_trials, mut test_frames) = (0, 0);
     for ((ri, ci), rs) in &reports {

@@ -241,7 +241,113 @@ pub fn read_model(dir: &Path) -> Result<ModelToml> {
     if classes.len() < 2 {
         return Err(checkpoint_err(&path, "classes: fewer than two"));
     }
+    validate(&m, &path)?;
     Ok(m)
+}
+
+/// The smallest input side a model may declare (pixels).
+pub const MIN_INPUT_SIDE: u32 = 16;
+/// The largest input side a model may declare (pixels): beyond, one frame's tensors
+/// alone outgrow the memory of the machines this runs on.
+pub const MAX_INPUT_SIDE: u32 = 4096;
+/// The largest width (channels, units, embedding dimensions) of any layer.
+pub const MAX_WIDTH: i64 = 65_536;
+
+/// Every field of `model.toml` that a loader relies on, checked in one place (every
+/// loader reads through [`read_model`]; `m2v model info` reports the same faults): finite
+/// and positive numbers, sizes the network and the memory allow, classes without
+/// duplicates, parts consistent with each other (segmenter input = embedding width,
+/// segmenter classes = the model's classes).
+pub fn validate(m: &ModelToml, path: &Path) -> Result<()> {
+    let bad = |detail: String| Err(checkpoint_err(path, detail));
+    if !(m.fps.is_finite() && m.fps > 0.0 && m.fps <= 240.0) {
+        return bad(format!("fps = {}: must be a frame rate in (0, 240]", m.fps));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(d) = m.classes.iter().find(|c| !seen.insert(c.as_str())) {
+        return bad(format!("classes: {d} appears twice"));
+    }
+    let n = &m.embed.net;
+    let side = MAX_INPUT_SIDE;
+    if !(MIN_INPUT_SIDE..=side).contains(&n.input_width)
+        || !(MIN_INPUT_SIDE..=side).contains(&n.input_height)
+    {
+        return bad(format!(
+            "[embed.net] input {}x{}: each side must be in {MIN_INPUT_SIDE}..={side}",
+            n.input_width, n.input_height
+        ));
+    }
+    for (name, v) in [
+        ("embedding_dim", n.embedding_dim),
+        ("head_channels", n.head_channels),
+        ("head_fc", n.head_fc),
+    ] {
+        if !(1..=MAX_WIDTH).contains(&v) {
+            return bad(format!(
+                "[embed.net] {name} = {v}: must be in 1..={MAX_WIDTH}"
+            ));
+        }
+    }
+    if let Some(c) = n
+        .small_channels
+        .iter()
+        .find(|c| !(1..=MAX_WIDTH).contains(*c))
+    {
+        return bad(format!(
+            "[embed.net] small_channels has {c}: each must be in 1..={MAX_WIDTH}"
+        ));
+    }
+    if n.mean.iter().any(|v| !v.is_finite()) || n.std.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return bad(format!(
+            "[embed.net] mean {:?} / std {:?}: means must be finite, standard deviations finite and > 0",
+            n.mean, n.std
+        ));
+    }
+    if let Some(s) = &m.segmenter {
+        let s = &s.net;
+        if s.input_dim != n.embedding_dim {
+            return bad(format!(
+                "[segmenter.net] input_dim = {} but the embedding is {}-D",
+                s.input_dim, n.embedding_dim
+            ));
+        }
+        if s.classes != m.classes.len() as i64 {
+            return bad(format!(
+                "[segmenter.net] classes = {} but model.toml lists {} classes",
+                s.classes,
+                m.classes.len()
+            ));
+        }
+        if !(1..=MAX_WIDTH).contains(&s.hidden) || !(2..=100_000).contains(&s.window) {
+            return bad(format!(
+                "[segmenter.net] hidden = {}, window = {}: hidden must be in 1..={MAX_WIDTH}, window in 2..=100000",
+                s.hidden, s.window
+            ));
+        }
+    }
+    if let Some(p) = &m.pose {
+        if p.keys.is_empty() {
+            return bad("[pose] keys: no network".into());
+        }
+        let finite = p.scale.mean.iter().flatten().all(|v| v.is_finite())
+            && p.scale
+                .std
+                .iter()
+                .flatten()
+                .all(|v| v.is_finite() && *v > 0.0);
+        if !finite {
+            return bad(
+                "[pose.scale]: means must be finite, standard deviations finite and > 0".into(),
+            );
+        }
+        if !(p.noise_variance.is_finite() && p.noise_variance >= 0.0) {
+            return bad(format!(
+                "[pose] noise_variance = {}: must be finite and >= 0",
+                p.noise_variance
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The path of a part's file.

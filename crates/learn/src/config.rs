@@ -652,6 +652,66 @@ impl EmbedConfig {
         if self.train.epochs == 0 {
             return bad("train.epochs = 0: nothing to train".into());
         }
+        // upper bounds: what a run can do at all, checked before anything is allocated
+        let side = crate::checkpoint::MAX_INPUT_SIDE;
+        let (w, h) = (self.model.size.width, self.model.size.height);
+        if !(crate::checkpoint::MIN_INPUT_SIDE..=side).contains(&w)
+            || !(crate::checkpoint::MIN_INPUT_SIDE..=side).contains(&h)
+        {
+            return bad(format!(
+                "model.size = {w}x{h}: each side must be in {}..={side}",
+                crate::checkpoint::MIN_INPUT_SIDE
+            ));
+        }
+        let width = crate::checkpoint::MAX_WIDTH;
+        for (name, v) in [
+            ("model.embedding_dim", self.model.embedding_dim),
+            ("model.head_channels", self.model.head_channels),
+            ("model.head_fc", self.model.head_fc),
+            ("segmenter.hidden", self.segmenter.hidden),
+        ] {
+            if v > width {
+                return bad(format!("{name} = {v}: at most {width}"));
+            }
+        }
+        for (name, v, max) in [
+            ("train.epochs", self.train.epochs, 100_000),
+            ("train.batch", self.train.batch, 65_536),
+            (
+                "train.steps_per_epoch",
+                self.train.steps_per_epoch,
+                10_000_000,
+            ),
+            ("train.threads", self.train.threads, 1024),
+            ("data.eval_frames", self.data.eval_frames, 10_000_000),
+            ("segmenter.window", self.segmenter.window, 100_000),
+            ("segmenter.batch", self.segmenter.batch, 65_536),
+            ("segmenter.steps", self.segmenter.steps, 10_000_000),
+            ("pose.steps", self.pose.steps, 10_000_000),
+            ("pose.batch", self.pose.batch, 65_536),
+            ("pose.noise_passes", self.pose.noise_passes, 1000),
+            ("semi.max_rounds", self.semi.max_rounds, 1000),
+            ("semi.top_k", self.semi.top_k, 10_000_000),
+            ("semi.epochs", self.semi.epochs, 100_000),
+        ] {
+            if v > max {
+                return bad(format!("{name} = {v}: at most {max}"));
+            }
+        }
+        if self.data.eval_frames == 0 {
+            return bad(
+                "data.eval_frames = 0: at least 1 (the held-out 1-NN of every epoch)".into(),
+            );
+        }
+        // one batch of float images must fit in memory (16 GiB, far beyond a CPU run)
+        let batch_bytes = self.train.batch as u64 * u64::from(w) * u64::from(h) * 3 * 4;
+        if batch_bytes > 16 << 30 {
+            return bad(format!(
+                "train.batch = {} of {w}x{h} images is {:.1} GiB of input alone: at most 16 GiB",
+                self.train.batch,
+                batch_bytes as f64 / f64::from(1u32 << 30)
+            ));
+        }
         if self.train.batch < 4 {
             return bad(format!("train.batch = {}: at least 4", self.train.batch));
         }

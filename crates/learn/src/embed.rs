@@ -5,7 +5,7 @@
 //! the input of the evaluation's KNN, HMM and CRF columns.
 
 use crate::checkpoint;
-use crate::data::{FrameSet, FrameSpec, default_cache_dir, parse_split, split_trials};
+use crate::data::{FrameSet, FrameSpec, default_cache_dir};
 use crate::error::{LearnError, Result};
 use crate::nets::{EmbeddingNet, head::l2_normalise};
 use crate::train::{device, embed_frames};
@@ -117,17 +117,34 @@ pub struct EmbedRequest {
 }
 
 /// Resolves the trial names of a selection for a model trained with `split`.
-pub fn resolve_trials(ds: &Dataset, sel: &TrialSelection, split: &str) -> Result<Vec<String>> {
+pub fn resolve_trials(
+    ds: &Dataset,
+    sel: &TrialSelection,
+    model_test_trials: &[String],
+) -> Result<Vec<String>> {
     Ok(match sel {
         TrialSelection::All => ds.trials.iter().map(|t| t.name.clone()).collect(),
+        // the model's own test trials (model.toml [training] test_trials), as documented
         TrialSelection::Test => {
-            let s = parse_split(split).map_err(|detail| LearnError::Config {
-                file: "model.toml [training] split".into(),
-                detail,
-            })?;
-            split_trials(ds, s)?.1
+            if model_test_trials.is_empty() {
+                return Err(LearnError::Config {
+                    file: "model.toml [training] test_trials".into(),
+                    detail: "empty: name the trials with --trials".into(),
+                });
+            }
+            for n in model_test_trials {
+                ds.trial(n)?;
+            }
+            model_test_trials.to_vec()
         }
         TrialSelection::Names(v) => {
+            let mut seen = BTreeSet::new();
+            if let Some(d) = v.iter().find(|n| !seen.insert(n.as_str())) {
+                return Err(LearnError::Config {
+                    file: "--trials".into(),
+                    detail: format!("{d} is named twice (nothing was written)"),
+                });
+            }
             for n in v {
                 ds.trial(n)?;
             }
@@ -181,7 +198,7 @@ fn unreachable_none() -> Result<Tensor> {
 pub fn embed_trials(req: &EmbedRequest) -> Result<EmbedIndex> {
     let (m, net) = checkpoint::load_embedding(&req.model, device())?;
     let ds = Dataset::open(&req.root, "Suturing")?;
-    let names = resolve_trials(&ds, &req.trials, &m.training.split)?;
+    let names = resolve_trials(&ds, &req.trials, &m.training.test_trials)?;
     let dir = crate::embed_dir::EmbedDir::new(&req.out);
     dir.create_for(&names)?;
     let classes = m.class_map(&req.model.join(checkpoint::MODEL_TOML))?;

@@ -219,6 +219,28 @@ impl Predictor {
         Ok(frames.len())
     }
 
+    /// Refuses a surgeon without a pose network of its own in this model.
+    pub fn check_surgeon(&self, surgeon: char) -> Result<()> {
+        let Some(p) = &self.pose else {
+            return Err(LearnError::Input {
+                what: format!("--surgeon {surgeon}"),
+                expected: "a model with a pose part".into(),
+                got: "none (m2v train --stage pose)".into(),
+            });
+        };
+        if p.nets.contains_key(&surgeon.to_string()) {
+            return Ok(());
+        }
+        Err(LearnError::Input {
+            what: format!("--surgeon {surgeon}"),
+            expected: "a surgeon with a pose network of its own".into(),
+            got: format!(
+                "networks for {}",
+                p.nets.keys().cloned().collect::<Vec<_>>().join(" ")
+            ),
+        })
+    }
+
     /// Predicts stereo pairs stamped `stamps_ns` (`m2v predict --bag`) into a new CSV at
     /// `csv`, the `frame` column the stamp times `source_fps`; returns the rows written.
     #[allow(clippy::too_many_arguments)]
@@ -232,13 +254,27 @@ impl Predictor {
         surgeon: Option<char>,
         csv: &Path,
     ) -> Result<usize> {
-        let emb = self.embed_pairs(pairs, camera)?;
-        let labels = self.label(&emb, policy)?;
-        let poses = self.poses(&emb, surgeon)?;
         let frames: Vec<usize> = stamps_ns
             .iter()
             .map(|&s| (s as f64 * source_fps / 1e9).round() as usize)
             .collect();
+        if let Some(i) = (1..frames.len()).find(|&i| frames[i] <= frames[i - 1]) {
+            return Err(LearnError::Input {
+                what: format!("--source-fps {source_fps}"),
+                expected: "one source frame per stereo pair (stamps x fps increasing)".into(),
+                got: format!(
+                    "pairs {} and {} (stamps {} and {} ns) both at frame {}: the bag's stamps are finer than 1/{source_fps} s",
+                    i - 1,
+                    i,
+                    stamps_ns[i - 1],
+                    stamps_ns[i],
+                    frames[i]
+                ),
+            });
+        }
+        let emb = self.embed_pairs(pairs, camera)?;
+        let labels = self.label(&emb, policy)?;
+        let poses = self.poses(&emb, surgeon)?;
         write_csv(
             csv,
             &self.classes,

@@ -86,7 +86,10 @@ pub fn frame_rate(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Parses `WxH`, e.g. `320x240`.
+/// The largest side `WxH` flags take (pixels).
+pub const MAX_SIDE: u32 = 8192;
+
+/// Parses `WxH`, e.g. `320x240`, each side even and at most [`MAX_SIDE`].
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once('x')
@@ -95,6 +98,12 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let h: u32 = h.parse().map_err(|_| format!("{s:?}: bad height"))?;
     if w == 0 || h == 0 || w % 2 == 1 || h % 2 == 1 {
         return Err(format!("{s:?}: width and height must be even and non-zero"));
+    }
+    // 8K UHD is 7680x4320: beyond, a frame is no video a user has
+    if w > MAX_SIDE || h > MAX_SIDE {
+        return Err(format!(
+            "{s:?}: width and height must be at most {MAX_SIDE} (8K video is 7680x4320)"
+        ));
     }
     Ok((w, h))
 }

@@ -35,11 +35,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let n = &m.embed.net;
     let t = &m.training;
     let weights = dir.join(&m.embed.file);
+    let mut faults: Vec<String> = Vec::new();
     let integrity = match sha256_file(&weights) {
         Ok(s) if s == m.embed.sha256 => "ok".to_owned(),
         Ok(s) => format!("CHANGED (sha256 {} differs from model.toml's)", &s[..16]),
         Err(e) => format!("MISSING ({e})"),
     };
+    if integrity != "ok" {
+        faults.push(format!("embed {}: {integrity}", m.embed.file));
+    }
     let size = std::fs::metadata(&weights).map(|m| m.len()).unwrap_or(0);
     println!("Model:        {}", m.id);
     println!("Directory:    {}", dir.display());
@@ -76,10 +80,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         size as f64 / 1e6,
         &m.embed.sha256[..16.min(m.embed.sha256.len())]
     );
-    let check = |file: &str, sha: &str| match sha256_file(&dir.join(file)) {
-        Ok(s) if s == sha => "ok".to_owned(),
-        Ok(_) => "CHANGED".to_owned(),
-        Err(_) => "MISSING".to_owned(),
+    let mut check = |file: &str, sha: &str| {
+        let r = match sha256_file(&dir.join(file)) {
+            Ok(s) if s == sha => "ok".to_owned(),
+            Ok(_) => "CHANGED".to_owned(),
+            Err(_) => "MISSING".to_owned(),
+        };
+        if r != "ok" {
+            faults.push(format!("{file}: {r}"));
+        }
+        r
     };
     if let Some(p) = &m.segmenter {
         println!(
@@ -113,6 +123,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "Evaluation:   1-NN frame accuracy {:.3} ({} test frames)",
             v["knn1_accuracy"].as_f64().unwrap_or(f64::NAN),
             v["test_frames"]
+        );
+    }
+    if !faults.is_empty() {
+        anyhow::bail!(
+            "{}: {} part(s) do not match model.toml ({}): the model does not load",
+            dir.display(),
+            faults.len(),
+            faults.join("; ")
         );
     }
     Ok(())

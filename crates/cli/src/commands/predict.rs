@@ -22,7 +22,7 @@ pub struct Args {
     #[arg(long, conflicts_with = "bag", required_unless_present = "bag")]
     root: Option<PathBuf>,
     /// test (the model's test trials) | all | names separated by commas (with --root).
-    #[arg(long, default_value = "test")]
+    #[arg(long, default_value = "test", conflicts_with = "bag")]
     trials: TrialSelection,
     /// A bag with the stereo topics instead of --root.
     #[arg(long)]
@@ -42,14 +42,15 @@ pub struct Args {
     /// Leave the pose columns empty (for a model without a pose part).
     #[arg(long)]
     no_pose: bool,
-    /// The surgeon's per-surgeon pose network for a bag (default: the all-surgeon one).
-    #[arg(long)]
+    /// The surgeon's per-surgeon pose network for a bag (default: the all-surgeon one;
+    /// with --root each trial's own surgeon).
+    #[arg(long, conflicts_with = "no_pose")]
     surgeon: Option<char>,
     /// Source frame rate of a bag's stamps.
     #[arg(long, default_value_t = m2v_data::layout::SOURCE_FPS, value_parser = super::frame_rate)]
     source_fps: f64,
     /// Frame cache directory (with --root).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "bag")]
     cache: Option<PathBuf>,
 }
 
@@ -71,8 +72,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             args.source_fps
         );
     }
+    if args.surgeon.is_some() && args.bag.is_none() {
+        bail!(
+            "--surgeon applies to --bag (with --root, each trial's own surgeon's network is used)"
+        );
+    }
     let p = Predictor::load(&args.model, !args.no_pose)
         .with_context(|| format!("loading {}", args.model.display()))?;
+    if let Some(u) = args.surgeon {
+        p.check_surgeon(u)?;
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     if let Some(bag) = &args.bag {
@@ -82,7 +91,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         bail!("--root or --bag is required")
     };
     let ds = m2v_data::layout::Dataset::open(root, "Suturing")?;
-    let names = resolve_trials(&ds, &args.trials, &p.model.training.split)?;
+    let names = resolve_trials(&ds, &args.trials, &p.model.training.test_trials)?;
     for n in &names {
         let csv = args.out.join(format!("{n}.csv"));
         if csv.exists() {
