@@ -179,6 +179,27 @@ pub fn once(dir: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyho
     Ok(true)
 }
 
+/// An experiment's result in `OUT`: `STEM.json` and `STEM.md` (replaced on every run,
+/// they show every cell OUT holds), the markdown also to `report`; returns where the
+/// figures go (`OUT/figures`, created).
+pub fn write_result<T: serde::Serialize>(
+    out: &Path,
+    stem: &str,
+    result: &T,
+    md: &str,
+    report: &mut dyn std::io::Write,
+) -> anyhow::Result<PathBuf> {
+    std::fs::write(
+        out.join(format!("{stem}.json")),
+        serde_json::to_string_pretty(result)?,
+    )?;
+    std::fs::write(out.join(format!("{stem}.md")), md)?;
+    write!(report, "{md}")?;
+    let figs = out.join("figures");
+    std::fs::create_dir_all(&figs)?;
+    Ok(figs)
+}
+
 /// A JSON file, written once: `make` computes it unless it exists, in which case it is
 /// read back.
 pub fn once_json<T: serde::Serialize + serde::de::DeserializeOwned>(

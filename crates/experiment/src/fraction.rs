@@ -23,7 +23,9 @@
 //! (`model`, `embed`, `pred-*`, `ss/` the semi-supervised model; `cells/m2v/` at 100 %),
 //! `fig5.json`, `fig5.md`, `figures/fig5_labeled_fraction.png`.
 
-use crate::cells::{Common, cells_bar, embedded, mean_std, once, once_json, trained_model};
+use crate::cells::{
+    Common, cells_bar, embedded, mean_std, once, once_json, trained_model, write_result,
+};
 use crate::seqmodel::{HmmCache, Kind, load_split, to_tensor, write_predictions};
 use crate::table1::{Row, column_score, row_embedding};
 use anyhow::Context as _;
@@ -299,12 +301,7 @@ pub fn run(
         methods,
         seconds: t0.elapsed().as_secs_f64(),
     };
-    std::fs::write(c.out.join("fig5.json"), serde_json::to_string_pretty(&fig)?)?;
-    let md = markdown(&fig);
-    std::fs::write(c.out.join("fig5.md"), &md)?;
-    write!(report, "{md}")?;
-    let figs = c.out.join("figures");
-    std::fs::create_dir_all(&figs)?;
+    let figs = write_result(&c.out, "fig5", &fig, &markdown(&fig), report)?;
     let series: Vec<(String, Vec<(f64, f64)>)> = METHODS
         .iter()
         .filter_map(|m| {

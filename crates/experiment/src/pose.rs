@@ -13,7 +13,7 @@
 //! `cells/images/seed0/model`, `cells/<row>-noise<v>/` (a copy of the embedding with its
 //! pose networks, `pose.json`), `table2.json`, `table2.md`, `figures/`.
 
-use crate::cells::{Common, cells_bar, once, trained_model, untrained_model};
+use crate::cells::{Common, cells_bar, once, trained_model, untrained_model, write_result};
 use crate::seqmodel::{Seq, load, load_split, to_tensor};
 use anyhow::Context as _;
 use m2v_data::cache::psm_pose_targets;
@@ -174,15 +174,7 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
         rows,
         seconds: t0.elapsed().as_secs_f64(),
     };
-    std::fs::write(
-        c.out.join("table2.json"),
-        serde_json::to_string_pretty(&table)?,
-    )?;
-    let md = markdown(&table);
-    std::fs::write(c.out.join("table2.md"), &md)?;
-    write!(report, "{md}")?;
-    let figs = c.out.join("figures");
-    std::fs::create_dir_all(&figs)?;
+    let figs = write_result(&c.out, "table2", &table, &markdown(&table), report)?;
     fig4(&ds, &cells, &figs.join("fig4_pose.png")).context("drawing Fig. 4")?;
     writeln!(
         report,

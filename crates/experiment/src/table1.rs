@@ -9,7 +9,7 @@
 //! `m2v eval` report); `table1.json`, `table1.md`, `figures/` (Fig. 1 t-SNE, Fig. 2
 //! ribbons, Fig. 3 confusion of M2V + RNN, all of seed 0).
 
-use crate::cells::{Common, cells_bar, embedded, mean_std, once, once_json};
+use crate::cells::{Common, cells_bar, embedded, mean_std, once, once_json, write_result};
 use crate::seqmodel::{HmmCache, Kind, SeqOptions, fit_predict, load_split, write_predictions};
 use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
@@ -549,15 +549,7 @@ pub fn run(
         cells,
         seconds: t0.elapsed().as_secs_f64(),
     };
-    std::fs::write(
-        c.out.join("table1.json"),
-        serde_json::to_string_pretty(&table)?,
-    )?;
-    let md = markdown(&table);
-    std::fs::write(c.out.join("table1.md"), &md)?;
-    write!(report, "{md}")?;
-    let figs = c.out.join("figures");
-    std::fs::create_dir_all(&figs)?;
+    let figs = write_result(&c.out, "table1", &table, &markdown(&table), report)?;
     // the figures show M2V (or the last row run) with seed 0
     let shown = if rows.contains(&Row::M2v) {
         Row::M2v

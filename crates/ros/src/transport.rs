@@ -36,14 +36,6 @@ pub enum NodeError {
     /// A bag could not be read or written.
     #[error(transparent)]
     Bag(#[from] m2v_bag::BagError),
-    /// A model directory that does not fit the node.
-    #[error("model {dir}: {detail}")]
-    Model {
-        /// The model directory.
-        dir: String,
-        /// What does not fit.
-        detail: String,
-    },
     /// A message the node cannot use (counted and dropped by the node).
     #[error("{what}: {detail}")]
     Input {

@@ -35,14 +35,7 @@ pub struct Args {
 
 /// Runs `m2v eval`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(j) = &args.json
-        && j.exists()
-    {
-        anyhow::bail!(
-            "{}: already exists (refusing to overwrite an existing file)",
-            j.display()
-        );
-    }
+    super::refuse_existing(args.json.as_deref())?;
     let ds = Dataset::open(&args.root, "Suturing")?;
     let ends = if args.f1_2019 {
         EvalPy::Published2019

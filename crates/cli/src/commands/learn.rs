@@ -52,11 +52,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         rounds,
         json,
     } = &args.cmd;
-    if let Some(j) = json
-        && j.exists()
-    {
-        anyhow::bail!("{} already exists: refusing to overwrite it", j.display());
-    }
+    super::refuse_existing(json.as_deref())?;
     let python = python.clone().unwrap_or_else(python_default);
     // the PyTorch side needs torch itself: say how to get it before anything is measured
     let has_torch = std::process::Command::new(&python)

@@ -108,6 +108,18 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// Refuses, before any work, an output that already exists ([`write_new`] would refuse
+/// it only after the work).
+pub fn refuse_existing(path: Option<&std::path::Path>) -> anyhow::Result<()> {
+    match path {
+        Some(p) if p.exists() => anyhow::bail!(
+            "{}: already exists (refusing to overwrite an existing file)",
+            p.display()
+        ),
+        _ => Ok(()),
+    }
+}
+
 /// Writes a new file; an existing one is never overwritten (an error says so).
 pub fn write_new(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
     use std::io::Write as _;

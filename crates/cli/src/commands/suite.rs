@@ -6,7 +6,6 @@
 //! has played and the last label is out, with the frame accuracy against the bag's
 //! `/jigsaws/gesture` and the latency figures.
 
-use anyhow::bail;
 use m2v_nodes::suite::SuiteConfig;
 use std::path::PathBuf;
 
@@ -56,14 +55,7 @@ pub struct Args {
 
 /// Runs `m2v suite`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(j) = &args.json
-        && j.exists()
-    {
-        bail!(
-            "{}: already exists (refusing to overwrite a summary)",
-            j.display()
-        );
-    }
+    super::refuse_existing(args.json.as_deref())?;
     super::run_and_report(&config(args)?)
 }
 

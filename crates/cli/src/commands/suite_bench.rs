@@ -45,14 +45,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         super::bag_or_shipped(args.bag.as_deref())?
     };
-    if let Some(j) = &args.json
-        && j.exists()
-    {
-        anyhow::bail!(
-            "{}: already exists (refusing to overwrite an existing file)",
-            j.display()
-        );
-    }
+    super::refuse_existing(args.json.as_deref())?;
     let report = run_bench(&BenchConfig {
         model,
         seconds: args.seconds,
