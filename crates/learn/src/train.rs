@@ -337,46 +337,109 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     let cfg = &req.config;
     cfg.validate("configuration")?;
     let config_toml = cfg.to_toml();
-    let out = &req.out;
-    let state_path = out.join(STATE);
-    let mut start_epoch = 0;
-    let mut resume_step = 0;
-    if req.resume {
-        let text = std::fs::read_to_string(&state_path).map_err(|_| LearnError::Checkpoint {
-            path: out.display().to_string(),
-            detail: format!("--resume: no {STATE} here, nothing to resume"),
-        })?;
-        let st: TrainState = serde_json::from_str(&text).map_err(|e| LearnError::Checkpoint {
-            path: state_path.display().to_string(),
-            detail: e.to_string(),
-        })?;
-        if st.config_toml != config_toml {
-            return Err(LearnError::Checkpoint {
-                path: state_path.display().to_string(),
-                detail: "--resume: the configuration differs from the one this run started with (see config.toml there)".into(),
-            });
-        }
-        start_epoch = st.epochs_done;
-        resume_step = st.optimizer_step;
-    } else if out.exists()
-        && std::fs::read_dir(out)
-            .map_err(io_err(out))?
-            .next()
-            .is_some()
-    {
-        return Err(LearnError::Exists {
-            path: format!(
-                "{} (not empty; --resume continues a run there)",
-                out.display()
-            ),
-        });
-    }
+    let start = resume_point(req, &config_toml)?;
     if cfg.train.threads > 0 {
         tch::set_num_threads(cfg.train.threads as i32);
     }
+    let sets = open_sets(req)?;
+    let (net, opt) = init_net(req, &config_toml, start.optimizer_step)?;
+    let mut run = Run::new(req, sets, net, opt, config_toml)?;
+    let end_epoch = req.stop_after.map_or(cfg.train.epochs, |n| {
+        (start.epochs_done + n).min(cfg.train.epochs)
+    });
+    let pb = progress_bar(req.progress, run.total_steps() as u64, "train   ");
+    pb.set_position((start.epochs_done * run.steps) as u64);
+    let train_started = Instant::now();
+    for epoch in start.epochs_done..end_epoch {
+        let stats = run.epoch(epoch, &pb)?;
+        let msg = run.save_epoch(epoch, &stats)?;
+        if pb.is_hidden() {
+            // no terminal (a log file): the epoch lines still show
+            eprintln!("{msg}");
+        } else {
+            pb.println(msg);
+        }
+    }
+    pb.finish_and_clear();
+    run.final_report(end_epoch, started, train_started.elapsed().as_secs_f64())
+}
+
+/// Where a run starts: epoch 0 and optimiser step 0, or the state `--resume` finds.
+struct Start {
+    epochs_done: usize,
+    optimizer_step: i64,
+}
+
+/// Reads `train_state.json` for `--resume` (refusing a state that does not belong to
+/// this configuration), or checks that a fresh run's directory is empty.
+fn resume_point(req: &TrainRequest, config_toml: &str) -> Result<Start> {
+    let out = &req.out;
+    let state_path = out.join(STATE);
+    if !req.resume {
+        if out.exists()
+            && std::fs::read_dir(out)
+                .map_err(io_err(out))?
+                .next()
+                .is_some()
+        {
+            return Err(LearnError::Exists {
+                path: format!(
+                    "{} (not empty; --resume continues a run there)",
+                    out.display()
+                ),
+            });
+        }
+        return Ok(Start {
+            epochs_done: 0,
+            optimizer_step: 0,
+        });
+    }
+    let bad = |detail: String| LearnError::Checkpoint {
+        path: state_path.display().to_string(),
+        detail,
+    };
+    let text = std::fs::read_to_string(&state_path).map_err(|_| LearnError::Checkpoint {
+        path: out.display().to_string(),
+        detail: format!("--resume: no {STATE} here, nothing to resume"),
+    })?;
+    let st: TrainState = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    if st.config_toml != config_toml {
+        return Err(bad("--resume: the configuration differs from the one this run started with (see config.toml there)".into()));
+    }
+    let epochs = req.config.train.epochs;
+    if st.epochs_done > epochs {
+        return Err(bad(format!(
+            "epochs_done = {} but the configuration trains {epochs} epochs: the state does not belong to this run",
+            st.epochs_done
+        )));
+    }
+    if st.optimizer_step < 0 {
+        return Err(bad(format!(
+            "optimizer_step = {} is negative",
+            st.optimizer_step
+        )));
+    }
+    Ok(Start {
+        epochs_done: st.epochs_done,
+        optimizer_step: st.optimizer_step,
+    })
+}
+
+/// The frame sets a run trains and evaluates on.
+struct Sets {
+    train_trials: Vec<String>,
+    test_trials: Vec<String>,
+    labelled: BTreeSet<String>,
+    classes: ClassMap,
+    train: FrameSet,
+    test: FrameSet,
+}
+
+/// Opens (building the caches where needed) the training and test frames of a request.
+fn open_sets(req: &TrainRequest) -> Result<Sets> {
+    let cfg = &req.config;
     let (ds, train_trials, test_trials, labelled) = trials_of(req)?;
     let classes = ClassMap::suturing();
-    let size = (cfg.model.size.width, cfg.model.size.height);
     let cache_root = cfg
         .data
         .cache_dir
@@ -388,7 +451,7 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
         "frames  ",
     );
     // label-reading losses train on the labelled trials only
-    let used: Vec<String> = if cfg.loss.kind.needs_labels() && cfg.loss.kind != LossKind::M2vT {
+    let used: Vec<String> = if labelled_only(cfg) {
         train_trials
             .iter()
             .filter(|t| labelled.contains(*t))
@@ -399,7 +462,7 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     };
     let spec = FrameSpec {
         fps: cfg.data.fps,
-        size,
+        size: (cfg.model.size.width, cfg.model.size.height),
         cache_root: &cache_root,
         classes: &classes,
     };
@@ -408,95 +471,175 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
     let all: BTreeSet<String> = test_trials.iter().cloned().collect();
     let test = FrameSet::open(&ds, &test_trials, &all, &spec, &pb)?;
     pb.finish_and_clear();
-    let sampler =
-        crate::sampling::Sampler::new(&train, classes.len(), cfg.loss.kind.needs_labels())?;
-    let frames_per_epoch = if cfg.loss.kind.needs_labels() && cfg.loss.kind != LossKind::M2vT {
-        sampler.labelled_frames()
-    } else {
-        train.frame_count()
-    };
-    let steps = if cfg.train.steps_per_epoch > 0 {
-        cfg.train.steps_per_epoch
-    } else {
-        (frames_per_epoch / cfg.train.batch).max(1)
-    };
-    let total_steps = steps * cfg.train.epochs;
+    Ok(Sets {
+        train_trials,
+        test_trials,
+        labelled,
+        classes,
+        train,
+        test,
+    })
+}
 
+/// Whether the loss reads labels and so trains on the labelled trials only.
+fn labelled_only(cfg: &EmbedConfig) -> bool {
+    cfg.loss.kind.needs_labels() && cfg.loss.kind != LossKind::M2vT
+}
+
+/// The network and optimiser: from the checkpoint (`--resume`), from `--init-from`,
+/// from backbone weights, or freshly initialised; a fresh run writes `config.toml`.
+fn init_net(
+    req: &TrainRequest,
+    config_toml: &str,
+    resume_step: i64,
+) -> Result<(EmbeddingNet, AdamW)> {
+    let (cfg, out) = (&req.config, &req.out);
     tch::manual_seed(cfg.train.seed as i64);
     let mut net = EmbeddingNet::new(&NetSpec::from_config(&cfg.model), device())?;
-    let mut opt;
     if req.resume {
         net.load(&out.join(checkpoint::EMBED_FILE))?;
-        opt = AdamW::new(&net.vs, cfg.train.weight_decay)?;
+        let mut opt = AdamW::new(&net.vs, cfg.train.weight_decay)?;
         opt.load(&out.join(OPTIMIZER), resume_step)?;
-    } else {
-        if let Some(dir) = &req.init_from {
-            let (_, init) = checkpoint::load_embedding(dir, device())?;
-            if init.spec != net.spec {
-                return Err(LearnError::Checkpoint {
-                    path: dir.display().to_string(),
-                    detail: "its embedding network differs from the configuration's".into(),
-                });
-            }
-            tch::no_grad(|| net.vs.copy(&init.vs))?;
-        } else if let Some(w) = &cfg.model.weights {
-            let n = net.load_backbone(w)?;
-            log::info!("loaded {n} backbone tensors from {}", w.display());
+        return Ok((net, opt));
+    }
+    if let Some(dir) = &req.init_from {
+        let (_, init) = checkpoint::load_embedding(dir, device())?;
+        if init.spec != net.spec {
+            return Err(LearnError::Checkpoint {
+                path: dir.display().to_string(),
+                detail: "its embedding network differs from the configuration's".into(),
+            });
         }
-        opt = AdamW::new(&net.vs, cfg.train.weight_decay)?;
-        std::fs::create_dir_all(out).map_err(io_err(out))?;
-        std::fs::write(out.join("config.toml"), &config_toml).map_err(io_err(out))?;
+        tch::no_grad(|| net.vs.copy(&init.vs))?;
+    } else if let Some(w) = &cfg.model.weights {
+        let n = net.load_backbone(w)?;
+        log::info!("loaded {n} backbone tensors from {}", w.display());
+    }
+    let opt = AdamW::new(&net.vs, cfg.train.weight_decay)?;
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    std::fs::write(out.join("config.toml"), config_toml).map_err(io_err(out))?;
+    Ok((net, opt))
+}
+
+/// What one epoch did.
+struct EpochStats {
+    loss_sum: f64,
+    used_batches: usize,
+    skipped: usize,
+    seconds: f64,
+}
+
+impl EpochStats {
+    fn mean_loss(&self) -> f64 {
+        if self.used_batches > 0 {
+            self.loss_sum / self.used_batches as f64
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+/// A training run in progress: the network, its optimiser and the frames.
+struct Run<'a> {
+    req: &'a TrainRequest,
+    sets: Sets,
+    net: EmbeddingNet,
+    opt: AdamW,
+    sampler: crate::sampling::Sampler,
+    config_toml: String,
+    steps: usize,
+    labelled_refs: Vec<FrameRef>,
+    eval_ref: Vec<FrameRef>,
+    eval_query: Vec<FrameRef>,
+    trained_images: usize,
+}
+
+impl<'a> Run<'a> {
+    fn new(
+        req: &'a TrainRequest,
+        sets: Sets,
+        net: EmbeddingNet,
+        opt: AdamW,
+        config_toml: String,
+    ) -> Result<Self> {
+        let cfg = &req.config;
+        let sampler = crate::sampling::Sampler::new(
+            &sets.train,
+            sets.classes.len(),
+            cfg.loss.kind.needs_labels(),
+        )?;
+        let frames_per_epoch = if labelled_only(cfg) {
+            sampler.labelled_frames()
+        } else {
+            sets.train.frame_count()
+        };
+        let steps = if cfg.train.steps_per_epoch > 0 {
+            cfg.train.steps_per_epoch
+        } else {
+            (frames_per_epoch / cfg.train.batch).max(1)
+        };
+        let labelled_refs: Vec<FrameRef> = sets
+            .train
+            .all_frames()
+            .into_iter()
+            .filter(|&(v, _)| sets.train.videos[v].labelled)
+            .collect();
+        if labelled_refs.is_empty() {
+            return Err(LearnError::TrainingSet(
+                "no labelled training frames".into(),
+            ));
+        }
+        let eval_ref = seeded_subset(
+            labelled_refs.clone(),
+            cfg.data.eval_reference_frames,
+            cfg.train.seed,
+        );
+        let eval_query = seeded_subset(
+            sets.test.all_frames(),
+            cfg.data.eval_frames,
+            cfg.train.seed ^ 1,
+        );
+        Ok(Self {
+            req,
+            sets,
+            net,
+            opt,
+            sampler,
+            config_toml,
+            steps,
+            labelled_refs,
+            eval_ref,
+            eval_query,
+            trained_images: 0,
+        })
     }
 
-    let labelled_refs: Vec<FrameRef> = train
-        .all_frames()
-        .into_iter()
-        .filter(|&(v, _)| train.videos[v].labelled)
-        .collect();
-    if labelled_refs.is_empty() {
-        return Err(LearnError::TrainingSet(
-            "no labelled training frames".into(),
-        ));
+    fn total_steps(&self) -> usize {
+        self.steps * self.req.config.train.epochs
     }
-    let eval_ref = seeded_subset(
-        labelled_refs.clone(),
-        cfg.data.eval_reference_frames,
-        cfg.train.seed,
-    );
-    let eval_query = seeded_subset(test.all_frames(), cfg.data.eval_frames, cfg.train.seed ^ 1);
-    let info = |epochs: usize| TrainingInfo {
-        root: req.root.display().to_string(),
-        split: cfg.data.split.clone(),
-        loss: cfg.loss.kind.name().into(),
-        seed: cfg.train.seed,
-        commit: req.commit.clone(),
-        epochs,
-        train_trials: train_trials.clone(),
-        labelled_trials: labelled.iter().cloned().collect(),
-        test_trials: test_trials.clone(),
-        config: cfg.clone(),
-    };
-    let metrics = out.join(METRICS);
-    let pb = progress_bar(req.progress, total_steps as u64, "train   ");
-    pb.set_position((start_epoch * steps) as u64);
-    let mut trained_images = 0usize;
-    let train_started = Instant::now();
-    let end_epoch = req.stop_after.map_or(cfg.train.epochs, |n| {
-        (start_epoch + n).min(cfg.train.epochs)
-    });
-    for epoch in start_epoch..end_epoch {
+
+    /// One epoch of optimiser steps; a non-finite loss stops the run (the last
+    /// epoch's checkpoint stays).
+    fn epoch(&mut self, epoch: usize, pb: &indicatif::ProgressBar) -> Result<EpochStats> {
+        let cfg = &self.req.config;
         let t0 = Instant::now();
         let mut rng = epoch_rng(cfg.train.seed, epoch);
-        let (mut loss_sum, mut used_batches, mut skipped) = (0.0, 0usize, 0usize);
-        for s in 0..steps {
-            let refs = sample_batch(cfg, &sampler, &train, &mut rng);
+        let mut stats = EpochStats {
+            loss_sum: 0.0,
+            used_batches: 0,
+            skipped: 0,
+            seconds: 0.0,
+        };
+        let train = &self.sets.train;
+        for s in 0..self.steps {
+            let refs = sample_batch(cfg, &self.sampler, train, &mut rng);
             let imgs = train.gather(&refs)?;
-            let x = net.to_unit(&imgs)?;
+            let x = self.net.to_unit(&imgs)?;
             let x = augment::augment(&x, &cfg.augment, &mut rng)?;
-            let x = net.normalise(&x)?;
-            let emb = net.forward_t(&x, true)?;
-            let Some(loss) = batch_loss(cfg, &emb, &refs, &train, &mut rng)? else {
-                skipped += 1;
+            let x = self.net.normalise(&x)?;
+            let emb = self.net.forward_t(&x, true)?;
+            let Some(loss) = batch_loss(cfg, &emb, &refs, train, &mut rng)? else {
+                stats.skipped += 1;
                 continue;
             };
             let value = loss.f_double_value(&[])?;
@@ -505,7 +648,7 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
                 let kept = if epoch == 0 {
                     "none (the first epoch did not finish)".to_owned()
                 } else {
-                    format!("{} (epoch {epoch})", out.display())
+                    format!("{} (epoch {epoch})", self.req.out.display())
                 };
                 return Err(LearnError::NonFinite {
                     epoch: epoch + 1,
@@ -514,30 +657,64 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
                     kept,
                 });
             }
-            opt.zero_grad();
+            self.opt.zero_grad();
             loss.f_backward()?;
-            opt.step(cosine_lr(cfg.train.lr, epoch * steps + s, total_steps))?;
-            loss_sum += value;
-            used_batches += 1;
-            trained_images += refs.len();
+            let lr = cosine_lr(cfg.train.lr, epoch * self.steps + s, self.total_steps());
+            self.opt.step(lr)?;
+            stats.loss_sum += value;
+            stats.used_batches += 1;
+            self.trained_images += refs.len();
             pb.inc(1);
-            pb.set_message(format!(
-                "epoch {} loss {:.4}",
-                epoch + 1,
-                loss_sum / used_batches as f64
-            ));
+            pb.set_message(format!("epoch {} loss {:.4}", epoch + 1, stats.mean_loss()));
         }
-        let train_s = t0.elapsed().as_secs_f64();
-        let acc = knn1(&net, &train, &eval_ref, &test, &eval_query)?;
-        checkpoint::write_model(out, &net, &classes, cfg.data.fps, info(epoch + 1))?;
+        stats.seconds = t0.elapsed().as_secs_f64();
+        Ok(stats)
+    }
+
+    fn info(&self, epochs: usize) -> TrainingInfo {
+        let cfg = &self.req.config;
+        TrainingInfo {
+            root: self.req.root.display().to_string(),
+            split: cfg.data.split.clone(),
+            loss: cfg.loss.kind.name().into(),
+            seed: cfg.train.seed,
+            commit: self.req.commit.clone(),
+            epochs,
+            train_trials: self.sets.train_trials.clone(),
+            labelled_trials: self.sets.labelled.iter().cloned().collect(),
+            test_trials: self.sets.test_trials.clone(),
+            config: cfg.clone(),
+        }
+    }
+
+    /// Scores the held-out slice, writes the checkpoint, the optimiser, the state and a
+    /// `metrics.jsonl` line (each file replaced atomically); returns the epoch's log line.
+    fn save_epoch(&self, epoch: usize, stats: &EpochStats) -> Result<String> {
+        let (cfg, out) = (&self.req.config, &self.req.out);
+        let s = &self.sets;
+        let acc = knn1(
+            &self.net,
+            &s.train,
+            &self.eval_ref,
+            &s.test,
+            &self.eval_query,
+        )?;
+        checkpoint::write_model(
+            out,
+            &self.net,
+            &s.classes,
+            cfg.data.fps,
+            self.info(epoch + 1),
+        )?;
         let opt_tmp = out.join(format!("{OPTIMIZER}.tmp"));
-        opt.save(&opt_tmp)?;
+        self.opt.save(&opt_tmp)?;
         std::fs::rename(&opt_tmp, out.join(OPTIMIZER)).map_err(io_err(out))?;
         let st = TrainState {
             epochs_done: epoch + 1,
-            optimizer_step: opt.step,
-            config_toml: config_toml.clone(),
+            optimizer_step: self.opt.step,
+            config_toml: self.config_toml.clone(),
         };
+        let state_path = out.join(STATE);
         let st_tmp = out.join(format!("{STATE}.tmp"));
         std::fs::write(
             &st_tmp,
@@ -547,54 +724,52 @@ pub fn train_embedding(req: &TrainRequest) -> Result<EmbedReport> {
         std::fs::rename(&st_tmp, &state_path).map_err(io_err(&state_path))?;
         let line = serde_json::json!({
             "epoch": epoch + 1,
-            "steps": used_batches,
-            "skipped_batches": skipped,
-            "loss": if used_batches > 0 { loss_sum / used_batches as f64 } else { f64::NAN },
-            "lr_end": cosine_lr(cfg.train.lr, (epoch + 1) * steps, total_steps),
-            "seconds": train_s,
-            "images_per_s": (used_batches * cfg.train.batch) as f64 / train_s.max(1e-9),
+            "steps": stats.used_batches,
+            "skipped_batches": stats.skipped,
+            "loss": stats.mean_loss(),
+            "lr_end": cosine_lr(cfg.train.lr, (epoch + 1) * self.steps, self.total_steps()),
+            "seconds": stats.seconds,
+            "images_per_s": (stats.used_batches * cfg.train.batch) as f64 / stats.seconds.max(1e-9),
             "knn1_accuracy": acc,
-            "eval_frames": eval_query.len(),
-            "eval_reference_frames": eval_ref.len(),
+            "eval_frames": self.eval_query.len(),
+            "eval_reference_frames": self.eval_ref.len(),
         });
-        append_jsonl(&metrics, &line)?;
-        let msg = format!(
+        append_jsonl(&out.join(METRICS), &line)?;
+        Ok(format!(
             "epoch {:>3}/{}: loss {:.4}  1-NN {:.3}  {:.0} s",
             epoch + 1,
             cfg.train.epochs,
-            line["loss"].as_f64().unwrap_or(f64::NAN),
+            stats.mean_loss(),
             acc,
-            train_s
-        );
-        if pb.is_hidden() {
-            // no terminal (a log file): the epoch lines still show
-            eprintln!("{msg}");
-        } else {
-            pb.println(msg);
-        }
+            stats.seconds
+        ))
     }
-    pb.finish_and_clear();
-    let train_s = train_started.elapsed().as_secs_f64();
-    // the final score: every test frame against every labelled training frame
-    let m = checkpoint::read_model(out)?;
-    let query = test.all_frames();
-    let acc = knn1(&net, &train, &labelled_refs, &test, &query)?;
-    let report = EmbedReport {
-        model_id: m.id,
-        epochs: end_epoch,
-        knn1_accuracy: acc,
-        test_frames: query.len(),
-        reference_frames: labelled_refs.len(),
-        seconds: started.elapsed().as_secs_f64(),
-        images_per_s: trained_images as f64 / train_s.max(1e-9),
-    };
-    let p = out.join(EVAL_JSON);
-    std::fs::write(
-        &p,
-        serde_json::to_string_pretty(&report).unwrap_or_default(),
-    )
-    .map_err(io_err(&p))?;
-    Ok(report)
+
+    /// The final score, every test frame against every labelled training frame, written
+    /// to `embed_eval.json`.
+    fn final_report(&self, epochs: usize, started: Instant, train_s: f64) -> Result<EmbedReport> {
+        let out = &self.req.out;
+        let m = checkpoint::read_model(out)?;
+        let query = self.sets.test.all_frames();
+        let s = &self.sets;
+        let acc = knn1(&self.net, &s.train, &self.labelled_refs, &s.test, &query)?;
+        let report = EmbedReport {
+            model_id: m.id,
+            epochs,
+            knn1_accuracy: acc,
+            test_frames: query.len(),
+            reference_frames: self.labelled_refs.len(),
+            seconds: started.elapsed().as_secs_f64(),
+            images_per_s: self.trained_images as f64 / train_s.max(1e-9),
+        };
+        let p = out.join(EVAL_JSON);
+        std::fs::write(
+            &p,
+            serde_json::to_string_pretty(&report).unwrap_or_default(),
+        )
+        .map_err(io_err(&p))?;
+        Ok(report)
+    }
 }
 
 /// The dataset of a request, its split's training and test trials, and the labelled

@@ -137,6 +137,19 @@ fn training_is_reproducible_and_resumes_exactly() {
     req.resume = true;
     let e = train_embedding(&req).unwrap_err().to_string();
     assert!(e.contains("configuration differs"), "{e}");
+    // a state edited past the configuration's epochs is refused, naming the field
+    let state = c_dir.join("train_state.json");
+    let text = std::fs::read_to_string(&state).unwrap();
+    let edited = text.replace("\"epochs_done\": 2", "\"epochs_done\": 99");
+    assert_ne!(text, edited, "{text}");
+    std::fs::write(&state, edited).unwrap();
+    let mut req = request(&c_dir, tiny_config(&cache));
+    req.resume = true;
+    let e = train_embedding(&req).unwrap_err().to_string();
+    assert!(
+        e.contains("train_state.json") && e.contains("epochs_done = 99") && e.contains("2 epochs"),
+        "{e}"
+    );
 }
 
 #[test]
