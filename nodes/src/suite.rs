@@ -451,47 +451,77 @@ async fn drive(
     let ctx = transport::context(dds)?;
     let mut node = transport::node(&ctx, "suite_monitor")?;
     let _spin = transport::spawn_spinner(&mut node)?;
-    let qos = TopicQos::default();
-    let (img_tx, mut img_rx) = tokio::sync::mpsc::channel::<((), Incoming<Image>)>(256);
-    let (emb_tx, mut emb_rx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(1024);
-    let (seg_tx, mut seg_rx) = tokio::sync::mpsc::channel::<(bool, Incoming<Segment>)>(1024);
-    let (name_tx, mut name_rx) = tokio::sync::mpsc::channel::<((), Incoming<RosString>)>(1024);
-    let (js_tx, mut js_rx) = tokio::sync::mpsc::channel::<((), Incoming<JointState>)>(1024);
-    let _subs = [
-        subscribe(&mut node, topics::LEFT_IMAGE, &qos, (), img_tx)?,
-        subscribe(&mut node, topics::EMBEDDING, &qos, (), emb_tx)?,
-        subscribe(&mut node, topics::SEGMENT, &qos, true, seg_tx.clone())?,
-        subscribe(&mut node, topics::GESTURE, &qos, false, seg_tx)?,
-        subscribe(&mut node, topics::SEGMENT_NAME, &qos, (), name_tx)?,
-        subscribe(&mut node, topics::JOINT_STATES, &qos, (), js_tx)?,
-    ];
+    let mut monitor = Monitor::subscribe(&mut node)?;
     wait_ready(nodes).await?;
-
     let (rec_stop_tx, rec_stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let recorder = args.record.as_ref().map(|out| {
-        let cfg = m2v_ros::record::RecordConfig {
-            out: out.clone(),
-            topics: recorded_topics()
-                .into_iter()
-                .map(|(t, ty)| (t, Some(ty)))
-                .collect(),
-            compression: m2v_bag::Compression::Zstd,
-            duration_s: None,
-            split: Default::default(),
-            dds: *dds,
-        };
-        tokio::spawn(async move {
-            m2v_ros::record::record(&cfg, async {
-                let _ = rec_stop_rx.await;
-            })
-            .await
-        })
-    });
+    let recorder = args
+        .record
+        .as_ref()
+        .map(|out| start_recorder(out, dds, rec_stop_rx));
     // discovery between the nodes, the recorder and the player
     tokio::time::sleep(Duration::from_millis(1500)).await;
-    // the player is a process of its own, as `ros2 bag play` is
+    let mut player = start_player(args, bag, dds)?;
+    let mut tally = Tally {
+        summary: Summary {
+            bag: bag.display().to_string(),
+            rate: args.rate,
+            look_ahead: args.look_ahead,
+            ..Default::default()
+        },
+        ..Tally::default()
+    };
+    let played = monitor.run(args, bag, &mut player, &mut tally).await?;
+    if !played {
+        let _ = player.start_kill();
+    }
+    let mut s = tally.finish();
+    if let Some(rec) = recorder {
+        // the last messages reach the recorder as they reached us
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let _ = rec_stop_tx.send(());
+        let report = rec.await.context("the recorder")??;
+        s.recorded = Some(report.out.display().to_string());
+        s.recorded_counts = report.recorded;
+    }
+    Ok(s)
+}
+
+type Recorder = tokio::task::JoinHandle<Result<m2v_ros::record::RecordReport, m2v_ros::NodeError>>;
+
+/// `m2v bag record` of the suite's outputs (and the bag's ground truth) into `out`,
+/// until `stop` fires.
+fn start_recorder(
+    out: &Path,
+    dds: &DdsConfig,
+    stop: tokio::sync::oneshot::Receiver<()>,
+) -> Recorder {
+    let cfg = m2v_ros::record::RecordConfig {
+        out: out.to_owned(),
+        topics: recorded_topics()
+            .into_iter()
+            .map(|(t, ty)| (t, Some(ty)))
+            .collect(),
+        compression: m2v_bag::Compression::Zstd,
+        duration_s: None,
+        split: Default::default(),
+        dds: *dds,
+    };
+    tokio::spawn(async move {
+        m2v_ros::record::record(&cfg, async {
+            let _ = stop.await;
+        })
+        .await
+    })
+}
+
+/// The player, a process of its own as `ros2 bag play` is.
+fn start_player(
+    args: &SuiteConfig,
+    bag: &Path,
+    dds: &DdsConfig,
+) -> anyhow::Result<tokio::process::Child> {
     let exe = std::env::current_exe()?;
-    let mut player = tokio::process::Command::new(&exe)
+    tokio::process::Command::new(&exe)
         .args(["bag", "play"])
         .arg(bag)
         .args([
@@ -508,136 +538,200 @@ async fn drive(
         .stdout(std::process::Stdio::null())
         .kill_on_drop(true)
         .spawn()
-        .context("starting `m2v bag play`")?;
-    let mut s = Summary {
-        bag: bag.display().to_string(),
-        rate: args.rate,
-        look_ahead: args.look_ahead,
-        ..Default::default()
-    };
-    let mut left_rx_ns: BTreeMap<u64, u64> = BTreeMap::new();
-    let mut truth: BTreeMap<u64, String> = BTreeMap::new();
-    let mut predicted: Vec<(u64, String)> = Vec::new();
-    let (mut to_emb, mut to_seg) = (Vec::new(), Vec::new());
-    let mut first_image: Option<Instant> = None;
-    let mut last_label = Instant::now();
-    let mut played: Option<Instant> = None;
-    let mut last_msg = Instant::now();
-    let mut stdout = std::io::stdout().lock();
-    let mut stop = std::pin::pin!(m2v_ros::runtime::shutdown_signal());
-    loop {
-        if let Some(p) = played {
-            let done = s.embeddings > 0
-                && s.segments >= s.embeddings
-                && s.joint_states >= s.embeddings
-                && s.segment_names >= s.segments
-                && last_msg.elapsed() > Duration::from_millis(500);
-            if done {
-                s.complete = true;
-                break;
-            }
-            if p.elapsed().as_secs_f64() > args.timeout {
-                log::warn!(
-                    "{} s after the bag ended: {} embeddings, {} labels, {} poses: stopping",
-                    args.timeout,
-                    s.embeddings,
-                    s.segments,
-                    s.joint_states
-                );
-                break;
-            }
-        }
-        tokio::select! {
-            _ = &mut stop => {
-                log::warn!("interrupted");
-                break;
-            }
-            st = player.wait(), if played.is_none() => {
-                let st = st.context("the bag player")?;
-                if !st.success() {
-                    bail!("`m2v bag play {}` failed: {st}", bag.display());
+        .context("starting `m2v bag play`")
+}
+
+type Rx<K, M> = tokio::sync::mpsc::Receiver<(K, Incoming<M>)>;
+
+/// The monitor's subscriptions (their tasks end when it is dropped).
+struct Monitor {
+    img: Rx<(), Image>,
+    emb: Rx<(), Embedding>,
+    /// `true`: `/motion2vec/segment`; `false`: the bag's `/jigsaws/gesture`.
+    seg: Rx<bool, Segment>,
+    name: Rx<(), RosString>,
+    js: Rx<(), JointState>,
+    _subs: Vec<tokio::task::JoinHandle<()>>,
+}
+
+impl Monitor {
+    fn subscribe(node: &mut ros2_client::Node) -> anyhow::Result<Self> {
+        let qos = TopicQos::default();
+        let (img_tx, img) = tokio::sync::mpsc::channel(256);
+        let (emb_tx, emb) = tokio::sync::mpsc::channel(1024);
+        let (seg_tx, seg) = tokio::sync::mpsc::channel(1024);
+        let (name_tx, name) = tokio::sync::mpsc::channel(1024);
+        let (js_tx, js) = tokio::sync::mpsc::channel(1024);
+        let subs = vec![
+            subscribe(node, topics::LEFT_IMAGE, &qos, (), img_tx)?,
+            subscribe(node, topics::EMBEDDING, &qos, (), emb_tx)?,
+            subscribe(node, topics::SEGMENT, &qos, true, seg_tx.clone())?,
+            subscribe(node, topics::GESTURE, &qos, false, seg_tx)?,
+            subscribe(node, topics::SEGMENT_NAME, &qos, (), name_tx)?,
+            subscribe(node, topics::JOINT_STATES, &qos, (), js_tx)?,
+        ];
+        Ok(Self {
+            img,
+            emb,
+            seg,
+            name,
+            js,
+            _subs: subs,
+        })
+    }
+
+    /// Counts and times every message until each embedding has its label, name and
+    /// pose (or the timeout after the bag ended, or a signal). Returns whether the
+    /// player finished.
+    async fn run(
+        &mut self,
+        args: &SuiteConfig,
+        bag: &Path,
+        player: &mut tokio::process::Child,
+        t: &mut Tally,
+    ) -> anyhow::Result<bool> {
+        let mut played: Option<Instant> = None;
+        let mut last_msg = Instant::now();
+        let mut stdout = std::io::stdout().lock();
+        let mut stop = std::pin::pin!(m2v_ros::runtime::shutdown_signal());
+        loop {
+            if let Some(p) = played {
+                if t.all_in() && last_msg.elapsed() > Duration::from_millis(500) {
+                    t.summary.complete = true;
+                    break;
                 }
-                played = Some(Instant::now());
-            }
-            Some(((), m)) = img_rx.recv() => {
-                if let Incoming::Msg(d) = m {
-                    first_image.get_or_insert_with(Instant::now);
-                    s.left_images += 1;
-                    left_rx_ns.insert(d.msg.header.stamp.to_nanos(), d.received_ns);
+                if p.elapsed().as_secs_f64() > args.timeout {
+                    let s = &t.summary;
+                    log::warn!(
+                        "{} s after the bag ended: {} embeddings, {} labels, {} poses: stopping",
+                        args.timeout,
+                        s.embeddings,
+                        s.segments,
+                        s.joint_states
+                    );
+                    break;
                 }
-                last_msg = Instant::now();
             }
-            Some(((), m)) = emb_rx.recv() => {
-                if let Incoming::Msg(d) = m {
-                    s.embeddings += 1;
-                    if let Some(t) = left_rx_ns.get(&d.msg.header.stamp.to_nanos()) {
-                        to_emb.push(d.received_ns.saturating_sub(*t) as f64 / 1e6);
+            let got = tokio::select! {
+                _ = &mut stop => {
+                    log::warn!("interrupted");
+                    break;
+                }
+                st = player.wait(), if played.is_none() => {
+                    let st = st.context("the bag player")?;
+                    if !st.success() {
+                        bail!("`m2v bag play {}` failed: {st}", bag.display());
                     }
+                    played = Some(Instant::now());
+                    false
                 }
-                last_msg = Instant::now();
-            }
-            Some((is_output, m)) = seg_rx.recv() => {
-                if let Incoming::Msg(d) = m {
-                    let stamp = d.msg.header.stamp.to_nanos();
-                    if is_output {
-                        s.segments += 1;
-                        last_label = Instant::now();
-                        if let Some(t) = left_rx_ns.get(&stamp) {
-                            to_seg.push(d.received_ns.saturating_sub(*t) as f64 / 1e6);
+                Some(((), m)) = self.img.recv() => { t.image(m); true }
+                Some(((), m)) = self.emb.recv() => { t.embedding(m); true }
+                Some((is_output, m)) = self.seg.recv() => { t.segment(is_output, m); true }
+                Some(((), m)) = self.name.recv() => {
+                    if let Incoming::Msg(d) = m {
+                        t.summary.segment_names += 1;
+                        if !args.no_echo {
+                            let _ = writeln!(stdout, "data: {}\n---", d.msg.data);
+                            let _ = stdout.flush();
                         }
-                        predicted.push((stamp, d.msg.gesture));
-                    } else {
-                        truth.insert(stamp, d.msg.gesture);
                     }
+                    true
                 }
-                last_msg = Instant::now();
-            }
-            Some(((), m)) = name_rx.recv() => {
-                if let Incoming::Msg(d) = m {
-                    s.segment_names += 1;
-                    if !args.no_echo {
-                        let _ = writeln!(stdout, "data: {}\n---", d.msg.data);
-                        let _ = stdout.flush();
+                Some(((), m)) = self.js.recv() => {
+                    if matches!(m, Incoming::Msg(_)) {
+                        t.summary.joint_states += 1;
                     }
+                    true
                 }
+                _ = tokio::time::sleep(Duration::from_millis(100)) => false,
+            };
+            if got {
                 last_msg = Instant::now();
-            }
-            Some(((), m)) = js_rx.recv() => {
-                if matches!(m, Incoming::Msg(_)) {
-                    s.joint_states += 1;
-                }
-                last_msg = Instant::now();
-            }
-            _ = tokio::time::sleep(Duration::from_millis(100)) => {}
-        }
-    }
-    drop(stdout);
-    if played.is_none() {
-        let _ = player.start_kill();
-    }
-    s.wall_s = first_image.map_or(0.0, |f| {
-        last_label.saturating_duration_since(f).as_secs_f64()
-    });
-    for (stamp, g) in &predicted {
-        if let Some(t) = truth.get(stamp) {
-            s.scored += 1;
-            if t == g {
-                s.correct += 1;
             }
         }
+        Ok(played.is_some())
     }
-    s.accuracy = (s.scored > 0).then(|| s.correct as f64 / s.scored as f64);
-    to_emb.sort_by(f64::total_cmp);
-    to_seg.sort_by(f64::total_cmp);
-    s.image_to_embedding_ms = [quantile(&to_emb, 0.5), quantile(&to_emb, 0.99)];
-    s.image_to_segment_ms = [quantile(&to_seg, 0.5), quantile(&to_seg, 0.99)];
-    if let Some(rec) = recorder {
-        // the last messages reach the recorder as they reached us
-        tokio::time::sleep(Duration::from_millis(500)).await;
-        let _ = rec_stop_tx.send(());
-        let report = rec.await.context("the recorder")??;
-        s.recorded = Some(report.out.display().to_string());
-        s.recorded_counts = report.recorded;
+}
+
+/// What the monitor has seen: counts, arrival times by stamp, labels and ground truth.
+#[derive(Default)]
+struct Tally {
+    summary: Summary,
+    left_rx_ns: BTreeMap<u64, u64>,
+    truth: BTreeMap<u64, String>,
+    predicted: Vec<(u64, String)>,
+    to_emb: Vec<f64>,
+    to_seg: Vec<f64>,
+    first_image: Option<Instant>,
+    last_label: Option<Instant>,
+}
+
+impl Tally {
+    /// Every embedding has its label, its name and its pose.
+    fn all_in(&self) -> bool {
+        let s = &self.summary;
+        s.embeddings > 0
+            && s.segments >= s.embeddings
+            && s.joint_states >= s.embeddings
+            && s.segment_names >= s.segments
     }
-    Ok(s)
+
+    fn image(&mut self, m: Incoming<Image>) {
+        if let Incoming::Msg(d) = m {
+            self.first_image.get_or_insert_with(Instant::now);
+            self.summary.left_images += 1;
+            self.left_rx_ns
+                .insert(d.msg.header.stamp.to_nanos(), d.received_ns);
+        }
+    }
+
+    fn embedding(&mut self, m: Incoming<Embedding>) {
+        if let Incoming::Msg(d) = m {
+            self.summary.embeddings += 1;
+            if let Some(t) = self.left_rx_ns.get(&d.msg.header.stamp.to_nanos()) {
+                self.to_emb
+                    .push(d.received_ns.saturating_sub(*t) as f64 / 1e6);
+            }
+        }
+    }
+
+    fn segment(&mut self, is_output: bool, m: Incoming<Segment>) {
+        let Incoming::Msg(d) = m else { return };
+        let stamp = d.msg.header.stamp.to_nanos();
+        if !is_output {
+            self.truth.insert(stamp, d.msg.gesture);
+            return;
+        }
+        self.summary.segments += 1;
+        self.last_label = Some(Instant::now());
+        if let Some(t) = self.left_rx_ns.get(&stamp) {
+            self.to_seg
+                .push(d.received_ns.saturating_sub(*t) as f64 / 1e6);
+        }
+        self.predicted.push((stamp, d.msg.gesture));
+    }
+
+    /// The summary: wall time, accuracy against the ground truth, latency percentiles.
+    fn finish(mut self) -> Summary {
+        let s = &mut self.summary;
+        s.wall_s = match (self.first_image, self.last_label) {
+            (Some(f), Some(l)) => l.saturating_duration_since(f).as_secs_f64(),
+            _ => 0.0,
+        };
+        for (stamp, g) in &self.predicted {
+            if let Some(t) = self.truth.get(stamp) {
+                s.scored += 1;
+                if t == g {
+                    s.correct += 1;
+                }
+            }
+        }
+        s.accuracy = (s.scored > 0).then(|| s.correct as f64 / s.scored as f64);
+        self.to_emb.sort_by(f64::total_cmp);
+        self.to_seg.sort_by(f64::total_cmp);
+        s.image_to_embedding_ms = [quantile(&self.to_emb, 0.5), quantile(&self.to_emb, 0.99)];
+        s.image_to_segment_ms = [quantile(&self.to_seg, 0.5), quantile(&self.to_seg, 0.99)];
+        self.summary
+    }
 }

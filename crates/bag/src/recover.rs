@@ -34,187 +34,207 @@ pub fn recover<W: Write + Seek>(
     out: &mut BagWriter<W>,
 ) -> Result<RecoverReport, BagError> {
     check_magic(data, name)?;
-    let mut report = RecoverReport::default();
-    let mut schemas: BTreeMap<u16, (String, String, String)> = BTreeMap::new();
-    let mut channels: HashMap<u16, ChannelId> = HashMap::new();
-    let mut recs = Records { data, pos: 8 };
-
-    // Handles one schema / channel / message record (top level or inside a chunk).
-    let mut handle = |rec: Record<'_>,
-                      schemas: &mut BTreeMap<u16, (String, String, String)>,
-                      report: &mut RecoverReport,
-                      out: &mut BagWriter<W>|
-     -> Result<(), BagError> {
-        match rec {
-            Record::Schema { header, data } => {
-                schemas.insert(
-                    header.id,
-                    (
-                        header.name,
-                        header.encoding,
-                        String::from_utf8_lossy(&data).into_owned(),
-                    ),
-                );
-            }
-            Record::Channel(ch) => {
-                if channels.contains_key(&ch.id) {
-                    // declared again (the summary repeats the data section's channels)
-                    return Ok(());
-                }
-                let info = channel_info(&ch, schemas, name);
-                let id =
-                    out.add_topic_raw(&info.topic, &info.type_name, &info.schema_text, &info.qos)?;
-                channels.insert(ch.id, id);
-            }
-            Record::Message { header, data } => match channels.get(&header.channel_id) {
-                Some(&id) => {
-                    out.write_raw(id, header.log_time, header.publish_time, &data)?;
-                    report.messages += 1;
-                }
-                None => report.orphaned += 1,
-            },
-            _ => {}
-        }
-        Ok(())
+    let mut c = Copier {
+        data,
+        name,
+        out,
+        schemas: BTreeMap::new(),
+        channels: HashMap::new(),
+        report: RecoverReport::default(),
     };
-
-    // Copies one chunk at `offset` if it is intact (sizes, decompression, CRC).
-    let chunk_at = |offset: usize| -> Result<Vec<Record<'static>>, String> {
-        let mut at = Records { data, pos: offset };
-        let r = match at.next_record(name) {
-            Ok(Some(r)) if r.opcode == op::CHUNK => r,
-            Ok(_) => return Err("no chunk record here".into()),
-            Err(e) => return Err(e.to_string()),
-        };
-        let Ok(Record::Chunk {
-            header,
-            data: cdata,
-        }) = mcap::parse_record(r.opcode, &data[r.body])
-        else {
-            return Err("unreadable chunk header".into());
-        };
-        let buf = decompress_chunk(&header, &cdata)?;
-        let recs = chunk_records(&buf)?;
-        // the records borrow the decompressed buffer: own them
-        Ok(recs.into_iter().map(Record::into_owned).collect())
-    };
-
     // 1. An intact summary (its CRC checked) declares every schema and channel: messages
     //    of intact chunks keep their channel even when it was declared in a damaged one.
     if let Some(declarations) = summary_declarations(data, name) {
         for rec in declarations {
-            handle(rec, &mut schemas, &mut report, out)?;
+            c.handle(rec)?;
+        }
+    }
+    // 2. Walk the records; after a damaged one, resynchronise on the next intact chunk
+    //    instead of stopping (a damaged length would otherwise hide the chunks after it).
+    c.walk()?;
+    c.report.per_topic = c.out.counts().into_iter().collect();
+    Ok(c.report)
+}
+
+/// A schema record's name, encoding and text.
+type Schema = (String, String, String);
+
+/// The copy in progress: the declarations read so far and the output bag.
+struct Copier<'a, W: Write + Seek> {
+    data: &'a [u8],
+    name: &'a str,
+    out: &'a mut BagWriter<W>,
+    schemas: BTreeMap<u16, Schema>,
+    /// Input channel id -> output channel.
+    channels: HashMap<u16, ChannelId>,
+    report: RecoverReport,
+}
+
+/// What to do after a damaged record.
+enum After {
+    /// Go on at this offset (the next intact chunk).
+    Resume(usize),
+    /// Nothing intact follows.
+    Stop,
+}
+
+impl<W: Write + Seek> Copier<'_, W> {
+    /// Handles one schema / channel / message record (top level or inside a chunk).
+    fn handle(&mut self, rec: Record<'_>) -> Result<(), BagError> {
+        match rec {
+            Record::Schema { header, data } => {
+                let text = String::from_utf8_lossy(&data).into_owned();
+                self.schemas
+                    .insert(header.id, (header.name, header.encoding, text));
+            }
+            Record::Channel(ch) => {
+                if self.channels.contains_key(&ch.id) {
+                    // declared again (the summary repeats the data section's channels)
+                    return Ok(());
+                }
+                let info = channel_info(&ch, &self.schemas, self.name);
+                let id = self.out.add_topic_raw(
+                    &info.topic,
+                    &info.type_name,
+                    &info.schema_text,
+                    &info.qos,
+                )?;
+                self.channels.insert(ch.id, id);
+            }
+            Record::Message { header, data } => match self.channels.get(&header.channel_id) {
+                Some(&id) => {
+                    self.out
+                        .write_raw(id, header.log_time, header.publish_time, &data)?;
+                    self.report.messages += 1;
+                }
+                None => self.report.orphaned += 1,
+            },
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// A damaged record at `at` (`why`): resynchronises on the next intact chunk after
+    /// the record before it (whose damaged length may be what sent the walk astray), or
+    /// stops there.
+    fn damaged(&mut self, at: u64, why: String, prev_start: usize) -> After {
+        match resync(self.data, prev_start + 1, self.name) {
+            Some(next) => {
+                self.report
+                    .chunks_bad
+                    .push((at, format!("{why}; resynchronised at byte offset {next}")));
+                After::Resume(next)
+            }
+            None => {
+                self.report.stopped_at = Some((at, why));
+                After::Stop
+            }
         }
     }
 
-    // 2. Walk the records; after a damaged one, resynchronise on the next intact chunk
-    //    instead of stopping (a damaged length would otherwise hide the chunks after it).
-    // the start of the record before the current one: a damaged length there is what
-    // sends the walk astray, so resynchronisation searches from just after it
-    let mut prev_start: usize;
-    let mut this_start = 8usize;
-    loop {
-        prev_start = this_start;
-        this_start = recs.pos;
-        let r = match recs.next_record(name) {
-            Ok(Some(r)) => r,
-            Ok(None) => {
-                report.stopped_at =
-                    Some((data.len() as u64, "the file ends without a footer".into()));
-                break;
-            }
-            Err(e) => {
-                let at = recs.pos as u64;
-                match resync(data, prev_start + 1, &chunk_at) {
-                    Some(next) => {
-                        report
-                            .chunks_bad
-                            .push((at, format!("{e}; resynchronised at byte offset {next}")));
+    /// Walks the top-level records from the header to the footer (or as far as they
+    /// are readable), copying what each intact chunk holds.
+    fn walk(&mut self) -> Result<(), BagError> {
+        let (data, name) = (self.data, self.name);
+        let mut recs = Records { data, pos: 8 };
+        // the start of the record before the current one
+        let mut prev_start: usize;
+        let mut this_start = 8usize;
+        loop {
+            prev_start = this_start;
+            this_start = recs.pos;
+            let r = match recs.next_record(name) {
+                Ok(Some(r)) => r,
+                Ok(None) => {
+                    self.report.stopped_at =
+                        Some((data.len() as u64, "the file ends without a footer".into()));
+                    return Ok(());
+                }
+                Err(e) => match self.damaged(recs.pos as u64, e.to_string(), prev_start) {
+                    After::Resume(next) => {
                         recs.pos = next;
                         continue;
                     }
-                    None => {
-                        report.stopped_at = Some((at, e.to_string()));
-                        break;
-                    }
-                }
-            }
-        };
-        let body = &data[r.body.clone()];
-        match r.opcode {
-            op::FOOTER => break,
-            op::SCHEMA | op::CHANNEL | op::MESSAGE => match mcap::parse_record(r.opcode, body) {
-                Ok(rec) => handle(rec, &mut schemas, &mut report, out)?,
-                Err(e) => match resync(data, prev_start + 1, &chunk_at) {
-                    Some(next) => {
-                        report.chunks_bad.push((
-                            r.offset,
-                            format!("garbage record: {e}; resynchronised at byte offset {next}"),
-                        ));
-                        recs.pos = next;
-                    }
-                    None => {
-                        report.stopped_at = Some((r.offset, format!("garbage record: {e}")));
-                        break;
-                    }
+                    After::Stop => return Ok(()),
                 },
-            },
-            op::CHUNK => match chunk_at(r.offset as usize) {
-                Ok(list) => {
-                    for rec in list {
-                        handle(rec, &mut schemas, &mut report, out)?;
+            };
+            let garbage = match r.opcode {
+                op::FOOTER => return Ok(()),
+                op::SCHEMA | op::CHANNEL | op::MESSAGE => {
+                    match mcap::parse_record(r.opcode, &data[r.body.clone()]) {
+                        Ok(rec) => {
+                            self.handle(rec)?;
+                            None
+                        }
+                        Err(e) => Some(format!("garbage record: {e}")),
                     }
-                    report.chunks_ok += 1;
                 }
-                Err(e) => {
-                    report.chunks_bad.push((r.offset, e));
-                    // its length may be what is damaged: look for the next chunk from here
-                    recs.pos = resync(data, prev_start + 1, &chunk_at).unwrap_or(data.len());
+                op::CHUNK => {
+                    match chunk_at(data, name, r.offset as usize) {
+                        Ok(list) => {
+                            for rec in list {
+                                self.handle(rec)?;
+                            }
+                            self.report.chunks_ok += 1;
+                        }
+                        Err(e) => {
+                            self.report.chunks_bad.push((r.offset, e));
+                            // its length may be what is damaged: look for the next chunk
+                            recs.pos = resync(data, prev_start + 1, name).unwrap_or(data.len());
+                        }
+                    }
+                    None
                 }
-            },
-            op::HEADER
-            | op::MESSAGE_INDEX
-            | op::CHUNK_INDEX
-            | op::ATTACHMENT
-            | op::ATTACHMENT_INDEX
-            | op::STATISTICS
-            | op::METADATA
-            | op::METADATA_INDEX
-            | op::SUMMARY_OFFSET
-            | op::DATA_END => {}
-            other => {
+                op::HEADER
+                | op::MESSAGE_INDEX
+                | op::CHUNK_INDEX
+                | op::ATTACHMENT
+                | op::ATTACHMENT_INDEX
+                | op::STATISTICS
+                | op::METADATA
+                | op::METADATA_INDEX
+                | op::SUMMARY_OFFSET
+                | op::DATA_END => None,
                 // opcodes 0x80.. are private records; anything else here is garbage
-                if other < 0x80 {
-                    match resync(data, prev_start + 1, &chunk_at) {
-                        Some(next) => {
-                            report.chunks_bad.push((r.offset, format!("unknown record opcode 0x{other:02x}: garbage; resynchronised at byte offset {next}")));
-                            recs.pos = next;
-                        }
-                        None => {
-                            report.stopped_at = Some((
-                                r.offset,
-                                format!("unknown record opcode 0x{other:02x}: garbage"),
-                            ));
-                            break;
-                        }
-                    }
+                other if other >= 0x80 => None,
+                other => Some(format!("unknown record opcode 0x{other:02x}: garbage")),
+            };
+            if let Some(why) = garbage {
+                match self.damaged(r.offset, why, prev_start) {
+                    After::Resume(next) => recs.pos = next,
+                    After::Stop => return Ok(()),
                 }
             }
         }
     }
-    report.per_topic = out.counts().into_iter().collect();
-    Ok(report)
+}
+
+/// The records of the chunk at `offset` if it is intact (sizes, decompression, CRC).
+fn chunk_at(data: &[u8], name: &str, offset: usize) -> Result<Vec<Record<'static>>, String> {
+    let mut at = Records { data, pos: offset };
+    let r = match at.next_record(name) {
+        Ok(Some(r)) if r.opcode == op::CHUNK => r,
+        Ok(_) => return Err("no chunk record here".into()),
+        Err(e) => return Err(e.to_string()),
+    };
+    let Ok(Record::Chunk {
+        header,
+        data: cdata,
+    }) = mcap::parse_record(r.opcode, &data[r.body])
+    else {
+        return Err("unreadable chunk header".into());
+    };
+    let buf = decompress_chunk(&header, &cdata)?;
+    let recs = chunk_records(&buf)?;
+    // the records borrow the decompressed buffer: own them
+    Ok(recs.into_iter().map(Record::into_owned).collect())
 }
 
 /// The offset of the next intact chunk at or after `from`, if any.
-fn resync(
-    data: &[u8],
-    from: usize,
-    chunk_at: &dyn Fn(usize) -> Result<Vec<Record<'static>>, String>,
-) -> Option<usize> {
+fn resync(data: &[u8], from: usize, name: &str) -> Option<usize> {
     (from..data.len().saturating_sub(9))
         .filter(|&q| data[q] == op::CHUNK)
-        .find(|&q| chunk_at(q).is_ok())
+        .find(|&q| chunk_at(data, name, q).is_ok())
 }
 
 /// The schema and channel records of the summary section, when the footer, every

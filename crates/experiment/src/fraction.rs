@@ -131,6 +131,22 @@ fn semi_model(model: &Path, dir: &Path, c: &Common, quick: bool) -> anyhow::Resu
     Ok(())
 }
 
+/// The default labelled shares: 1, 0.25, 0.5, all with `quick`; 1, 0.1, 0.25, 0.5,
+/// 0.75, all without.
+fn default_fractions(quick: bool) -> Vec<Labelled> {
+    let mut v = vec![Labelled::Count(1)];
+    if quick {
+        v.extend([Labelled::Fraction(0.25), Labelled::Fraction(0.5)]);
+    } else {
+        v.extend([0.1, 0.25, 0.5, 0.75].map(Labelled::Fraction));
+    }
+    v.push(Labelled::All);
+    v
+}
+
+/// method -> fraction index -> (labelled count, accuracy per seed)
+type Accuracies = BTreeMap<&'static str, BTreeMap<usize, (usize, Vec<f64>)>>;
+
 /// Fig. 5 at the labelled shares `fractions` (default: 1, 0.25, 0.5, all with `quick`;
 /// 1, 0.1, 0.25, 0.5, 0.75, all without) into `c.out`, cells made once: `fig5.json`,
 /// `fig5.md` and the figure. The markdown table and where the figure went are written to
@@ -143,139 +159,42 @@ pub fn run(
     let t0 = std::time::Instant::now();
     let ds = c.dataset()?;
     let seeds = c.seed_list(5);
-    let fractions = fractions.map(<[Labelled]>::to_vec).unwrap_or_else(|| {
-        if c.quick {
-            vec![
-                Labelled::Count(1),
-                Labelled::Fraction(0.25),
-                Labelled::Fraction(0.5),
-                Labelled::All,
-            ]
-        } else {
-            vec![
-                Labelled::Count(1),
-                Labelled::Fraction(0.1),
-                Labelled::Fraction(0.25),
-                Labelled::Fraction(0.5),
-                Labelled::Fraction(0.75),
-                Labelled::All,
-            ]
-        }
-    });
+    let fractions = fractions
+        .map(<[Labelled]>::to_vec)
+        .unwrap_or_else(|| default_fractions(c.quick));
     let _lock = c.open_out()?;
     let (train_names, _) = ds.paper_split();
-    let classes = ClassMap::suturing();
-    let pb = cells_bar((seeds.len() * (1 + fractions.len() * 6)) as u64, "fig5  ");
-    // method -> fraction index -> (labelled count, accuracies)
-    let mut acc: BTreeMap<&str, BTreeMap<usize, (usize, Vec<f64>)>> = BTreeMap::new();
-    let mut hmm = HmmCache::new();
+    let mut shares = Shares {
+        c,
+        ds: &ds,
+        classes: ClassMap::suturing(),
+        train_trials: train_names.len(),
+        hmm: HmmCache::new(),
+        pb: cells_bar((seeds.len() * (1 + fractions.len() * 6)) as u64, "fig5  "),
+        acc: BTreeMap::new(),
+    };
     for &seed in &seeds {
-        pb.set_message(format!("svTCN seed {seed}"));
-        let svtcn = row_embedding(Row::Svtcn, seed, c, &ds)?;
-        let svtcn_cell = svtcn.parent().map(Path::to_owned).unwrap_or_default();
-        pb.inc(1);
-        // the 100 % triplet embedding (Table I's M2V cell) first: its steps per epoch are
-        // every share's
-        let full_cell = c.out.join("cells").join("m2v").join(format!("seed{seed}"));
-        pb.set_message(format!("triplet, all labelled, seed {seed}"));
-        let mut full_cfg = c.embed_config(LossKind::Triplet, seed);
-        full_cfg.data.labelled = Labelled::All;
-        trained_model(&full_cell.join("model"), &c.root, &full_cfg, &c.commit)?;
-        let full_steps = steps_per_epoch(&full_cell.join("model"))?;
-        for (fi, &f) in fractions.iter().enumerate() {
-            // with every trial labelled, the triplet embedding is Table I's M2V row
-            let cell = c
-                .out
-                .join("cells")
-                .join(if f == Labelled::All {
-                    "m2v".to_owned()
-                } else {
-                    format!("m2v-f{}", tag(f))
-                })
-                .join(format!("seed{seed}"));
-            std::fs::create_dir_all(&cell)?;
-            pb.set_message(format!("triplet, {f} labelled, seed {seed}"));
-            let mut cfg = c.embed_config(LossKind::Triplet, seed);
-            cfg.data.labelled = f;
-            if f != Labelled::All {
-                cfg.train.steps_per_epoch = full_steps;
-            }
-            let model = cell.join("model");
-            trained_model(&model, &c.root, &cfg, &c.commit)?;
-            let embed = cell.join("embed");
-            embedded(&embed, &model, &c.root, c.cache.as_deref())?;
-            pb.inc(1);
-            let labelled: BTreeSet<String> = read_model(&model)?
-                .training
-                .labelled_trials
-                .into_iter()
-                .collect();
-            let n = labelled.len();
-            let opts = c.seq_options(seed);
-            let mut put = |m: &'static str, a: f64| {
-                acc.entry(m)
-                    .or_default()
-                    .entry(fi)
-                    .or_insert_with(|| (n, Vec::new()))
-                    .1
-                    .push(a);
-            };
-            // the svTCN embedding's predictions of this share (Table I's at 100 %)
-            let suffix = if f == Labelled::All {
-                String::new()
-            } else {
-                format!("-f{}", tag(f))
-            };
-            for (m, kind, emb, out) in [
-                ("triplet-rnn", Kind::Rnn, &embed, &cell),
-                ("triplet-hmm", Kind::Hmm, &embed, &cell),
-                ("svtcn-rnn", Kind::Rnn, &svtcn, &svtcn_cell),
-                ("svtcn-hmm", Kind::Hmm, &svtcn, &svtcn_cell),
-            ] {
-                pb.set_message(format!("{m}, {f} labelled, seed {seed}"));
-                let t = if out == &cell {
-                    kind.name().to_owned()
-                } else {
-                    format!("{}{suffix}", kind.name())
-                };
-                let r = column_score(emb, kind, Some(&labelled), &opts, &ds, out, &t, &mut hmm)
-                    .with_context(|| format!("{m}, {f} labelled, seed {seed}"))?;
-                put(m, r.accuracy);
-                pb.inc(1);
-            }
-            pb.set_message(format!("triplet-rnn-ss, {f} labelled, seed {seed}"));
-            let ss = if n == train_names.len() {
-                // nothing to pseudo-label: the supervised model
-                score_dir(&cell.join("pred-rnn"), &ds)?.accuracy
-            } else {
-                let dir = cell.join("ss");
-                semi_model(&model, &dir, c, c.quick)?;
-                let ss_embed = cell.join("ss-embed");
-                embedded(&ss_embed, &dir, &c.root, c.cache.as_deref())?;
-                let pred = cell.join("pred-ss");
-                once(&pred, |tmp| {
-                    let (_, test) = load_split(&ss_embed, &ds, &classes)?;
-                    let (_, seg) = load_segmenter(&dir, m2v_learn::train::device())?;
-                    let p: Vec<Vec<usize>> = test
-                        .iter()
-                        .map(|s| {
-                            Ok(m2v_learn::policy::label_offline(&seg, &to_tensor(&s.x))?
-                                .into_iter()
-                                .map(|l| l.class)
-                                .collect())
-                        })
-                        .collect::<anyhow::Result<_>>()?;
-                    write_predictions(tmp, &test, &p, &classes)
-                })?;
-                once_json(&cell.join("ss.json"), || Ok(score_dir(&pred, &ds)?))?.accuracy
-            };
-            put("triplet-rnn-ss", ss);
-            pb.inc(1);
-        }
+        shares.seed(seed, &fractions)?;
     }
-    pb.finish_and_clear();
-    let methods: BTreeMap<String, Vec<Point>> = acc
-        .iter()
+    shares.pb.finish_and_clear();
+    let fig = Fig5 {
+        quick: c.quick,
+        seeds,
+        train_trials: train_names.len(),
+        methods: points(&shares.acc, &fractions, train_names.len()),
+        seconds: t0.elapsed().as_secs_f64(),
+    };
+    write_fig(c, &fig, report)?;
+    Ok(fig)
+}
+
+/// The curves' points: mean and spread over seeds of each method at each share.
+fn points(
+    acc: &Accuracies,
+    fractions: &[Labelled],
+    train_trials: usize,
+) -> BTreeMap<String, Vec<Point>> {
+    acc.iter()
         .map(|(m, by)| {
             let pts = by
                 .iter()
@@ -284,7 +203,7 @@ pub fn run(
                     Point {
                         labelled: fractions[*fi].to_string(),
                         labelled_trials: *n,
-                        fraction: *n as f64 / train_names.len().max(1) as f64,
+                        fraction: *n as f64 / train_trials.max(1) as f64,
                         accuracy: a.clone(),
                         mean,
                         std,
@@ -293,15 +212,12 @@ pub fn run(
                 .collect();
             ((*m).to_owned(), pts)
         })
-        .collect();
-    let fig = Fig5 {
-        quick: c.quick,
-        seeds,
-        train_trials: train_names.len(),
-        methods,
-        seconds: t0.elapsed().as_secs_f64(),
-    };
-    let figs = write_result(&c.out, "fig5", &fig, &markdown(&fig), report)?;
+        .collect()
+}
+
+/// `fig5.json`, `fig5.md` and the curve PNG; the table and the figure's place to `report`.
+fn write_fig(c: &Common, fig: &Fig5, report: &mut dyn Write) -> anyhow::Result<()> {
+    let figs = write_result(&c.out, "fig5", fig, &markdown(fig), report)?;
     let series: Vec<(String, Vec<(f64, f64)>)> = METHODS
         .iter()
         .filter_map(|m| {
@@ -328,7 +244,164 @@ pub fn run(
         figs.display(),
         fig.seconds / 60.0
     )?;
-    Ok(fig)
+    Ok(())
+}
+
+/// The cells of Fig. 5 as they are made, seed by seed and share by share.
+struct Shares<'a> {
+    c: &'a Common,
+    ds: &'a m2v_data::layout::Dataset,
+    classes: ClassMap,
+    train_trials: usize,
+    hmm: HmmCache,
+    pb: indicatif::ProgressBar,
+    acc: Accuracies,
+}
+
+impl Shares<'_> {
+    /// Every share of one seed: the svTCN embedding and the 100 % triplet embedding
+    /// first (its steps per epoch are every share's), then each share's cells.
+    fn seed(&mut self, seed: u64, fractions: &[Labelled]) -> anyhow::Result<()> {
+        let c = self.c;
+        self.pb.set_message(format!("svTCN seed {seed}"));
+        let svtcn = row_embedding(Row::Svtcn, seed, c, self.ds)?;
+        self.pb.inc(1);
+        let full_cell = c.out.join("cells").join("m2v").join(format!("seed{seed}"));
+        self.pb
+            .set_message(format!("triplet, all labelled, seed {seed}"));
+        let mut full_cfg = c.embed_config(LossKind::Triplet, seed);
+        full_cfg.data.labelled = Labelled::All;
+        trained_model(&full_cell.join("model"), &c.root, &full_cfg, &c.commit)?;
+        let full_steps = steps_per_epoch(&full_cell.join("model"))?;
+        for (fi, &f) in fractions.iter().enumerate() {
+            self.share(seed, fi, f, full_steps, &svtcn)?;
+        }
+        Ok(())
+    }
+
+    /// One share of one seed: its triplet embedding, the four rnn/hmm cells on it and
+    /// on the svTCN embedding, and the semi-supervised model.
+    fn share(
+        &mut self,
+        seed: u64,
+        fi: usize,
+        f: Labelled,
+        full_steps: usize,
+        svtcn: &Path,
+    ) -> anyhow::Result<()> {
+        let c = self.c;
+        // with every trial labelled, the triplet embedding is Table I's M2V row
+        let cell = c
+            .out
+            .join("cells")
+            .join(if f == Labelled::All {
+                "m2v".to_owned()
+            } else {
+                format!("m2v-f{}", tag(f))
+            })
+            .join(format!("seed{seed}"));
+        std::fs::create_dir_all(&cell)?;
+        self.pb
+            .set_message(format!("triplet, {f} labelled, seed {seed}"));
+        let mut cfg = c.embed_config(LossKind::Triplet, seed);
+        cfg.data.labelled = f;
+        if f != Labelled::All {
+            cfg.train.steps_per_epoch = full_steps;
+        }
+        let model = cell.join("model");
+        trained_model(&model, &c.root, &cfg, &c.commit)?;
+        let embed = cell.join("embed");
+        embedded(&embed, &model, &c.root, c.cache.as_deref())?;
+        self.pb.inc(1);
+        let labelled: BTreeSet<String> = read_model(&model)?
+            .training
+            .labelled_trials
+            .into_iter()
+            .collect();
+        let n = labelled.len();
+        let opts = c.seq_options(seed);
+        // the svTCN embedding's predictions of this share (Table I's at 100 %)
+        let suffix = if f == Labelled::All {
+            String::new()
+        } else {
+            format!("-f{}", tag(f))
+        };
+        let svtcn_cell = svtcn.parent().map(Path::to_owned).unwrap_or_default();
+        for (m, kind, emb, out) in [
+            ("triplet-rnn", Kind::Rnn, &embed, &cell),
+            ("triplet-hmm", Kind::Hmm, &embed, &cell),
+            ("svtcn-rnn", Kind::Rnn, &svtcn.to_owned(), &svtcn_cell),
+            ("svtcn-hmm", Kind::Hmm, &svtcn.to_owned(), &svtcn_cell),
+        ] {
+            self.pb
+                .set_message(format!("{m}, {f} labelled, seed {seed}"));
+            let t = if out == &cell {
+                kind.name().to_owned()
+            } else {
+                format!("{}{suffix}", kind.name())
+            };
+            let r = column_score(
+                emb,
+                kind,
+                Some(&labelled),
+                &opts,
+                self.ds,
+                out,
+                &t,
+                &mut self.hmm,
+            )
+            .with_context(|| format!("{m}, {f} labelled, seed {seed}"))?;
+            self.put(m, fi, n, r.accuracy);
+            self.pb.inc(1);
+        }
+        self.pb
+            .set_message(format!("triplet-rnn-ss, {f} labelled, seed {seed}"));
+        let ss = if n == self.train_trials {
+            // nothing to pseudo-label: the supervised model
+            score_dir(&cell.join("pred-rnn"), self.ds)?.accuracy
+        } else {
+            self.semi_accuracy(&cell, &model)?
+        };
+        self.put("triplet-rnn-ss", fi, n, ss);
+        self.pb.inc(1);
+        Ok(())
+    }
+
+    /// The semi-supervised model of a share's cell (made once), its embedding, its
+    /// biLSTM's offline predictions and their accuracy.
+    fn semi_accuracy(&self, cell: &Path, model: &Path) -> anyhow::Result<f64> {
+        let c = self.c;
+        let dir = cell.join("ss");
+        semi_model(model, &dir, c, c.quick)?;
+        let ss_embed = cell.join("ss-embed");
+        embedded(&ss_embed, &dir, &c.root, c.cache.as_deref())?;
+        let pred = cell.join("pred-ss");
+        once(&pred, |tmp| {
+            let (_, test) = load_split(&ss_embed, self.ds, &self.classes)?;
+            let (_, seg) = load_segmenter(&dir, m2v_learn::train::device())?;
+            let p: Vec<Vec<usize>> = test
+                .iter()
+                .map(|s| {
+                    Ok(m2v_learn::policy::label_offline(&seg, &to_tensor(&s.x))?
+                        .into_iter()
+                        .map(|l| l.class)
+                        .collect())
+                })
+                .collect::<anyhow::Result<_>>()?;
+            write_predictions(tmp, &test, &p, &self.classes)
+        })?;
+        Ok(once_json(&cell.join("ss.json"), || Ok(score_dir(&pred, self.ds)?))?.accuracy)
+    }
+
+    fn put(&mut self, m: &'static str, fi: usize, n: usize, a: f64) {
+        self.acc
+            .entry(m)
+            .or_default()
+            .entry(fi)
+            .or_insert_with(|| (n, Vec::new()))
+            .1
+            .push(a);
+    }
 }
 
 /// The markdown table: one row per method, one column per labelled share.

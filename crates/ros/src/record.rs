@@ -99,42 +99,26 @@ pub async fn record(
         split: cfg.split,
         ..Default::default()
     };
-    let mut writer = BagWriter::create(&cfg.out, wcfg)?;
+    let writer = BagWriter::create(&cfg.out, wcfg)?;
     let ctx = transport::context(&cfg.dds)?;
     let mut node = transport::node(&ctx, "bag_recorder")?;
     let spin = transport::spawn_spinner(&mut node)?;
-
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Received>(4096);
-    let mut channels: Vec<Option<ChannelId>> = vec![None; cfg.topics.len()];
-    let mut raw = BTreeMap::new();
-    let mut tasks = Vec::new();
-    let qos = Qos::default();
-    let ros_qos = crate::qos::TopicQos::from(&qos).to_ros();
-    // subscribes topic `i` as `type_name`
-    let mut start = |i: usize,
-                     type_name: &str,
-                     writer: &mut BagWriter<_>,
-                     node: &mut ros2_client::Node|
-     -> Result<ChannelId, NodeError> {
-        let topic = &cfg.topics[i].0;
-        let schema = schema_for(topic, type_name);
-        let ch = writer.add_topic_raw(topic, type_name, &schema, &[qos])?;
-        let known = motion2vec_msgs::known_types()
-            .iter()
-            .any(|(n, _)| *n == type_name);
-        let task = if known {
-            spawn_forwarder(node, i, topic, type_name, ros_qos.clone(), tx.clone())?
-        } else {
-            raw.insert(topic.clone(), type_name.to_owned());
-            spawn_raw_forwarder(&ctx, node, i, topic, type_name, ros_qos.clone(), tx.clone())?
-        };
-        tasks.push(task);
-        log::info!("{topic}: recording {type_name}");
-        Ok(ch)
+    let mut r = Recorder {
+        cfg,
+        ctx: &ctx,
+        node,
+        writer,
+        tx,
+        channels: vec![None; cfg.topics.len()],
+        failed: vec![false; cfg.topics.len()],
+        raw: BTreeMap::new(),
+        tasks: Vec::new(),
+        write_error: None,
     };
     for (i, (_, ty)) in cfg.topics.iter().enumerate() {
         if let Some(ty) = ty {
-            channels[i] = Some(start(i, ty, &mut writer, &mut node)?);
+            r.channels[i] = Some(r.start(i, ty)?);
         }
     }
     log::info!(
@@ -142,108 +126,187 @@ pub async fn record(
         cfg.topics.len(),
         cfg.out.display()
     );
-
-    let mut stop = std::pin::pin!(stop);
-    let deadline = cfg
-        .duration_s
-        .map(|s| tokio::time::Instant::now() + Duration::from_secs_f64(s));
-    let mut flush_tick = tokio::time::interval(Duration::from_secs(1));
-    let mut failed = vec![false; cfg.topics.len()];
-    let mut write_error = None;
-    let mut discovery_tick = tokio::time::interval(Duration::from_millis(100));
-    let mut dirty = false;
-    loop {
-        let until_deadline = async {
-            match deadline {
-                Some(d) => tokio::time::sleep_until(d).await,
-                None => std::future::pending().await,
-            }
-        };
-        tokio::select! {
-            r = rx.recv() => match r {
-                Some(r) => {
-                    if let Some(ch) = channels[r.index] {
-                        if let Err(e) = writer.write_raw(ch, r.received_ns, r.source_ns.unwrap_or(r.received_ns), &r.cdr) {
-                            // finish what was written, then report
-                            write_error = Some(e);
-                            break;
-                        }
-                        dirty = true;
-                    }
-                }
-                None => break,
-            },
-            _ = discovery_tick.tick(), if channels.iter().zip(&failed).any(|(c, f)| c.is_none() && !f) => {
-                for (i, ch) in channels.iter_mut().enumerate() {
-                    if ch.is_none()
-                        && !failed[i]
-                        && let Some(ty) = discovered_type(&ctx, &cfg.topics[i].0)
-                    {
-                        // a topic that cannot be recorded must not end the recording
-                        match start(i, &ty, &mut writer, &mut node) {
-                            Ok(c) => *ch = Some(c),
-                            Err(e) => {
-                                log::error!("{}: {ty}: {e}: not recorded", cfg.topics[i].0);
-                                failed[i] = true;
-                            }
-                        }
-                    }
-                }
-            }
-            _ = flush_tick.tick() => {
-                if dirty {
-                    if let Err(e) = writer.flush() {
-                        write_error = Some(e);
-                        break;
-                    }
-                    dirty = false;
-                }
-            }
-            _ = &mut stop => break,
-            _ = until_deadline => break,
-        }
-    }
-    for t in &tasks {
+    r.run(&mut rx, stop).await;
+    for t in &r.tasks {
         t.abort();
     }
     // what already arrived is written too
-    while let Ok(r) = rx.try_recv() {
-        if write_error.is_some() {
+    while let Ok(m) = rx.try_recv() {
+        if r.write_error.is_some() {
             break;
         }
-        if let Some(ch) = channels[r.index]
-            && let Err(e) = writer.write_raw(
-                ch,
-                r.received_ns,
-                r.source_ns.unwrap_or(r.received_ns),
-                &r.cdr,
-            )
-        {
-            write_error = Some(e);
-        }
+        r.write(&m);
     }
-    let undiscovered: Vec<String> = cfg
-        .topics
-        .iter()
-        .zip(&channels)
-        .filter(|(_, c)| c.is_none())
-        .map(|((t, _), _)| t.clone())
-        .collect();
-    for t in &undiscovered {
-        log::warn!("{t}: no publisher was discovered: nothing recorded");
-    }
-    let recorded = writer.counts().into_iter().collect();
-    let files = writer.finish()?.mcap_paths;
-    if let Some(e) = write_error {
-        return Err(e.into());
-    }
+    let (report, node) = r.finish();
     spin.abort();
     drop(node);
-    Ok(RecordReport {
-        recorded,
-        out: cfg.out.clone(),
-        files,
-        raw,
-        undiscovered,
-    })
+    report
+}
+
+/// A recording in progress: the bag being written and a forwarder per subscribed topic.
+struct Recorder<'a> {
+    cfg: &'a RecordConfig,
+    ctx: &'a ros2_client::Context,
+    node: ros2_client::Node,
+    writer: BagWriter<m2v_bag::FileOut>,
+    tx: tokio::sync::mpsc::Sender<Received>,
+    /// The bag channel of each configured topic, once subscribed.
+    channels: Vec<Option<ChannelId>>,
+    /// Topics whose discovered type could not be recorded.
+    failed: Vec<bool>,
+    /// Topics recorded as raw CDR, with their types.
+    raw: BTreeMap<String, String>,
+    tasks: Vec<tokio::task::JoinHandle<()>>,
+    /// The first write error: the bag is finished with what was written, then it is reported.
+    write_error: Option<m2v_bag::BagError>,
+}
+
+impl Recorder<'_> {
+    /// Subscribes topic `i` as `type_name` and adds its bag channel.
+    fn start(&mut self, i: usize, type_name: &str) -> Result<ChannelId, NodeError> {
+        let qos = Qos::default();
+        let ros_qos = crate::qos::TopicQos::from(&qos).to_ros();
+        let topic = &self.cfg.topics[i].0;
+        let schema = schema_for(topic, type_name);
+        let ch = self
+            .writer
+            .add_topic_raw(topic, type_name, &schema, &[qos])?;
+        let known = motion2vec_msgs::known_types()
+            .iter()
+            .any(|(n, _)| *n == type_name);
+        let tx = self.tx.clone();
+        let node = &mut self.node;
+        let task = if known {
+            spawn_forwarder(node, i, topic, type_name, ros_qos, tx)?
+        } else {
+            self.raw.insert(topic.clone(), type_name.to_owned());
+            spawn_raw_forwarder(self.ctx, node, i, topic, type_name, ros_qos, tx)?
+        };
+        self.tasks.push(task);
+        log::info!("{topic}: recording {type_name}");
+        Ok(ch)
+    }
+
+    /// Subscribes every untyped topic whose type the DDS graph now announces; a topic
+    /// that cannot be recorded does not end the recording.
+    fn discover(&mut self) {
+        for i in 0..self.channels.len() {
+            if self.channels[i].is_some() || self.failed[i] {
+                continue;
+            }
+            let topic = &self.cfg.topics[i].0;
+            let Some(ty) = discovered_type(self.ctx, topic) else {
+                continue;
+            };
+            match self.start(i, &ty) {
+                Ok(c) => self.channels[i] = Some(c),
+                Err(e) => {
+                    log::error!("{}: {ty}: {e}: not recorded", self.cfg.topics[i].0);
+                    self.failed[i] = true;
+                }
+            }
+        }
+    }
+
+    fn undiscovered(&self) -> bool {
+        self.channels
+            .iter()
+            .zip(&self.failed)
+            .any(|(c, f)| c.is_none() && !f)
+    }
+
+    /// Writes one received message; the first error is kept and reported at the end.
+    /// Returns whether it was written.
+    fn write(&mut self, r: &Received) -> bool {
+        let Some(ch) = self.channels[r.index] else {
+            return false;
+        };
+        let publish_ns = r.source_ns.unwrap_or(r.received_ns);
+        match self.writer.write_raw(ch, r.received_ns, publish_ns, &r.cdr) {
+            Ok(()) => true,
+            Err(e) => {
+                self.write_error = Some(e);
+                false
+            }
+        }
+    }
+
+    /// Writes what arrives until `stop`, the duration, the end of the channel or a
+    /// write error; flushes every second when something was written.
+    async fn run(
+        &mut self,
+        rx: &mut tokio::sync::mpsc::Receiver<Received>,
+        stop: impl std::future::Future<Output = ()>,
+    ) {
+        let mut stop = std::pin::pin!(stop);
+        let deadline = self
+            .cfg
+            .duration_s
+            .map(|s| tokio::time::Instant::now() + Duration::from_secs_f64(s));
+        let mut flush_tick = tokio::time::interval(Duration::from_secs(1));
+        let mut discovery_tick = tokio::time::interval(Duration::from_millis(100));
+        let mut dirty = false;
+        loop {
+            let until_deadline = async {
+                match deadline {
+                    Some(d) => tokio::time::sleep_until(d).await,
+                    None => std::future::pending().await,
+                }
+            };
+            let undiscovered = self.undiscovered();
+            tokio::select! {
+                r = rx.recv() => {
+                    let Some(r) = r else { break };
+                    dirty |= self.write(&r);
+                    if self.write_error.is_some() {
+                        break;
+                    }
+                }
+                _ = discovery_tick.tick(), if undiscovered => self.discover(),
+                _ = flush_tick.tick() => {
+                    if dirty {
+                        if let Err(e) = self.writer.flush() {
+                            self.write_error = Some(e);
+                            break;
+                        }
+                        dirty = false;
+                    }
+                }
+                _ = &mut stop => break,
+                _ = until_deadline => break,
+            }
+        }
+    }
+
+    /// Finishes the bag (also after a write error, which is then returned); the node is
+    /// handed back to be dropped after its spinner.
+    fn finish(self) -> (Result<RecordReport, NodeError>, ros2_client::Node) {
+        let node = self.node;
+        let report = (|| {
+            let undiscovered: Vec<String> = self
+                .cfg
+                .topics
+                .iter()
+                .zip(&self.channels)
+                .filter(|(_, c)| c.is_none())
+                .map(|((t, _), _)| t.clone())
+                .collect();
+            for t in &undiscovered {
+                log::warn!("{t}: no publisher was discovered: nothing recorded");
+            }
+            let recorded = self.writer.counts().into_iter().collect();
+            let files = self.writer.finish()?.mcap_paths;
+            if let Some(e) = self.write_error {
+                return Err(e.into());
+            }
+            Ok(RecordReport {
+                recorded,
+                out: self.cfg.out.clone(),
+                files,
+                raw: self.raw,
+                undiscovered,
+            })
+        })();
+        (report, node)
+    }
 }
