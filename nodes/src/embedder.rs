@@ -109,7 +109,7 @@ pub struct Rgb {
 
 /// Checks an image (sizes, step, data length, encoding) and converts it to rgb8.
 pub fn to_rgb(img: &Image, max_side: u32) -> Result<Rgb, ImageFault> {
-    to_rgb_checks(img, max_side)?;
+    check_image(img, max_side)?;
     let data = img
         .to_rgb8()
         .map_err(|e| ImageFault::Layout(e.to_string()))?;
@@ -125,7 +125,7 @@ pub fn to_rgb(img: &Image, max_side: u32) -> Result<Rgb, ImageFault> {
 pub fn into_rgb(img: Image, max_side: u32) -> Result<Rgb, ImageFault> {
     if img.encoding == "rgb8" && img.step == img.width.saturating_mul(3) {
         // the checks of to_rgb, without the conversion
-        to_rgb_checks(&img, max_side)?;
+        check_image(&img, max_side)?;
         return Ok(Rgb {
             width: img.width,
             height: img.height,
@@ -136,7 +136,8 @@ pub fn into_rgb(img: Image, max_side: u32) -> Result<Rgb, ImageFault> {
     to_rgb(&img, max_side)
 }
 
-fn to_rgb_checks(img: &Image, max_side: u32) -> Result<(), ImageFault> {
+/// The checks of [`to_rgb`] without the conversion: sizes, encoding, step and length.
+pub fn check_image(img: &Image, max_side: u32) -> Result<(), ImageFault> {
     if img.width == 0 || img.height == 0 {
         return Err(ImageFault::Empty {
             width: img.width,

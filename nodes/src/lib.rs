@@ -6,6 +6,8 @@
 //! the same code:
 //! - [`stereo`]: pairing left and right images by stamp (exact or within a slop) and
 //!   subsampling to the model's rate;
+//! - [`intake`]: the embedder's input: checks on arrival, pairing, the rate gate, and
+//!   conversion of the kept pairs only; a watch over quiet cameras;
 //! - [`embedder`]: image checks, the bounded pair queue, the embedding network;
 //! - [`segmenter`]: the online biLSTM over the embedding stream, resets on gaps;
 //! - [`pose`]: decoded poses through the IK to CRTK joint commands.
@@ -32,6 +34,7 @@
 
 pub mod bench;
 pub mod embedder;
+pub mod intake;
 pub mod offline;
 pub mod pose;
 pub mod segmenter;

@@ -141,7 +141,13 @@ fn torch_and_ros_are_apart() {
 #[test]
 fn the_node_logic_imports_no_transport() {
     let src = m2v_tests::root().join("nodes/src");
-    for m in ["stereo.rs", "embedder.rs", "segmenter.rs", "pose.rs"] {
+    for m in [
+        "stereo.rs",
+        "intake.rs",
+        "embedder.rs",
+        "segmenter.rs",
+        "pose.rs",
+    ] {
         let text = std::fs::read_to_string(src.join(m)).unwrap();
         for bad in ["ros2_client", "m2v_ros", "rustdds"] {
             assert!(!text.contains(bad), "nodes/src/{m} uses {bad}");

@@ -1,0 +1,329 @@
+//! The embedder's intake, transport-free: each camera image checked on arrival (cheap:
+//! header, sizes, encoding, data length), left and right paired by stamp, the pairs
+//! subsampled to the model's rate, and only the kept pairs converted to rgb8, so that
+//! frames the rate skips cost no conversion. [`CameraWatch`] tells a camera that went
+//! quiet from one that never published.
+//!
+//! ```
+//! use m2v_nodes::intake::{Intake, Intaken};
+//! use m2v_nodes::stereo::Side;
+//! use motion2vec_msgs::sensor_msgs::Image;
+//! let mut intake = Intake::new(0, 3.0, 4096);
+//! use motion2vec_msgs::{builtin_interfaces::Time, std_msgs::Header};
+//! let image = |stamp_ns: u64| {
+//!     let header = Header { stamp: Time::from_nanos(stamp_ns), frame_id: "left".into() };
+//!     Image::packed(header, 4, 2, "rgb8", vec![0; 24]).unwrap()
+//! };
+//! let mut pairs = 0;
+//! for frame in 0..30u64 {
+//!     let stamp_ns = frame * 1_000_000_000 / 30;
+//!     intake.push(Side::Left, image(stamp_ns), 0);
+//!     if let Intaken::Pair(_) = intake.push(Side::Right, image(stamp_ns), 0) {
+//!         pairs += 1;
+//!     }
+//! }
+//! assert_eq!(pairs, 3);
+//! assert_eq!(intake.counts().skipped_by_rate, 27);
+//! ```
+
+use crate::embedder::{ImageFault, StereoRgb, check_image, into_rgb};
+use crate::stereo::{RateGate, Side, StereoPairer};
+use motion2vec_msgs::sensor_msgs::Image;
+use std::time::{Duration, Instant};
+
+/// What one image did to the intake.
+#[derive(Debug)]
+pub enum Intaken {
+    /// Held until its partner comes (or counted unpaired later).
+    Waiting,
+    /// Its pair fell between two of the model's frames.
+    SkippedByRate,
+    /// A pair to embed.
+    Pair(StereoRgb),
+    /// Dropped: `side` is the faulty camera (`None`: the pair as a whole).
+    Fault {
+        /// The camera whose image is faulty, when it is one.
+        side: Option<Side>,
+        /// The image's or pair's stamp (ns).
+        stamp_ns: u64,
+        /// Why.
+        fault: ImageFault,
+    },
+}
+
+/// What the intake has counted.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct IntakeCounts {
+    /// Images received per camera (left, right), malformed ones included.
+    pub received: [u64; 2],
+    /// Images dropped as malformed (their pair included) per camera.
+    pub malformed: [u64; 2],
+    /// Pairs made.
+    pub paired: u64,
+    /// Images that never found a partner, per camera.
+    pub unpaired: [u64; 2],
+    /// Pairs whose two images differ in size.
+    pub size_mismatch: u64,
+    /// Pairs skipped by the model's rate.
+    pub skipped_by_rate: u64,
+    /// Pairs handed on to be embedded.
+    pub admitted: u64,
+}
+
+/// Pairing, rate gate and conversion of the embedder's input.
+#[derive(Debug)]
+pub struct Intake {
+    pairer: StereoPairer<(Image, u64)>,
+    gate: RateGate,
+    max_side: u32,
+    counts: IntakeCounts,
+}
+
+fn index(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+impl Intake {
+    /// Pairs stamps within `slop_ns`, keeps pairs at `rate_hz` (0: all), refuses images
+    /// with a side over `max_side`.
+    pub fn new(slop_ns: u64, rate_hz: f64, max_side: u32) -> Self {
+        Self {
+            pairer: StereoPairer::new(slop_ns, 32),
+            gate: RateGate::new(rate_hz),
+            max_side,
+            counts: IntakeCounts::default(),
+        }
+    }
+
+    /// Changes the pairing slop (the dynamic `slop_s` parameter).
+    pub fn set_slop_ns(&mut self, slop_ns: u64) {
+        self.pairer.set_slop_ns(slop_ns);
+    }
+
+    /// One image of `side`, arrived at `received_ns` (ns since the epoch).
+    pub fn push(&mut self, side: Side, img: Image, received_ns: u64) -> Intaken {
+        let i = index(side);
+        self.counts.received[i] += 1;
+        let stamp_ns = img.header.stamp.to_nanos();
+        if let Err(fault) = check_image(&img, self.max_side) {
+            self.counts.malformed[i] += 1;
+            return Intaken::Fault {
+                side: Some(side),
+                stamp_ns,
+                fault,
+            };
+        }
+        let Some(pair) = self.pairer.push(side, stamp_ns, (img, received_ns)) else {
+            return Intaken::Waiting;
+        };
+        let (l, r) = (&pair.left.0, &pair.right.0);
+        if (l.width, l.height) != (r.width, r.height) {
+            self.counts.size_mismatch += 1;
+            return Intaken::Fault {
+                side: None,
+                stamp_ns: pair.stamp_ns,
+                fault: ImageFault::StereoSize {
+                    left: (l.width, l.height),
+                    right: (r.width, r.height),
+                },
+            };
+        }
+        if !self.gate.admit(pair.stamp_ns) {
+            self.counts.skipped_by_rate += 1;
+            return Intaken::SkippedByRate;
+        }
+        let received_ns = pair.left.1.max(pair.right.1);
+        let converted = into_rgb(pair.left.0, self.max_side)
+            .map_err(|f| (Side::Left, f))
+            .and_then(|l| {
+                Ok((
+                    l,
+                    into_rgb(pair.right.0, self.max_side).map_err(|f| (Side::Right, f))?,
+                ))
+            });
+        match converted {
+            Ok((left, right)) => {
+                self.counts.admitted += 1;
+                Intaken::Pair(StereoRgb {
+                    stamp_ns: pair.stamp_ns,
+                    received_ns,
+                    left,
+                    right,
+                })
+            }
+            Err((side, fault)) => {
+                self.counts.malformed[index(side)] += 1;
+                Intaken::Fault {
+                    side: Some(side),
+                    stamp_ns: pair.stamp_ns,
+                    fault,
+                }
+            }
+        }
+    }
+
+    /// The counts so far (the pairer's included).
+    pub fn counts(&self) -> IntakeCounts {
+        IntakeCounts {
+            paired: self.pairer.paired(),
+            unpaired: self.pairer.unpaired(),
+            ..self.counts
+        }
+    }
+}
+
+/// A camera gone quiet while the other goes on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Missing {
+    /// The quiet camera.
+    pub quiet: Side,
+    /// Seconds since its last image (`None`: it never sent one).
+    pub quiet_for_s: Option<f64>,
+    /// Images the busy camera has sent.
+    pub busy_received: u64,
+}
+
+/// Watches the arrival times of both cameras.
+#[derive(Debug, Clone)]
+pub struct CameraWatch {
+    missing_after: Duration,
+    first_rx: [Option<Instant>; 2],
+    last_rx: [Option<Instant>; 2],
+    reported: bool,
+}
+
+impl CameraWatch {
+    /// A camera is missing after `missing_after` without an image while the other sends.
+    pub fn new(missing_after: Duration) -> Self {
+        Self {
+            missing_after,
+            first_rx: [None, None],
+            last_rx: [None, None],
+            reported: false,
+        }
+    }
+
+    /// An image of `side` arrived at `now`.
+    pub fn saw(&mut self, side: Side, now: Instant) {
+        self.first_rx[index(side)].get_or_insert(now);
+        self.last_rx[index(side)] = Some(now);
+    }
+
+    /// A newly missing camera (reported once until both send again): one that sent
+    /// nothing for `missing_after`, or that never sent while the other has been sending
+    /// for that long.
+    pub fn check(&mut self, now: Instant, received: [u64; 2]) -> Option<Missing> {
+        let fresh = |t: Option<Instant>| {
+            t.is_some_and(|t| now.saturating_duration_since(t) < self.missing_after)
+        };
+        let [l, r] = [fresh(self.last_rx[0]), fresh(self.last_rx[1])];
+        if l && r {
+            self.reported = false;
+            return None;
+        }
+        if l == r || self.reported {
+            return None;
+        }
+        let quiet = if l { 1 } else { 0 };
+        let quiet_for = self.last_rx[quiet].map(|t| now.saturating_duration_since(t));
+        // a camera that never sent: missing once the other has sent for that long
+        let waited =
+            quiet_for.or(self.first_rx[1 - quiet].map(|t| now.saturating_duration_since(t)));
+        if waited.is_none_or(|d| d <= self.missing_after) {
+            return None;
+        }
+        self.reported = true;
+        Some(Missing {
+            quiet: if quiet == 0 { Side::Left } else { Side::Right },
+            quiet_for_s: quiet_for.map(|d| d.as_secs_f64()),
+            busy_received: received[1 - quiet],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use motion2vec_msgs::builtin_interfaces::Time;
+
+    fn image(stamp_ns: u64, w: u32, h: u32) -> Image {
+        let header = motion2vec_msgs::std_msgs::Header {
+            stamp: Time::from_nanos(stamp_ns),
+            frame_id: "camera".into(),
+        };
+        Image::packed(header, w, h, "rgb8", vec![7; (w * h * 3) as usize]).unwrap()
+    }
+
+    #[test]
+    fn malformed_images_are_counted_on_arrival_and_sizes_must_agree() {
+        let mut intake = Intake::new(0, 0.0, 64);
+        let mut bad = image(5, 4, 2);
+        bad.data.truncate(3);
+        assert!(matches!(
+            intake.push(Side::Left, bad, 0),
+            Intaken::Fault {
+                side: Some(Side::Left),
+                ..
+            }
+        ));
+        assert!(matches!(
+            intake.push(Side::Right, image(6, 100, 2), 0),
+            Intaken::Fault {
+                fault: ImageFault::TooLarge { .. },
+                ..
+            }
+        ));
+        assert!(matches!(
+            intake.push(Side::Left, image(9, 4, 2), 0),
+            Intaken::Waiting
+        ));
+        assert!(matches!(
+            intake.push(Side::Right, image(9, 2, 4), 0),
+            Intaken::Fault {
+                side: None,
+                fault: ImageFault::StereoSize { .. },
+                ..
+            }
+        ));
+        assert!(matches!(
+            intake.push(Side::Left, image(12, 4, 2), 1),
+            Intaken::Waiting
+        ));
+        let Intaken::Pair(p) = intake.push(Side::Right, image(12, 4, 2), 3) else {
+            panic!("a pair")
+        };
+        assert_eq!((p.stamp_ns, p.received_ns, p.left.data.len()), (12, 3, 24));
+        let c = intake.counts();
+        assert_eq!(c.received, [3, 3]);
+        assert_eq!(c.malformed, [1, 1]);
+        assert_eq!((c.paired, c.size_mismatch, c.admitted), (2, 1, 1));
+    }
+
+    #[test]
+    fn a_quiet_camera_is_reported_once_with_whether_it_ever_sent() {
+        let t0 = Instant::now();
+        let s = |x: f64| t0 + Duration::from_secs_f64(x);
+        let mut w = CameraWatch::new(Duration::from_secs(1));
+        assert_eq!(w.check(s(0.0), [0, 0]), None);
+        w.saw(Side::Left, s(0.1));
+        assert_eq!(w.check(s(0.5), [1, 0]), None, "not yet a second");
+        w.saw(Side::Left, s(1.5));
+        let m = w.check(s(1.6), [2, 0]).unwrap();
+        assert_eq!(
+            (m.quiet, m.quiet_for_s, m.busy_received),
+            (Side::Right, None, 2)
+        );
+        w.saw(Side::Left, s(1.9));
+        assert_eq!(w.check(s(2.0), [3, 0]), None, "reported once");
+        w.saw(Side::Right, s(2.1));
+        w.saw(Side::Left, s(2.1));
+        assert_eq!(w.check(s(2.2), [4, 1]), None);
+        w.saw(Side::Left, s(3.5));
+        let m = w.check(s(3.6), [5, 1]).unwrap();
+        assert_eq!(m.quiet, Side::Right);
+        assert!((m.quiet_for_s.unwrap() - 1.5).abs() < 1e-9);
+    }
+}
