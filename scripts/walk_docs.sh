@@ -10,24 +10,33 @@
 #   scripts/walk_docs.sh --dry-run  # only print what would run
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-tiny=0 dry=0
-for a in "$@"; do
-  case "$a" in --tiny) tiny=1 ;; --dry-run) dry=1 ;; *) echo "usage: $0 [--tiny] [--dry-run]" >&2; exit 2 ;; esac
+tiny=0 dry=0 from="" walk=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --tiny) tiny=1 ;;
+    --dry-run) dry=1 ;;
+    --from) from=$2; shift ;;   # start at docs/<from>.md ...
+    --dir) walk=$2; shift ;;    # ... in the directory of an earlier walk
+    *) echo "usage: $0 [--tiny] [--dry-run] [--from FILE --dir WALKDIR]" >&2; exit 2 ;;
+  esac
+  shift
 done
-walk=$(mktemp -d /tmp/m2v-docwalk-XXXXXX)
+[ -n "$walk" ] || walk=$(mktemp -d /tmp/m2v-docwalk-XXXXXX)
 mkdir -p "$walk/bin"
 export PATH="$walk/bin:$PATH"
-ln -s "$here/scripts/m2v" "$walk/bin/m2v"
+ln -sf "$here/scripts/m2v" "$walk/bin/m2v"
 # dependency order: the set first, the setup last (it rewrites .cargo/config.toml)
 files=(synthetic bags contracts kinematics training experiments suite testing setup)
 skipped=()
 ran=0
 t_all=$(date +%s)
 for f in "${files[@]}"; do
+  if [ -n "$from" ]; then [ "$f" = "$from" ] && from="" || continue; fi
   md="$here/docs/$f.md"
   [ -f "$md" ] || continue
   script="$walk/$f.sh"
-  printf 'set -eo pipefail\ncd %q\n' "$here" > "$script"
+  # -e as a careful reader; no pipefail: `| head -4` ends the command before it (141)
+  printf 'set -e\ncd %q\n' "$here" > "$script"
   n=0
   while IFS= read -r line; do
     cmd=${line#\$ }

@@ -2,11 +2,13 @@
 //! model input size, with labels and pose targets, in one memory-mapped file
 //! that gives random access by frame (`m2v data cache`).
 //!
-//! File layout: `M2VCACHE`, `u32` version (2), `u32` header length, the JSON
+//! File layout: `M2VCACHE`, `u32` version (3), `u32` header length, the JSON
 //! [`CacheHeader`], zero padding to a multiple of 64, then `frames` rgb24 frames
-//! of `width * height * 3` bytes each. Frames are decoded at the video's own size
-//! and resized with [`crate::image::resize_rgb8`] (version 1 let ffmpeg scale them,
-//! which a ROS image stream cannot reproduce).
+//! of `width * height * 3` bytes each, then one little-endian `u32` CRC-32 per frame
+//! ([`CacheFile::verify`] checks them: training does on open, `m2v data cache --verify`
+//! on request). Frames are decoded at the video's own size and resized with
+//! [`crate::image::resize_rgb8`] (version 1 let ffmpeg scale them, which a ROS image
+//! stream cannot reproduce; version 2 had no checksums).
 
 use crate::classes::Gesture;
 use crate::formats::{Arm, ArmState, KINEMATICS_COLUMNS};
@@ -20,7 +22,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"M2VCACHE";
 /// The cache format version.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// A pose target per arm as the paper uses it: position (3), quaternion x y z w (4), jaw (1).
 pub type PoseTarget = [f64; 8];
@@ -113,7 +115,7 @@ impl CacheFile {
             serde_json::from_slice(hjson).map_err(|e| bad(format!("header: {e}")))?;
         let data_start = (16 + hlen).div_ceil(64) * 64;
         let n = header.source_indices.len();
-        let need = data_start + n * header.width as usize * header.height as usize * 3;
+        let need = data_start + n * (header.width as usize * header.height as usize * 3 + 4);
         if map.len() != need || header.labels.len() != n || header.poses.len() != n {
             return Err(bad(format!(
                 "file is {} bytes, header describes {need}",
@@ -131,6 +133,34 @@ impl CacheFile {
     /// Number of frames.
     pub fn len(&self) -> usize {
         self.header.source_indices.len()
+    }
+
+    /// Checks every frame against its CRC-32; the first damaged frame is an error
+    /// naming the file and the frame.
+    pub fn verify(&self) -> Result<(), DataError> {
+        let size = self.header.width as usize * self.header.height as usize * 3;
+        let crcs = self.data_start + self.len() * size;
+        for i in 0..self.len() {
+            let start = self.data_start + i * size;
+            let got = crc32fast::hash(&self.map[start..start + size]);
+            let at = crcs + 4 * i;
+            let want = u32::from_le_bytes([
+                self.map[at],
+                self.map[at + 1],
+                self.map[at + 2],
+                self.map[at + 3],
+            ]);
+            if got != want {
+                return Err(DataError::Layout {
+                    path: self.path.display().to_string(),
+                    detail: format!(
+                        "frame {i} of {}: checksum {got:08x}, written {want:08x}: the cache is damaged",
+                        self.len()
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Whether it holds no frame.
@@ -251,6 +281,11 @@ pub fn build(
         });
     }
     let (header, n) = header_of(ds, t, camera, fps, size)?;
+    let frame_bytes = size.0 as u64 * size.1 as u64 * 3;
+    check_free_space(
+        out,
+        header.source_indices.len() as u64 * (frame_bytes + 4) + 4096,
+    )?;
     let tmp = out.with_extension("partial");
     let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io_err(&tmp))?);
     let hjson = serde_json::to_vec(&header).map_err(|e| DataError::Layout {
@@ -265,13 +300,43 @@ pub fn build(
     head.resize(head.len().div_ceil(64) * 64, 0);
     f.write_all(&head).map_err(io_err(&tmp))?;
     let mut frames = KeptFrames::open(&t.video[camera], n, header.source_fps, fps, size)?;
+    let mut crcs = Vec::with_capacity(4 * header.source_indices.len());
     while let Some(frame) = frames.next()? {
         f.write_all(&frame).map_err(io_err(&tmp))?;
+        crcs.extend_from_slice(&crc32fast::hash(&frame).to_le_bytes());
     }
+    f.write_all(&crcs).map_err(io_err(&tmp))?;
     f.flush().map_err(io_err(&tmp))?;
     drop(f);
     std::fs::rename(&tmp, out).map_err(io_err(out))?;
     Ok(header)
+}
+
+/// Refuses to write `bytes` next to `out` when its file system has less free space
+/// (with 1 GiB to spare), naming both figures.
+pub fn check_free_space(out: &Path, bytes: u64) -> Result<(), DataError> {
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let Ok(st) = rustix::fs::statvfs(dir) else {
+        return Ok(()); // not knowable here: the write itself will tell
+    };
+    let free = st.f_bavail.saturating_mul(st.f_frsize);
+    const SPARE: u64 = 1 << 30;
+    if bytes.saturating_add(SPARE) > free {
+        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+        return Err(DataError::Layout {
+            path: out.display().to_string(),
+            detail: format!(
+                "this frame cache needs {:.2} GiB, but {} has {:.2} GiB free (1 GiB is kept spare): free space, or choose a smaller --size or another cache directory",
+                gib(bytes),
+                dir.display(),
+                gib(free)
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The resampled frames of a trial and camera, from its cache file when one matches
@@ -306,6 +371,7 @@ impl Frames {
             if p.is_file() {
                 let c = CacheFile::open(&p)?;
                 if (c.header.width, c.header.height) == size && (c.header.fps - fps).abs() < 1e-9 {
+                    c.verify()?;
                     return Ok(Frames::Cached(c));
                 }
                 log::warn!(
@@ -422,16 +488,20 @@ pub fn build_dir(
                                 ),
                             ));
                         }
-                        if is_current(h, ds, t, cam, fps, size)? {
-                            r.kept += 1;
-                            log::info!("{} is current: kept", path.display());
-                            continue;
-                        }
-                        // derived data of an older version of this trial: ours to rebuild
-                        log::warn!(
-                            "{}: stale (the trial's frames, labels or poses changed since it was built): rebuilding it",
-                            path.display()
-                        );
+                        let why = match c.verify() {
+                            Err(e) => format!("{e}: rebuilding it"),
+                            Ok(()) if is_current(h, ds, t, cam, fps, size)? => {
+                                r.kept += 1;
+                                log::info!("{} is current: kept", path.display());
+                                continue;
+                            }
+                            // derived data of an older version of this trial: ours to rebuild
+                            Ok(()) => format!(
+                                "{}: stale (the trial's frames, labels or poses changed since it was built): rebuilding it",
+                                path.display()
+                            ),
+                        };
+                        log::warn!("{why}");
                         drop(c);
                         std::fs::remove_file(&path).map_err(io_err(&path))?;
                         r.rebuilt += 1;

@@ -88,6 +88,28 @@ fn read(path: &Path) -> Result<String, DataError> {
     })
 }
 
+/// Names the transcriptions whose trial has no kinematics file (so it is not a trial here).
+fn warn_without_kinematics(dir: &Path, task: &str, trials: &[TrialFiles]) {
+    let Ok(entries) = std::fs::read_dir(dir.join("transcriptions")) else {
+        return;
+    };
+    for e in entries.filter_map(Result::ok) {
+        let path = e.path();
+        let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
+            continue;
+        };
+        if path.extension().is_some_and(|x| x == "txt")
+            && parse_trial_name(stem, task).is_some()
+            && !trials.iter().any(|t| t.name == stem)
+        {
+            log::warn!(
+                "{}: no kinematics/AllGestures/{stem}.txt beside it: {stem} is not a trial here",
+                path.display()
+            );
+        }
+    }
+}
+
 impl Dataset {
     /// Opens `root/<task>` (or `root` itself if it is the task directory).
     pub fn open(root: &Path, task: &str) -> Result<Self, DataError> {
@@ -119,7 +141,19 @@ impl Dataset {
                 log::warn!("{}: not a {task} trial name, ignored", path.display());
                 continue;
             };
+            if !path.is_file() {
+                return Err(DataError::Layout {
+                    path: path.display().to_string(),
+                    detail: "not a file: the kinematics of a trial is a text file".into(),
+                });
+            }
             let tr = dir.join("transcriptions").join(format!("{stem}.txt"));
+            if tr.exists() && !tr.is_file() {
+                return Err(DataError::Layout {
+                    path: tr.display().to_string(),
+                    detail: "not a file: the transcription of a trial is a text file".into(),
+                });
+            }
             trials.push(TrialFiles {
                 name: stem.clone(),
                 user,
@@ -130,6 +164,7 @@ impl Dataset {
             });
         }
         trials.sort_by(|a, b| a.name.cmp(&b.name));
+        warn_without_kinematics(&dir, task, &trials);
         let meta_path = dir.join(format!("meta_file_{task}.txt"));
         let meta = if meta_path.is_file() {
             formats::parse_meta(&read(&meta_path)?, &meta_path.display().to_string())?
@@ -171,7 +206,16 @@ impl Dataset {
         let kinematics =
             formats::parse_kinematics(&read(&t.kinematics)?, &t.kinematics.display().to_string())?;
         let intervals = match &t.transcription {
-            Some(p) => formats::parse_transcription(&read(p)?, &p.display().to_string())?,
+            Some(p) => {
+                let iv = formats::parse_transcription(&read(p)?, &p.display().to_string())?;
+                if iv.is_empty() {
+                    log::warn!(
+                        "{}: an empty transcription: every frame is IDLE",
+                        p.display()
+                    );
+                }
+                iv
+            }
             None => {
                 log::warn!("{}: no transcription: every frame is IDLE", t.name);
                 Vec::new()

@@ -119,7 +119,24 @@ pub fn score_selected_as(
             file: file.clone(),
             detail: format!("the trial it names: {e}"),
         })?;
-        trials.insert(name.clone(), ds.load(t)?);
+        let data = ds.load(t)?;
+        if data.intervals.is_empty() {
+            return Err(EvalError::File {
+                file: t.transcription.as_ref().map_or_else(
+                    || format!("transcriptions/{name}.txt"),
+                    |p| p.display().to_string(),
+                ),
+                detail: format!(
+                    "{} of the trial {name}: it labels no gesture, so {file} cannot be scored",
+                    if t.transcription.is_some() {
+                        "empty transcription"
+                    } else {
+                        "no transcription"
+                    }
+                ),
+            });
+        }
+        trials.insert(name.clone(), data);
         preds.push((name, file, pred));
     }
     evaluate_as(&preds, &trials, ends)

@@ -167,6 +167,26 @@ pub fn load_split(
         .filter(|n| present(n))
         .map(|n| load(embed, ds, n, classes))
         .collect::<anyhow::Result<_>>()?;
+    let absent = |names: &[String]| -> Vec<String> {
+        names.iter().filter(|n| !present(n)).cloned().collect()
+    };
+    let missing_test = absent(&test_names);
+    if !test.is_empty() && !missing_test.is_empty() {
+        bail!(
+            "{}: no embedding of the test trial(s) {} ({}.npy), so they cannot be scored; `m2v embed --trials all` writes every trial",
+            embed.display(),
+            missing_test.join(", "),
+            missing_test[0]
+        );
+    }
+    let missing_train = absent(&train_names);
+    if !train.is_empty() && !missing_train.is_empty() {
+        log::warn!(
+            "{}: no embedding of the training trial(s) {}: fitted without them",
+            embed.display(),
+            missing_train.join(", ")
+        );
+    }
     if train.is_empty() || test.is_empty() {
         bail!(
             "{}: needs embeddings of the paper split's training and test trials (found {} and {}); `m2v embed --trials all` writes them",
@@ -271,6 +291,12 @@ pub fn fit_predict(
                 .iter()
                 .flat_map(|s| s.y.iter().copied())
                 .collect();
+            anyhow::ensure!(
+                o.k <= labels.len(),
+                "--k {}: more neighbours than the {} labelled reference frames",
+                o.k,
+                labels.len()
+            );
             test.iter()
                 .map(|s| m2v_learn::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k))
                 .collect::<Result<_, _>>()?

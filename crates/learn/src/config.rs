@@ -715,13 +715,22 @@ impl EmbedConfig {
         if self.train.batch < 4 {
             return bad(format!("train.batch = {}: at least 4", self.train.batch));
         }
-        if self.loss.classes_per_batch < 2 || self.loss.classes_per_batch > self.train.batch / 2 {
+        let class_batches = matches!(
+            self.loss.kind,
+            LossKind::Triplet | LossKind::Npairs | LossKind::M2vT
+        );
+        if class_batches
+            && (self.loss.classes_per_batch < 2
+                || self.loss.classes_per_batch > self.train.batch / 2)
+        {
             return bad(format!(
                 "loss.classes_per_batch = {}: between 2 and batch / 2",
                 self.loss.classes_per_batch
             ));
         }
-        if self.loss.tcc_frames < 2 || 2 * self.loss.tcc_frames > self.train.batch {
+        if self.loss.kind == LossKind::Tcc
+            && (self.loss.tcc_frames < 2 || 2 * self.loss.tcc_frames > self.train.batch)
+        {
             return bad(format!(
                 "loss.tcc_frames = {}: between 2 and batch / 2",
                 self.loss.tcc_frames

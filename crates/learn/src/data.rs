@@ -149,11 +149,12 @@ pub fn open_cache(
                     && (h.width, h.height) == size
                     && (h.fps - fps).abs() <= 1e-9
                 {
-                    if cache::is_current(h, ds, t, camera, fps, size)? {
-                        return Ok(c);
+                    match c.verify() {
+                        Err(e) => e.to_string(),
+                        Ok(()) if cache::is_current(h, ds, t, camera, fps, size)? => return Ok(c),
+                        Ok(()) => "is stale: the trial's frames, labels or poses changed since it was built"
+                            .to_owned(),
                     }
-                    "is stale: the trial's frames, labels or poses changed since it was built"
-                        .to_owned()
                 } else {
                     format!(
                         "holds {} {} at {} fps {}x{}",

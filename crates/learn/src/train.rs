@@ -784,6 +784,19 @@ fn trials_of(req: &TrainRequest) -> Result<Trials> {
         detail,
     })?;
     let (train_trials, test_trials) = split_trials(&ds, split)?;
+    if let Labelled::Count(k) = cfg.data.labelled
+        && k > train_trials.len()
+        && req.labelled.is_none()
+    {
+        return Err(LearnError::Config {
+            file: "data.labelled".into(),
+            detail: format!(
+                "{k} labelled trials, but the split {:?} has only {} training trials",
+                cfg.data.split,
+                train_trials.len()
+            ),
+        });
+    }
     let labelled = req
         .labelled
         .clone()

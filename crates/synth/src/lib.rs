@@ -379,6 +379,24 @@ fn check(cfg: &SynthConfig, out: &Path) -> Result<PathBuf, DataError> {
             detail: "need 1..25 surgeons, 1..999 trials, 1..5 stitches".into(),
         });
     }
+    if let Some(d) = &cfg.drop_trial {
+        let exists = (0..cfg.surgeons).any(|s| {
+            let user = (b'B' + s as u8) as char;
+            (1..=cfg.trials).any(|t| *d == format!("Suturing_{user}{t:03}"))
+        });
+        if !exists {
+            return Err(DataError::Layout {
+                path: out.display().to_string(),
+                detail: format!(
+                    "--drop-trial {d}: no such trial in {} surgeons x {} trials (Suturing_B001 .. Suturing_{}{:03})",
+                    cfg.surgeons,
+                    cfg.trials,
+                    (b'B' + cfg.surgeons as u8 - 1) as char,
+                    cfg.trials
+                ),
+            });
+        }
+    }
     Ok(task_dir)
 }
 

@@ -113,7 +113,11 @@ fn config(args: &Args) -> anyhow::Result<EmbedConfig> {
     if let Some(d) = &args.cache {
         c.data.cache_dir = Some(d.clone());
     }
-    c.validate("the command line")?;
+    let source = match &args.config {
+        Some(p) => format!("{} with the command line's flags", p.display()),
+        None => "the command line".into(),
+    };
+    c.validate(&source)?;
     Ok(c)
 }
 

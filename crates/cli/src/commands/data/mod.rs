@@ -1,6 +1,6 @@
 //! `m2v data info|cache|calibrate|stats`: the JIGSAWS layout (real or synthetic).
 
-use anyhow::bail;
+use anyhow::{Context as _, bail};
 
 pub mod calibrate;
 pub mod stats;
@@ -34,8 +34,8 @@ enum Cmd {
     /// Write memory-mapped frame caches (resampled, resized, with labels and pose targets).
     Cache {
         /// Dataset root.
-        #[arg(long)]
-        root: PathBuf,
+        #[arg(long, required_unless_present = "verify")]
+        root: Option<PathBuf>,
         /// Task.
         #[arg(long, default_value = "Suturing")]
         task: String,
@@ -51,6 +51,9 @@ enum Cmd {
         /// Output directory (files `<trial>_capture{1,2}.m2vc`; existing files are kept).
         #[arg(long)]
         out: PathBuf,
+        /// Check every cache in --out against its checksums instead (exit 1 on a damaged one).
+        #[arg(long, conflicts_with = "root")]
+        verify: bool,
     },
     /// Reader throughput (frames/s decoded and resampled) against ffmpeg alone on one video.
     Bench {
@@ -82,7 +85,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             fps,
             size,
             out,
-        } => cache(root, task, split, *fps, *size, out),
+            verify,
+        } => match root {
+            Some(root) if !*verify => cache(root, task, split, *fps, *size, out),
+            _ => verify_caches(out),
+        },
         Cmd::Calibrate(a) => calibrate::run(a),
         Cmd::Stats(a) => stats::run(a),
         Cmd::Bench { video, fps, size } => bench::run(video, *fps, *size),
@@ -208,6 +215,44 @@ fn cache(
         names.len(),
         out.display()
     );
+    Ok(())
+}
+
+/// `m2v data cache --verify`: every `.m2vc` of `dir` against its checksums.
+fn verify_caches(dir: &std::path::Path) -> anyhow::Result<()> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .with_context(|| dir.display().to_string())?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "m2vc"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("{}: no .m2vc frame caches here", dir.display());
+    }
+    let bar = indicatif::ProgressBar::new(files.len() as u64);
+    let mut damaged = Vec::new();
+    for f in &files {
+        if let Err(e) = m2v_data::cache::CacheFile::open(f).and_then(|c| c.verify()) {
+            bar.suspend(|| eprintln!("damaged: {e}"));
+            damaged.push(f.display().to_string());
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "{} of {} frame caches in {} intact",
+        files.len() - damaged.len(),
+        files.len(),
+        dir.display()
+    );
+    if !damaged.is_empty() {
+        bail!(
+            "{} damaged: {} (`m2v data cache` with the same flags rebuilds them)",
+            damaged.len(),
+            damaged.join(", ")
+        );
+    }
     Ok(())
 }
 
