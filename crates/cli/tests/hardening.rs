@@ -316,3 +316,110 @@ fn suite_outputs_are_checked_before_the_run() {
     ]);
     assert!(!ok && err.contains("cannot write there"), "{err}");
 }
+
+#[test]
+fn damaged_caches_bad_trials_and_counts_beyond_the_set_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 2, 2, "64x48", 8);
+    let r = root.to_str().unwrap();
+    // a frame cache with bytes overwritten inside its body
+    let cache = tmp.path().join("cache");
+    let c = cache.to_str().unwrap();
+    let build = ["data", "cache", "--root", r, "--size", "32x24", "--out", c];
+    common::m2v_ok(&build);
+    let text = common::m2v_ok(&["data", "cache", "--verify", "--out", c]);
+    assert!(text.contains("8 of 8 frame caches"), "{text}");
+    let f = cache.join("Suturing_B001_capture1.m2vc");
+    let mut bytes = std::fs::read(&f).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid..mid + 5000].fill(0xAB);
+    std::fs::write(&f, &bytes).unwrap();
+    let (ok, _, err) = m2v(&["data", "cache", "--verify", "--out", c]);
+    assert!(
+        !ok && err.contains("Suturing_B001_capture1.m2vc") && err.contains("checksum"),
+        "{err}"
+    );
+    // the cache command rebuilds it
+    let text = common::m2v_ok(&build);
+    assert!(text.contains("1 of them replacing"), "{text}");
+    common::m2v_ok(&["data", "cache", "--verify", "--out", c]);
+    // a trial that does not exist, more labelled trials than the split has
+    let (ok, _, err) = m2v(&[
+        "synth",
+        "--drop-trial",
+        "Suturing_Z009",
+        "--out",
+        tmp.path().join("s").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("--drop-trial Suturing_Z009: no such trial"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("s").exists());
+    let m = tmp.path().join("m");
+    let (ok, _, err) = m2v(&[
+        "train",
+        "--root",
+        r,
+        "--out",
+        m.to_str().unwrap(),
+        "--quick",
+        "--labelled",
+        "99",
+    ]);
+    assert!(
+        !ok && err.contains("data.labelled") && err.contains("99 labelled trials"),
+        "{err}"
+    );
+    assert!(!m.exists());
+    // an empty config with a small batch: no complaint about the TCC loss it does not use
+    let empty = tmp.path().join("empty.toml");
+    std::fs::write(&empty, "").unwrap();
+    let (ok, _, err) = m2v(&[
+        "train",
+        "--root",
+        "/nonexistent",
+        "--out",
+        m.to_str().unwrap(),
+        "--config",
+        empty.to_str().unwrap(),
+        "--batch",
+        "16",
+    ]);
+    assert!(
+        !ok && !err.contains("tcc_frames") && err.contains("/nonexistent"),
+        "{err}"
+    );
+    // an empty transcription, a kinematics "file" that is a directory
+    let task = root.join("Suturing");
+    let pred = tmp.path().join("pred");
+    std::fs::create_dir_all(&pred).unwrap();
+    let header = m2v_eval::csv::header(&m2v_data::classes::ClassMap::suturing(), 0);
+    let mut row = String::from("0,0.000000,G1,REACH-N-R,1.0");
+    row.push_str(&",0.1".repeat(11));
+    row.push_str(&",".repeat(16));
+    std::fs::write(pred.join("Suturing_B001.csv"), format!("{header}\n{row}\n")).unwrap();
+    std::fs::write(task.join("transcriptions/Suturing_B001.txt"), "").unwrap();
+    let eval = [
+        "eval",
+        "--pred",
+        pred.to_str().unwrap(),
+        "--root",
+        r,
+        "--trials",
+        "present",
+    ];
+    let (ok, _, err) = m2v(&eval);
+    assert!(
+        !ok && err.contains("empty transcription") && err.contains("Suturing_B001"),
+        "{err}"
+    );
+    std::fs::remove_file(task.join("kinematics/AllGestures/Suturing_C002.txt")).unwrap();
+    std::fs::create_dir(task.join("kinematics/AllGestures/Suturing_C002.txt")).unwrap();
+    let (ok, _, err) = m2v(&eval);
+    assert!(
+        !ok && err.contains("Suturing_C002.txt") && err.contains("not a file"),
+        "{err}"
+    );
+}

@@ -97,4 +97,43 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
         tmp.path().join("x").to_str().unwrap(),
     ]);
     assert!(!ok && err.contains("m2v embed --trials all"), "{err}");
+    // more neighbours than reference frames
+    let (ok, _, err) = m2v(&[
+        "seqmodel",
+        "--kind",
+        "knn",
+        "--k",
+        "1000000",
+        "--embed",
+        e,
+        "--root",
+        r,
+        "--out",
+        tmp.path().join("k").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("--k 1000000") && err.contains("reference frames"),
+        "{err}"
+    );
+    // a test trial without its embedding is named, not skipped
+    let (_, test) = m2v_data::layout::Dataset::open(&root, "Suturing")
+        .unwrap()
+        .paper_split();
+    std::fs::remove_file(emb.join(format!("{}.npy", test[0]))).unwrap();
+    let (ok, _, err) = m2v(&[
+        "seqmodel",
+        "--kind",
+        "knn",
+        "--embed",
+        e,
+        "--root",
+        r,
+        "--out",
+        tmp.path().join("m").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains(&test[0]) && err.contains("cannot be scored"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("m").exists());
 }
