@@ -209,3 +209,151 @@ fn a_closed_pipe_ends_quietly() {
         "{err}"
     );
 }
+
+/// Runs `m2v args` to its end (killed after 60 s: a hang fails the test); returns
+/// (exit code, stderr). A signal (abort, segfault) fails the test.
+fn run_to_end(args: &[&str]) -> (i32, String) {
+    let mut child = Command::new(common::M2V)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read as _;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            let code = st
+                .code()
+                .unwrap_or_else(|| panic!("{args:?}: killed by a signal: {err}"));
+            assert!(!err.contains("panicked"), "{args:?}: {err}");
+            return (code, err);
+        }
+        if t0.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("{args:?}: still running after 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The `key = number` lines of a TOML text, with their section: (line index, section, key).
+fn numeric_fields(text: &str) -> Vec<(usize, String, String)> {
+    let mut section = String::new();
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            section = l.trim_matches(|c| c == '[' || c == ']').to_owned();
+            continue;
+        }
+        if let Some((k, v)) = l.split_once(" = ") {
+            let v = v.split('#').next().unwrap_or("").trim();
+            if v.parse::<f64>().is_ok() {
+                out.push((i, section.clone(), k.trim().to_owned()));
+            }
+        }
+    }
+    out
+}
+
+/// `text` with line `i`'s value replaced by `value`.
+fn with_value(text: &str, i: usize, value: &str) -> String {
+    text.lines()
+        .enumerate()
+        .map(|(j, l)| match l.split_once(" = ") {
+            Some((k, _)) if j == i => format!("{k} = {value}"),
+            _ => l.to_owned(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+const ABSURD: [&str; 5] = ["nan", "inf", "-1", "0", "1000000000"];
+
+#[test]
+fn every_numeric_config_field_at_absurd_values_fails_cleanly_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (code, _) = run_to_end(&["train", "--show-default-config"]);
+    assert_eq!(code, 0);
+    let text = common::m2v_ok(&["train", "--show-default-config"]);
+    let fields = numeric_fields(&text);
+    assert!(fields.len() > 20, "{fields:?}");
+    let cfg = tmp.path().join("c.toml");
+    let out = tmp.path().join("out");
+    let mut accepted = Vec::new();
+    for (i, section, key) in &fields {
+        for v in ABSURD {
+            std::fs::write(&cfg, with_value(&text, *i, v)).unwrap();
+            let args = [
+                "train",
+                "--root",
+                "/nonexistent",
+                "--out",
+                out.to_str().unwrap(),
+                "--config",
+                cfg.to_str().unwrap(),
+            ];
+            let (code, err) = run_to_end(&args);
+            assert_ne!(code, 0, "{section}.{key} = {v}: {err}");
+            assert!(
+                !out.exists(),
+                "{section}.{key} = {v} left {}",
+                out.display()
+            );
+            if err.contains("/nonexistent") {
+                accepted.push(format!("{section}.{key} = {v}"));
+                // NaN, infinities and negatives are never a configuration
+                assert!(
+                    !["nan", "inf", "-1"].contains(&v),
+                    "{section}.{key} = {v} was accepted: {err}"
+                );
+            } else {
+                assert!(err.contains(key.as_str()), "{section}.{key} = {v}: {err}");
+            }
+        }
+    }
+    eprintln!("accepted (meaningful) values: {accepted:?}");
+}
+
+#[test]
+fn every_numeric_model_toml_field_at_absurd_values_is_refused_by_model_info() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = std::path::PathBuf::from(common::repo("models/suturing-quick"));
+    let dir = tmp.path().join("m");
+    std::fs::create_dir_all(&dir).unwrap();
+    for e in std::fs::read_dir(&src).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    let toml = dir.join("model.toml");
+    let text = std::fs::read_to_string(&toml).unwrap();
+    let mut accepted = Vec::new();
+    for (i, section, key) in numeric_fields(&text) {
+        for v in ABSURD {
+            std::fs::write(&toml, with_value(&text, i, v)).unwrap();
+            let (code, err) = run_to_end(&["model", "info", dir.to_str().unwrap()]);
+            if code == 0 {
+                accepted.push(format!("{section}.{key} = {v}"));
+            } else {
+                assert!(err.contains(key.as_str()), "{section}.{key} = {v}: {err}");
+            }
+        }
+    }
+    std::fs::write(&toml, &text).unwrap();
+    // what a model may hold: a seed or noise of 0, a record of how it was trained
+    for a in &accepted {
+        assert!(
+            !a.ends_with("= nan") && !a.ends_with("= inf") && !a.ends_with("= -1"),
+            "accepted: {accepted:?}"
+        );
+    }
+    eprintln!("accepted (meaningful) values: {accepted:?}");
+}

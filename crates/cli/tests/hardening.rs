@@ -55,7 +55,7 @@ fn model_toml_fields_are_checked_by_every_loader_and_by_model_info() {
         (
             "huge",
             Box::new(|t| t.replace("input_width = 128", "input_width = 100000")),
-            "input 100000x96",
+            "input_height = 100000x96",
         ),
         (
             "dim0",

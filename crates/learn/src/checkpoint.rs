@@ -273,7 +273,7 @@ pub fn validate(m: &ModelToml, path: &Path) -> Result<()> {
         || !(MIN_INPUT_SIDE..=side).contains(&n.input_height)
     {
         return bad(format!(
-            "[embed.net] input {}x{}: each side must be in {MIN_INPUT_SIDE}..={side}",
+            "[embed.net] input_width x input_height = {}x{}: each side must be in {MIN_INPUT_SIDE}..={side}",
             n.input_width, n.input_height
         ));
     }
@@ -340,14 +340,25 @@ pub fn validate(m: &ModelToml, path: &Path) -> Result<()> {
                 "[pose.scale]: means must be finite, standard deviations finite and > 0".into(),
             );
         }
-        if !(p.noise_variance.is_finite() && p.noise_variance >= 0.0) {
+        if !(p.noise_variance.is_finite() && (0.0..=1.0).contains(&p.noise_variance)) {
             return bad(format!(
-                "[pose] noise_variance = {}: must be finite and >= 0",
+                "[pose] noise_variance = {}: must be in 0..=1 (images are in [0, 1])",
                 p.noise_variance
             ));
         }
     }
-    Ok(())
+    if let Some(s) = &m.segmenter
+        && !(s.test_accuracy.is_finite() && (0.0..=1.0).contains(&s.test_accuracy))
+    {
+        return bad(format!(
+            "[segmenter] test_accuracy = {}: an accuracy is in 0..=1",
+            s.test_accuracy
+        ));
+    }
+    // the record of how the model was trained holds a configuration like any other
+    m.training
+        .config
+        .validate(&format!("{} [training.config]", path.display()))
 }
 
 /// The path of a part's file.
