@@ -110,11 +110,10 @@ pub struct Rgb {
 /// Checks an image (sizes, step, data length, encoding) and converts it to rgb8.
 pub fn to_rgb(img: &Image, max_side: u32) -> Result<Rgb, ImageFault> {
     check_image(img, max_side)?;
-    let data = img
-        .to_rgb8()
-        .map_err(|e| ImageFault::Layout(e.to_string()))?;
     Ok(Rgb {
-        data,
+        data: img
+            .to_rgb8()
+            .map_err(|e| ImageFault::Layout(e.to_string()))?,
         width: img.width,
         height: img.height,
         frame_id: img.header.frame_id.clone(),
@@ -123,17 +122,24 @@ pub fn to_rgb(img: &Image, max_side: u32) -> Result<Rgb, ImageFault> {
 
 /// [`to_rgb`] taking the message: a packed rgb8 image gives up its buffer (no copy).
 pub fn into_rgb(img: Image, max_side: u32) -> Result<Rgb, ImageFault> {
-    if img.encoding == "rgb8" && img.step == img.width.saturating_mul(3) {
-        // the checks of to_rgb, without the conversion
-        check_image(&img, max_side)?;
-        return Ok(Rgb {
-            width: img.width,
-            height: img.height,
-            frame_id: img.header.frame_id,
-            data: img.data,
-        });
-    }
-    to_rgb(&img, max_side)
+    check_image(&img, max_side)?;
+    convert_checked(img)
+}
+
+/// The conversion of [`into_rgb`] for an image that [`check_image`] has passed.
+pub fn convert_checked(img: Image) -> Result<Rgb, ImageFault> {
+    let data = if img.encoding == "rgb8" && img.step == img.width.saturating_mul(3) {
+        img.data
+    } else {
+        img.to_rgb8()
+            .map_err(|e| ImageFault::Layout(e.to_string()))?
+    };
+    Ok(Rgb {
+        data,
+        width: img.width,
+        height: img.height,
+        frame_id: img.header.frame_id,
+    })
 }
 
 /// The checks of [`to_rgb`] without the conversion: sizes, encoding, step and length.

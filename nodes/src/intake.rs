@@ -26,7 +26,7 @@
 //! assert_eq!(intake.counts().skipped_by_rate, 27);
 //! ```
 
-use crate::embedder::{ImageFault, StereoRgb, check_image, into_rgb};
+use crate::embedder::{ImageFault, StereoRgb, check_image, convert_checked};
 use crate::stereo::{RateGate, Side, StereoPairer};
 use motion2vec_msgs::sensor_msgs::Image;
 use std::time::{Duration, Instant};
@@ -79,13 +79,6 @@ pub struct Intake {
     counts: IntakeCounts,
 }
 
-fn index(side: Side) -> usize {
-    match side {
-        Side::Left => 0,
-        Side::Right => 1,
-    }
-}
-
 impl Intake {
     /// Pairs stamps within `slop_ns`, keeps pairs at `rate_hz` (0: all), refuses images
     /// with a side over `max_side`.
@@ -105,7 +98,7 @@ impl Intake {
 
     /// One image of `side`, arrived at `received_ns` (ns since the epoch).
     pub fn push(&mut self, side: Side, img: Image, received_ns: u64) -> Intaken {
-        let i = index(side);
+        let i = side.index();
         self.counts.received[i] += 1;
         let stamp_ns = img.header.stamp.to_nanos();
         if let Err(fault) = check_image(&img, self.max_side) {
@@ -136,12 +129,13 @@ impl Intake {
             return Intaken::SkippedByRate;
         }
         let received_ns = pair.left.1.max(pair.right.1);
-        let converted = into_rgb(pair.left.0, self.max_side)
+        // checked on arrival: only the conversion is left
+        let converted = convert_checked(pair.left.0)
             .map_err(|f| (Side::Left, f))
             .and_then(|l| {
                 Ok((
                     l,
-                    into_rgb(pair.right.0, self.max_side).map_err(|f| (Side::Right, f))?,
+                    convert_checked(pair.right.0).map_err(|f| (Side::Right, f))?,
                 ))
             });
         match converted {
@@ -155,7 +149,7 @@ impl Intake {
                 })
             }
             Err((side, fault)) => {
-                self.counts.malformed[index(side)] += 1;
+                self.counts.malformed[side.index()] += 1;
                 Intaken::Fault {
                     side: Some(side),
                     stamp_ns: pair.stamp_ns,
@@ -208,8 +202,8 @@ impl CameraWatch {
 
     /// An image of `side` arrived at `now`.
     pub fn saw(&mut self, side: Side, now: Instant) {
-        self.first_rx[index(side)].get_or_insert(now);
-        self.last_rx[index(side)] = Some(now);
+        self.first_rx[side.index()].get_or_insert(now);
+        self.last_rx[side.index()] = Some(now);
     }
 
     /// A newly missing camera (reported once until both send again): one that sent

@@ -18,7 +18,8 @@ pub enum Side {
 }
 
 impl Side {
-    fn index(self) -> usize {
+    /// 0 for the left camera, 1 for the right: the index of per-camera arrays.
+    pub fn index(self) -> usize {
         match self {
             Self::Left => 0,
             Self::Right => 1,

@@ -112,7 +112,11 @@ fn numeric_flags(h: &str) -> Vec<(String, String)> {
     out
 }
 
-fn run_limited(args: &[String]) -> (Option<i32>, String, Duration) {
+/// Runs `m2v args`, killed (and the test failed) after `limit`: (exit code, stderr, time).
+fn run_limited<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(
+    args: &[S],
+    limit: Duration,
+) -> (Option<i32>, String, Duration) {
     let t0 = Instant::now();
     let mut child = Command::new(common::M2V)
         .args(args)
@@ -132,10 +136,10 @@ fn run_limited(args: &[String]) -> (Option<i32>, String, Duration) {
                 .unwrap();
             return (st.code(), err, t0.elapsed());
         }
-        if t0.elapsed() > Duration::from_secs(5) {
+        if t0.elapsed() > limit {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("m2v {args:?} still running after 5 s");
+            panic!("m2v {args:?} still running after {} s", limit.as_secs());
         }
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -155,7 +159,7 @@ fn every_numeric_flag_refuses_nan_inf_negative_and_meaningless_zero() {
                 args.push(format!("{flag}={value}"));
                 // an unknown flag after it: a value clap accepts ends in that error, not in a run
                 args.push("--no-such-flag-zz".into());
-                let (code, err, _) = run_limited(&args);
+                let (code, err, _) = run_limited(&args, Duration::from_secs(5));
                 checked += 1;
                 let named = err.contains("invalid value") && err.contains(&flag);
                 let accepted = err.contains("--no-such-flag-zz");
@@ -211,37 +215,12 @@ fn a_closed_pipe_ends_quietly() {
 }
 
 /// Runs `m2v args` to its end (killed after 60 s: a hang fails the test); returns
-/// (exit code, stderr). A signal (abort, segfault) fails the test.
+/// (exit code, stderr). A signal (abort, segfault) or a panic fails the test.
 fn run_to_end(args: &[&str]) -> (i32, String) {
-    let mut child = Command::new(common::M2V)
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            let mut err = String::new();
-            use std::io::Read as _;
-            child
-                .stderr
-                .take()
-                .unwrap()
-                .read_to_string(&mut err)
-                .unwrap();
-            let code = st
-                .code()
-                .unwrap_or_else(|| panic!("{args:?}: killed by a signal: {err}"));
-            assert!(!err.contains("panicked"), "{args:?}: {err}");
-            return (code, err);
-        }
-        if t0.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("{args:?}: still running after 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let (code, err, _) = run_limited(args, Duration::from_secs(60));
+    let code = code.unwrap_or_else(|| panic!("{args:?}: killed by a signal: {err}"));
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    (code, err)
 }
 
 /// The `key = number` lines of a TOML text, with their section: (line index, section, key).
@@ -281,8 +260,6 @@ const ABSURD: [&str; 5] = ["nan", "inf", "-1", "0", "1000000000"];
 #[test]
 fn every_numeric_config_field_at_absurd_values_fails_cleanly_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
-    let (code, _) = run_to_end(&["train", "--show-default-config"]);
-    assert_eq!(code, 0);
     let text = common::m2v_ok(&["train", "--show-default-config"]);
     let fields = numeric_fields(&text);
     assert!(fields.len() > 20, "{fields:?}");
@@ -326,13 +303,7 @@ fn every_numeric_config_field_at_absurd_values_fails_cleanly_and_writes_nothing(
 #[test]
 fn every_numeric_model_toml_field_at_absurd_values_is_refused_by_model_info() {
     let tmp = tempfile::tempdir().unwrap();
-    let src = std::path::PathBuf::from(common::repo("models/suturing-quick"));
-    let dir = tmp.path().join("m");
-    std::fs::create_dir_all(&dir).unwrap();
-    for e in std::fs::read_dir(&src).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = common::copy_shipped_model(&tmp.path().join("m"));
     let toml = dir.join("model.toml");
     let text = std::fs::read_to_string(&toml).unwrap();
     let mut accepted = Vec::new();

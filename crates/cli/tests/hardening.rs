@@ -11,13 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// A copy of the shipped model with `edit` applied to its model.toml text.
 fn model_with(tmp: &Path, name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
-    let src = PathBuf::from(repo("models/suturing-quick"));
-    let dir = tmp.join(name);
-    std::fs::create_dir_all(&dir).unwrap();
-    for e in std::fs::read_dir(&src).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = common::copy_shipped_model(&tmp.join(name));
     let toml = dir.join("model.toml");
     let text = std::fs::read_to_string(&toml).unwrap();
     let edited = edit(&text);

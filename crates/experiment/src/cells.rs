@@ -200,6 +200,20 @@ pub fn write_result<T: serde::Serialize>(
     Ok(figs)
 }
 
+/// The last line of an experiment's report: where its figures are and how long it took.
+pub fn report_figures(
+    report: &mut dyn std::io::Write,
+    figs: &Path,
+    seconds: f64,
+) -> std::io::Result<()> {
+    writeln!(
+        report,
+        "figures: {}; {:.1} min",
+        figs.display(),
+        seconds / 60.0
+    )
+}
+
 /// A JSON file, written once: `make` computes it unless it exists, in which case it is
 /// read back.
 pub fn once_json<T: serde::Serialize + serde::de::DeserializeOwned>(

@@ -238,12 +238,7 @@ fn write_fig(c: &Common, fig: &Fig5, report: &mut dyn Write) -> anyhow::Result<(
         &series,
         &figs.join("fig5_labeled_fraction.png"),
     )?;
-    writeln!(
-        report,
-        "figures: {}; {:.1} min",
-        figs.display(),
-        fig.seconds / 60.0
-    )?;
+    crate::cells::report_figures(report, &figs, fig.seconds)?;
     Ok(())
 }
 
@@ -326,16 +321,16 @@ impl Shares<'_> {
         } else {
             format!("-f{}", tag(f))
         };
-        let svtcn_cell = svtcn.parent().map(Path::to_owned).unwrap_or_default();
+        let svtcn_cell = svtcn.parent().unwrap_or(Path::new(""));
         for (m, kind, emb, out) in [
-            ("triplet-rnn", Kind::Rnn, &embed, &cell),
+            ("triplet-rnn", Kind::Rnn, embed.as_path(), cell.as_path()),
             ("triplet-hmm", Kind::Hmm, &embed, &cell),
-            ("svtcn-rnn", Kind::Rnn, &svtcn.to_owned(), &svtcn_cell),
-            ("svtcn-hmm", Kind::Hmm, &svtcn.to_owned(), &svtcn_cell),
+            ("svtcn-rnn", Kind::Rnn, svtcn, svtcn_cell),
+            ("svtcn-hmm", Kind::Hmm, svtcn, svtcn_cell),
         ] {
             self.pb
                 .set_message(format!("{m}, {f} labelled, seed {seed}"));
-            let t = if out == &cell {
+            let t = if out == cell {
                 kind.name().to_owned()
             } else {
                 format!("{}{suffix}", kind.name())

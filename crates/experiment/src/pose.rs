@@ -176,12 +176,7 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
     };
     let figs = write_result(&c.out, "table2", &table, &markdown(&table), report)?;
     fig4(&ds, &cells, &figs.join("fig4_pose.png")).context("drawing Fig. 4")?;
-    writeln!(
-        report,
-        "figures: {}; {:.1} min",
-        figs.display(),
-        table.seconds / 60.0
-    )?;
+    crate::cells::report_figures(report, &figs, table.seconds)?;
     Ok(table)
 }
 

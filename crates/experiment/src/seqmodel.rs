@@ -156,22 +156,15 @@ pub fn load_split(
     classes: &ClassMap,
 ) -> anyhow::Result<(Vec<Seq>, Vec<Seq>)> {
     let (train_names, test_names) = ds.paper_split();
-    let present = |n: &String| embed.join(format!("{n}.npy")).is_file();
-    let train: Vec<Seq> = train_names
-        .iter()
-        .filter(|n| present(n))
-        .map(|n| load(embed, ds, n, classes))
-        .collect::<anyhow::Result<_>>()?;
-    let test: Vec<Seq> = test_names
-        .iter()
-        .filter(|n| present(n))
-        .map(|n| load(embed, ds, n, classes))
-        .collect::<anyhow::Result<_>>()?;
-    let absent = |names: &[String]| -> Vec<String> {
-        names.iter().filter(|n| !present(n)).cloned().collect()
+    // (present, absent) names: each file looked at once, nothing read before the checks
+    let split = |names: Vec<String>| -> (Vec<String>, Vec<String>) {
+        names
+            .into_iter()
+            .partition(|n| embed.join(format!("{n}.npy")).is_file())
     };
-    let missing_test = absent(&test_names);
-    if !test.is_empty() && !missing_test.is_empty() {
+    let (train_here, missing_train) = split(train_names);
+    let (test_here, missing_test) = split(test_names);
+    if !test_here.is_empty() && !missing_test.is_empty() {
         bail!(
             "{}: no embedding of the test trial(s) {} ({}.npy), so they cannot be scored; `m2v embed --trials all` writes every trial",
             embed.display(),
@@ -179,14 +172,18 @@ pub fn load_split(
             missing_test[0]
         );
     }
-    let missing_train = absent(&train_names);
-    if !train.is_empty() && !missing_train.is_empty() {
+    if !train_here.is_empty() && !missing_train.is_empty() {
         log::warn!(
             "{}: no embedding of the training trial(s) {}: fitted without them",
             embed.display(),
             missing_train.join(", ")
         );
     }
+    let load_all = |names: &[String]| -> anyhow::Result<Vec<Seq>> {
+        names.iter().map(|n| load(embed, ds, n, classes)).collect()
+    };
+    let train = load_all(&train_here)?;
+    let test = load_all(&test_here)?;
     if train.is_empty() || test.is_empty() {
         bail!(
             "{}: needs embeddings of the paper split's training and test trials (found {} and {}); `m2v embed --trials all` writes them",

@@ -559,12 +559,7 @@ pub fn run(
     let cell = c.out.join("cells").join(shown.name()).join("seed0");
     crate::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
         .context("drawing the figures")?;
-    writeln!(
-        report,
-        "figures: {}; {:.1} min",
-        figs.display(),
-        table.seconds / 60.0
-    )?;
+    crate::cells::report_figures(report, &figs, table.seconds)?;
     Ok(table)
 }
 

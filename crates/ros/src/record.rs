@@ -107,7 +107,7 @@ pub async fn record(
     let mut r = Recorder {
         cfg,
         ctx: &ctx,
-        node,
+        node: &mut node,
         writer,
         tx,
         channels: vec![None; cfg.topics.len()],
@@ -137,7 +137,7 @@ pub async fn record(
         }
         r.write(&m);
     }
-    let (report, node) = r.finish();
+    let report = r.finish();
     spin.abort();
     drop(node);
     report
@@ -147,7 +147,7 @@ pub async fn record(
 struct Recorder<'a> {
     cfg: &'a RecordConfig,
     ctx: &'a ros2_client::Context,
-    node: ros2_client::Node,
+    node: &'a mut ros2_client::Node,
     writer: BagWriter<m2v_bag::FileOut>,
     tx: tokio::sync::mpsc::Sender<Received>,
     /// The bag channel of each configured topic, once subscribed.
@@ -175,7 +175,7 @@ impl Recorder<'_> {
             .iter()
             .any(|(n, _)| *n == type_name);
         let tx = self.tx.clone();
-        let node = &mut self.node;
+        let node = &mut *self.node;
         let task = if known {
             spawn_forwarder(node, i, topic, type_name, ros_qos, tx)?
         } else {
@@ -278,35 +278,30 @@ impl Recorder<'_> {
         }
     }
 
-    /// Finishes the bag (also after a write error, which is then returned); the node is
-    /// handed back to be dropped after its spinner.
-    fn finish(self) -> (Result<RecordReport, NodeError>, ros2_client::Node) {
-        let node = self.node;
-        let report = (|| {
-            let undiscovered: Vec<String> = self
-                .cfg
-                .topics
-                .iter()
-                .zip(&self.channels)
-                .filter(|(_, c)| c.is_none())
-                .map(|((t, _), _)| t.clone())
-                .collect();
-            for t in &undiscovered {
-                log::warn!("{t}: no publisher was discovered: nothing recorded");
-            }
-            let recorded = self.writer.counts().into_iter().collect();
-            let files = self.writer.finish()?.mcap_paths;
-            if let Some(e) = self.write_error {
-                return Err(e.into());
-            }
-            Ok(RecordReport {
-                recorded,
-                out: self.cfg.out.clone(),
-                files,
-                raw: self.raw,
-                undiscovered,
-            })
-        })();
-        (report, node)
+    /// Finishes the bag (also after a write error, which is then returned).
+    fn finish(self) -> Result<RecordReport, NodeError> {
+        let undiscovered: Vec<String> = self
+            .cfg
+            .topics
+            .iter()
+            .zip(&self.channels)
+            .filter(|(_, c)| c.is_none())
+            .map(|((t, _), _)| t.clone())
+            .collect();
+        for t in &undiscovered {
+            log::warn!("{t}: no publisher was discovered: nothing recorded");
+        }
+        let recorded = self.writer.counts().into_iter().collect();
+        let files = self.writer.finish()?.mcap_paths;
+        if let Some(e) = self.write_error {
+            return Err(e.into());
+        }
+        Ok(RecordReport {
+            recorded,
+            out: self.cfg.out.clone(),
+            files,
+            raw: self.raw,
+            undiscovered,
+        })
     }
 }

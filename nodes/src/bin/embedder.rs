@@ -124,11 +124,10 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
             msg = rx.recv() => {
                 let Some((side, incoming)) = msg else { break };
                 watch.saw(side, Instant::now());
-                let i = if side == Side::Left { 0 } else { 1 };
                 let d = match incoming {
                     Incoming::Msg(d) => d,
                     Incoming::Malformed(e) => {
-                        faults.record(&s.log, "undecodable sample", &format!("{}: {e}", names[i]));
+                        faults.record(&s.log, "undecodable sample", &format!("{}: {e}", names[side.index()]));
                         continue;
                     }
                 };
@@ -140,8 +139,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                         shared.1.notify_one();
                     }
                     Intaken::Fault { side: Some(f), fault, .. } => {
-                        let n = if f == Side::Left { &names[0] } else { &names[1] };
-                        faults.record(&s.log, fault.cause(), &format!("{n}: {fault}"));
+                        faults.record(&s.log, fault.cause(), &format!("{}: {fault}", names[f.index()]));
                     }
                     Intaken::Fault { side: None, fault, stamp_ns } => {
                         faults.record(&s.log, fault.cause(), &format!("pair at {stamp_ns} ns: {fault}"));
@@ -180,10 +178,7 @@ fn apply_dynamic(s: &NodeSetup, intake: &mut Intake, shared: &SharedQueue) {
 }
 
 fn missing_message(m: &Missing, names: &[String; 2]) -> String {
-    let (quiet, busy) = match m.quiet {
-        Side::Left => (&names[0], &names[1]),
-        Side::Right => (&names[1], &names[0]),
-    };
+    let (quiet, busy) = (&names[m.quiet.index()], &names[1 - m.quiet.index()]);
     let since = match m.quiet_for_s {
         Some(s) => format!("no image on {quiet} for {:.1} s", s.min(99_999.0)),
         None => format!("no image on {quiet} yet"),

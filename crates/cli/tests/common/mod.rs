@@ -2,7 +2,7 @@
 
 #![allow(dead_code, clippy::unwrap_used)]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The binary under test.
@@ -55,4 +55,15 @@ pub fn synth(root: &Path, surgeons: usize, trials: usize, size: &str, seed: u64)
         "--seed",
         &seed.to_string(),
     ])
+}
+
+/// A copy of the shipped model directory at `dir` (created), for tests that edit it.
+pub fn copy_shipped_model(dir: &Path) -> PathBuf {
+    let src = PathBuf::from(repo("models/suturing-quick"));
+    std::fs::create_dir_all(dir).unwrap();
+    for e in std::fs::read_dir(&src).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    dir.to_owned()
 }
