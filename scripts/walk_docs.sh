@@ -58,7 +58,8 @@ for f in "${files[@]}"; do
       cmd=${cmd/--size 320x240/--size 64x48}
       case "$cmd" in
         "m2v train "*--quick*) cmd="$cmd --epochs 1 --size 32x24" ;;
-        "m2v experiment table1 "*) cmd="$cmd --quick-epochs 1 --rows ipca,m2v --columns knn,rnn" ;;
+        # one --out holds the three: every run with the same settings (experiment.json)
+        "m2v experiment table1 "*) cmd="$cmd --quick-epochs 1 --rnn-steps 20 --rows ipca,m2v --columns knn,rnn" ;;
         "m2v experiment pose "*) cmd="$cmd --quick-epochs 1 --rnn-steps 20" ;;
         "m2v experiment labeled-fraction "*) cmd="$cmd --quick-epochs 1 --rnn-steps 20 --fractions 1,all" ;;
       esac

@@ -142,6 +142,7 @@ macro_rules! with_message_types {
             String => $crate::std_msgs::String,
             Clock => $crate::rosgraph_msgs::Clock,
             Image => $crate::sensor_msgs::Image,
+            CompressedImage => $crate::sensor_msgs::CompressedImage,
             JointState => $crate::sensor_msgs::JointState,
             Point => $crate::geometry_msgs::Point,
             Quaternion => $crate::geometry_msgs::Quaternion,

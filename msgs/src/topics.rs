@@ -4,6 +4,11 @@
 pub const LEFT_IMAGE: &str = "/stereo/left/image_raw";
 /// Right endoscope camera (capture2), sensor_msgs/Image.
 pub const RIGHT_IMAGE: &str = "/stereo/right/image_raw";
+/// image_transport's `compressed` topic of a raw image topic: `compressed(LEFT_IMAGE)`
+/// is `/stereo/left/image_raw/compressed` (sensor_msgs/CompressedImage).
+pub fn compressed(base: &str) -> String {
+    format!("{}/compressed", base.trim_end_matches('/'))
+}
 /// The embedder's output, motion2vec_msgs/Embedding.
 pub const EMBEDDING: &str = "/motion2vec/embedding";
 /// The segmenter's output, motion2vec_msgs/Segment.

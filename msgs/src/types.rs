@@ -282,6 +282,37 @@ pub mod sensor_msgs {
         [std_msgs::Header, builtin_interfaces::Time]
     );
 
+    /// `sensor_msgs/msg/CompressedImage`: what image_transport's `compressed` plugin
+    /// publishes on `<base>/compressed` (JPEG or PNG bytes; `format` names the codec,
+    /// e.g. `rgb8; jpeg compressed bgr8`).
+    #[derive(Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+    pub struct CompressedImage {
+        /// Acquisition time and camera frame.
+        pub header: Header,
+        /// `ORIG_PIXFMT; CODEC compressed [PIXFMT]`, or a bare `jpeg` / `png`.
+        pub format: String,
+        /// The compressed image.
+        #[serde(with = "serde_bytes")]
+        pub data: Vec<u8>,
+    }
+
+    impl std::fmt::Debug for CompressedImage {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.debug_struct("CompressedImage")
+                .field("header", &self.header)
+                .field("format", &self.format)
+                .field("data", &format_args!("[{} bytes]", self.data.len()))
+                .finish()
+        }
+    }
+    ros_message!(
+        CompressedImage,
+        "sensor_msgs",
+        "CompressedImage",
+        include_str!("../defs/sensor_msgs/CompressedImage.msg"),
+        [std_msgs::Header, builtin_interfaces::Time]
+    );
+
     /// `sensor_msgs/msg/JointState`.
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct JointState {

@@ -43,6 +43,9 @@ fn cdr_matches_rosbags_for_every_type() {
             "std_msgs/msg/String" => check::<std_msgs::String>(case, f, &dir),
             "rosgraph_msgs/msg/Clock" => check::<rosgraph_msgs::Clock>(case, f, &dir),
             "sensor_msgs/msg/Image" => check::<sensor_msgs::Image>(case, f, &dir),
+            "sensor_msgs/msg/CompressedImage" => {
+                check::<sensor_msgs::CompressedImage>(case, f, &dir)
+            }
             "sensor_msgs/msg/JointState" => check::<sensor_msgs::JointState>(case, f, &dir),
             "geometry_msgs/msg/Point" => check::<geometry_msgs::Point>(case, f, &dir),
             "geometry_msgs/msg/Quaternion" => check::<geometry_msgs::Quaternion>(case, f, &dir),

@@ -27,5 +27,5 @@ fn every_type_of_the_table_round_trips_and_is_known() {
     let table: Vec<&str> = with_message_types!(check);
     let known: Vec<&str> = known_types().into_iter().map(|(n, _)| n).collect();
     assert_eq!(table, known);
-    assert_eq!(table.len(), 12);
+    assert_eq!(table.len(), 13);
 }

@@ -8,7 +8,7 @@ use m2v_learn::embed::CameraPolicy;
 use m2v_learn::nets::EmbeddingNet;
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::Embedding;
-use motion2vec_msgs::sensor_msgs::Image;
+use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
 use motion2vec_msgs::std_msgs::Header;
 use std::collections::VecDeque;
 use std::path::Path;
@@ -71,6 +71,20 @@ pub enum ImageFault {
     /// An encoding the model cannot take.
     #[error("{0}")]
     Encoding(String),
+    /// A compressed image whose `format` names no codec we decode.
+    #[error("{0}")]
+    Format(String),
+    /// A compressed image that does not decode (truncated, corrupt, not the codec named).
+    #[error("{0}")]
+    Corrupt(String),
+    /// A pair of one raw and one compressed image.
+    #[error("left is {left}, right is {right}: a pair must come through one transport")]
+    MixedTransport {
+        /// `raw` or `compressed`.
+        left: &'static str,
+        /// `raw` or `compressed`.
+        right: &'static str,
+    },
     /// The two images of a pair differ in size.
     #[error("left is {left:?}, right is {right:?}")]
     StereoSize {
@@ -90,6 +104,9 @@ impl ImageFault {
             Self::Layout(_) => "bad step or data length",
             Self::Encoding(_) => "unsupported encoding",
             Self::StereoSize { .. } => "left and right sizes differ",
+            Self::Format(_) => "unknown compressed format",
+            Self::Corrupt(_) => "corrupt compressed image",
+            Self::MixedTransport { .. } => "one raw and one compressed image",
         }
     }
 }
@@ -165,6 +182,121 @@ pub fn check_image(img: &Image, max_side: u32) -> Result<(), ImageFault> {
     }
     img.validate()
         .map_err(|e| ImageFault::Layout(e.to_string()))
+}
+
+/// A camera image as either transport carries it: raw `sensor_msgs/Image`, or
+/// image_transport's `sensor_msgs/CompressedImage` (JPEG or PNG).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CameraImage {
+    /// `<base>` (e.g. `/stereo/left/image_raw`).
+    Raw(Image),
+    /// `<base>/compressed`.
+    Compressed(CompressedImage),
+}
+
+impl From<Image> for CameraImage {
+    fn from(i: Image) -> Self {
+        Self::Raw(i)
+    }
+}
+
+impl From<CompressedImage> for CameraImage {
+    fn from(i: CompressedImage) -> Self {
+        Self::Compressed(i)
+    }
+}
+
+impl CameraImage {
+    /// The header's stamp (ns).
+    pub fn stamp_ns(&self) -> u64 {
+        match self {
+            Self::Raw(i) => i.header.stamp.to_nanos(),
+            Self::Compressed(i) => i.header.stamp.to_nanos(),
+        }
+    }
+
+    /// `raw` or `compressed`.
+    pub fn transport(&self) -> &'static str {
+        match self {
+            Self::Raw(_) => "raw",
+            Self::Compressed(_) => "compressed",
+        }
+    }
+}
+
+/// A camera image checked on arrival: its size (from the header of a compressed image,
+/// without decoding it) and codec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checked {
+    /// The image.
+    pub image: CameraImage,
+    /// (width, height).
+    pub size: (u32, u32),
+    codec: Option<m2v_data::codec::Codec>,
+}
+
+/// Checks a camera image without decoding it: a raw image as [`check_image`] does; a
+/// compressed one by its format string and its header's size.
+pub fn check_camera_image(image: CameraImage, max_side: u32) -> Result<Checked, ImageFault> {
+    match &image {
+        CameraImage::Raw(img) => {
+            check_image(img, max_side)?;
+            Ok(Checked {
+                size: (img.width, img.height),
+                image,
+                codec: None,
+            })
+        }
+        CameraImage::Compressed(c) => {
+            let codec = m2v_data::codec::Codec::from_format(&c.format)
+                .map_err(|e| ImageFault::Format(e.to_string()))?;
+            let (width, height) = m2v_data::codec::peek_size(codec, &c.data)
+                .map_err(|e| ImageFault::Corrupt(e.to_string()))?;
+            if width == 0 || height == 0 {
+                return Err(ImageFault::Empty { width, height });
+            }
+            if width > max_side || height > max_side {
+                return Err(ImageFault::TooLarge {
+                    width,
+                    height,
+                    max: max_side,
+                });
+            }
+            Ok(Checked {
+                size: (width, height),
+                image,
+                codec: Some(codec),
+            })
+        }
+    }
+}
+
+/// Converts a checked camera image to rgb8: a raw one as [`convert_checked`], a
+/// compressed one decoded (a stream that does not decode is [`ImageFault::Corrupt`]).
+pub fn decode_checked(c: Checked) -> Result<Rgb, ImageFault> {
+    match (c.image, c.codec) {
+        (CameraImage::Raw(img), _) => convert_checked(img),
+        (CameraImage::Compressed(img), Some(codec)) => {
+            let max_side = c.size.0.max(c.size.1);
+            let (data, (width, height)) = m2v_data::codec::decode_rgb8(codec, &img.data, max_side)
+                .map_err(|e| ImageFault::Corrupt(e.to_string()))?;
+            if (width, height) != c.size {
+                return Err(ImageFault::Corrupt(format!(
+                    "decoded {width}x{height}, header said {}x{}",
+                    c.size.0, c.size.1
+                )));
+            }
+            Ok(Rgb {
+                data,
+                width,
+                height,
+                frame_id: img.header.frame_id,
+            })
+        }
+        (CameraImage::Compressed(_), None) => {
+            Err(ImageFault::Format("compressed image not checked".into()))
+        }
+    }
 }
 
 /// A stereo pair ready to embed.

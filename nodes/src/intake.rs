@@ -1,8 +1,10 @@
 //! The embedder's intake, transport-free: each camera image checked on arrival (cheap:
-//! header, sizes, encoding, data length), left and right paired by stamp, the pairs
-//! subsampled to the model's rate, and only the kept pairs converted to rgb8, so that
-//! frames the rate skips cost no conversion. [`CameraWatch`] tells a camera that went
-//! quiet from one that never published.
+//! header, sizes, encoding, data length; for a compressed image its format string and
+//! the size in its JPEG/PNG header), left and right paired by stamp, the pairs
+//! subsampled to the model's rate, and only the kept pairs converted to rgb8 (decoded,
+//! for image_transport's `compressed`), so that frames the rate skips are never
+//! decoded, converted or resized. [`CameraWatch`] tells a camera that went quiet from
+//! one that never published.
 //!
 //! ```
 //! use m2v_nodes::intake::{Intake, Intaken};
@@ -17,8 +19,8 @@
 //! let mut pairs = 0;
 //! for frame in 0..30u64 {
 //!     let stamp_ns = frame * 1_000_000_000 / 30;
-//!     intake.push(Side::Left, image(stamp_ns), 0);
-//!     if let Intaken::Pair(_) = intake.push(Side::Right, image(stamp_ns), 0) {
+//!     intake.push(Side::Left, image(stamp_ns).into(), 0);
+//!     if let Intaken::Pair(_) = intake.push(Side::Right, image(stamp_ns).into(), 0) {
 //!         pairs += 1;
 //!     }
 //! }
@@ -26,9 +28,10 @@
 //! assert_eq!(intake.counts().skipped_by_rate, 27);
 //! ```
 
-use crate::embedder::{ImageFault, StereoRgb, check_image, convert_checked};
+use crate::embedder::{
+    CameraImage, Checked, ImageFault, StereoRgb, check_camera_image, decode_checked,
+};
 use crate::stereo::{RateGate, Side, StereoPairer};
-use motion2vec_msgs::sensor_msgs::Image;
 use std::time::{Duration, Instant};
 
 /// What one image did to the intake.
@@ -52,7 +55,7 @@ pub enum Intaken {
 }
 
 /// What the intake has counted.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct IntakeCounts {
     /// Images received per camera (left, right), malformed ones included.
     pub received: [u64; 2],
@@ -62,18 +65,44 @@ pub struct IntakeCounts {
     pub paired: u64,
     /// Images that never found a partner, per camera.
     pub unpaired: [u64; 2],
+    /// Images that came compressed, per camera.
+    pub compressed: [u64; 2],
     /// Pairs whose two images differ in size.
     pub size_mismatch: u64,
+    /// Pairs of one raw and one compressed image.
+    pub mixed_transport: u64,
     /// Pairs skipped by the model's rate.
     pub skipped_by_rate: u64,
     /// Pairs handed on to be embedded.
     pub admitted: u64,
 }
 
+/// Every stage's counts of one embedder run: what its `counts_file` holds, and what
+/// `m2v suite` reads to say where frames were lost.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EmbedderCounts {
+    /// `raw` or `compressed`.
+    pub image_transport: String,
+    /// The rate gate (Hz).
+    pub rate_hz: f64,
+    /// Received, malformed, paired, unpaired, skipped by the rate, admitted.
+    pub intake: IntakeCounts,
+    /// Admitted pairs dropped by the bounded queue (or left in it at shutdown).
+    pub dropped_by_queue: u64,
+    /// Embeddings published.
+    pub embedded: u64,
+    /// Forward passes.
+    pub batches: u64,
+    /// Pairs whose forward pass or publication failed.
+    pub failed: u64,
+    /// Faults per cause (undecodable samples included).
+    pub faults: std::collections::BTreeMap<String, u64>,
+}
+
 /// Pairing, rate gate and conversion of the embedder's input.
 #[derive(Debug)]
 pub struct Intake {
-    pairer: StereoPairer<(Image, u64)>,
+    pairer: StereoPairer<(Checked, u64)>,
     gate: RateGate,
     max_side: u32,
     counts: IntakeCounts,
@@ -96,46 +125,61 @@ impl Intake {
         self.pairer.set_slop_ns(slop_ns);
     }
 
-    /// One image of `side`, arrived at `received_ns` (ns since the epoch).
-    pub fn push(&mut self, side: Side, img: Image, received_ns: u64) -> Intaken {
+    /// One image of `side` (raw or compressed), arrived at `received_ns` (ns since the
+    /// epoch).
+    pub fn push(&mut self, side: Side, img: CameraImage, received_ns: u64) -> Intaken {
         let i = side.index();
         self.counts.received[i] += 1;
-        let stamp_ns = img.header.stamp.to_nanos();
-        if let Err(fault) = check_image(&img, self.max_side) {
-            self.counts.malformed[i] += 1;
-            return Intaken::Fault {
-                side: Some(side),
-                stamp_ns,
-                fault,
-            };
+        if matches!(img, CameraImage::Compressed(_)) {
+            self.counts.compressed[i] += 1;
         }
-        let Some(pair) = self.pairer.push(side, stamp_ns, (img, received_ns)) else {
+        let stamp_ns = img.stamp_ns();
+        let checked = match check_camera_image(img, self.max_side) {
+            Ok(c) => c,
+            Err(fault) => {
+                self.counts.malformed[i] += 1;
+                return Intaken::Fault {
+                    side: Some(side),
+                    stamp_ns,
+                    fault,
+                };
+            }
+        };
+        let Some(pair) = self.pairer.push(side, stamp_ns, (checked, received_ns)) else {
             return Intaken::Waiting;
         };
         let (l, r) = (&pair.left.0, &pair.right.0);
-        if (l.width, l.height) != (r.width, r.height) {
+        let pair_fault = |fault| Intaken::Fault {
+            side: None,
+            stamp_ns: pair.stamp_ns,
+            fault,
+        };
+        if l.image.transport() != r.image.transport() {
+            self.counts.mixed_transport += 1;
+            return pair_fault(ImageFault::MixedTransport {
+                left: l.image.transport(),
+                right: r.image.transport(),
+            });
+        }
+        if l.size != r.size {
             self.counts.size_mismatch += 1;
-            return Intaken::Fault {
-                side: None,
-                stamp_ns: pair.stamp_ns,
-                fault: ImageFault::StereoSize {
-                    left: (l.width, l.height),
-                    right: (r.width, r.height),
-                },
-            };
+            return pair_fault(ImageFault::StereoSize {
+                left: l.size,
+                right: r.size,
+            });
         }
         if !self.gate.admit(pair.stamp_ns) {
             self.counts.skipped_by_rate += 1;
             return Intaken::SkippedByRate;
         }
         let received_ns = pair.left.1.max(pair.right.1);
-        // checked on arrival: only the conversion is left
-        let converted = convert_checked(pair.left.0)
+        // checked on arrival: only the conversion (or the decode) is left
+        let converted = decode_checked(pair.left.0)
             .map_err(|f| (Side::Left, f))
             .and_then(|l| {
                 Ok((
                     l,
-                    convert_checked(pair.right.0).map_err(|f| (Side::Right, f))?,
+                    decode_checked(pair.right.0).map_err(|f| (Side::Right, f))?,
                 ))
             });
         match converted {
@@ -243,21 +287,47 @@ mod tests {
     use super::*;
     use motion2vec_msgs::builtin_interfaces::Time;
 
-    fn image(stamp_ns: u64, w: u32, h: u32) -> Image {
-        let header = motion2vec_msgs::std_msgs::Header {
+    use m2v_data::codec::Compress;
+    use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
+
+    fn header(stamp_ns: u64) -> motion2vec_msgs::std_msgs::Header {
+        motion2vec_msgs::std_msgs::Header {
             stamp: Time::from_nanos(stamp_ns),
             frame_id: "camera".into(),
-        };
-        Image::packed(header, w, h, "rgb8", vec![7; (w * h * 3) as usize]).unwrap()
+        }
+    }
+
+    fn raw(stamp_ns: u64, w: u32, h: u32) -> Image {
+        Image::packed(
+            header(stamp_ns),
+            w,
+            h,
+            "rgb8",
+            vec![7; (w * h * 3) as usize],
+        )
+        .unwrap()
+    }
+
+    fn image(stamp_ns: u64, w: u32, h: u32) -> CameraImage {
+        raw(stamp_ns, w, h).into()
+    }
+
+    fn compressed(stamp_ns: u64, c: Compress, w: u32, h: u32) -> CameraImage {
+        let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i % 200) as u8).collect();
+        CameraImage::Compressed(CompressedImage {
+            header: header(stamp_ns),
+            format: c.format_string().into(),
+            data: c.encode(&rgb, w, h).unwrap(),
+        })
     }
 
     #[test]
     fn malformed_images_are_counted_on_arrival_and_sizes_must_agree() {
         let mut intake = Intake::new(0, 0.0, 64);
-        let mut bad = image(5, 4, 2);
+        let mut bad = raw(5, 4, 2);
         bad.data.truncate(3);
         assert!(matches!(
-            intake.push(Side::Left, bad, 0),
+            intake.push(Side::Left, bad.into(), 0),
             Intaken::Fault {
                 side: Some(Side::Left),
                 ..
@@ -294,6 +364,79 @@ mod tests {
         assert_eq!(c.received, [3, 3]);
         assert_eq!(c.malformed, [1, 1]);
         assert_eq!((c.paired, c.size_mismatch, c.admitted), (2, 1, 1));
+    }
+
+    #[test]
+    fn compressed_pairs_are_decoded_only_when_kept_and_bad_ones_counted() {
+        let jpeg = Compress::Jpeg { quality: 90 };
+        // 30 Hz of JPEG pairs kept at 3 Hz: 3 of 30 decoded
+        let mut intake = Intake::new(0, 3.0, 4096);
+        let mut pairs = Vec::new();
+        for k in 0..30u64 {
+            let t = k * 1_000_000_000 / 30;
+            intake.push(Side::Left, compressed(t, jpeg, 32, 24), 0);
+            if let Intaken::Pair(p) =
+                intake.push(Side::Right, compressed(t, Compress::Png, 32, 24), 0)
+            {
+                pairs.push(p);
+            }
+        }
+        assert_eq!(pairs.len(), 3);
+        assert_eq!(pairs[0].left.data.len(), 32 * 24 * 3);
+        let c = intake.counts();
+        assert_eq!(
+            (c.compressed, c.skipped_by_rate, c.admitted),
+            ([30, 30], 27, 3)
+        );
+
+        let mut intake = Intake::new(0, 0.0, 4096);
+        let fault = |i: Intaken| match i {
+            Intaken::Fault { fault, .. } => Some(fault.cause()),
+            _ => None,
+        };
+        // an unknown format, a cut stream, a mixed pair: counted, dropped, named
+        let CameraImage::Compressed(mut depth) = compressed(1, jpeg, 32, 24) else {
+            unreachable!()
+        };
+        depth.format = "16UC1; compressedDepth png".into();
+        assert_eq!(
+            fault(intake.push(Side::Left, depth.into(), 0)),
+            Some("unknown compressed format")
+        );
+        let CameraImage::Compressed(mut cut) = compressed(2, jpeg, 256, 192) else {
+            unreachable!()
+        };
+        cut.data.truncate(cut.data.len() * 3 / 4);
+        // the header is intact: it pairs, and fails when decoded
+        assert!(matches!(
+            intake.push(Side::Left, cut.into(), 0),
+            Intaken::Waiting
+        ));
+        assert_eq!(
+            fault(intake.push(Side::Right, compressed(2, jpeg, 256, 192), 0)),
+            Some("corrupt compressed image")
+        );
+        let CameraImage::Compressed(mut junk) = compressed(3, jpeg, 32, 24) else {
+            unreachable!()
+        };
+        junk.data = vec![1, 2, 3];
+        assert_eq!(
+            fault(intake.push(Side::Left, junk.into(), 0)),
+            Some("corrupt compressed image")
+        );
+        intake.push(Side::Left, image(4, 32, 24), 0);
+        assert_eq!(
+            fault(intake.push(Side::Right, compressed(4, jpeg, 32, 24), 0)),
+            Some("one raw and one compressed image")
+        );
+        // and the stream goes on
+        intake.push(Side::Left, compressed(5, jpeg, 32, 24), 0);
+        assert!(matches!(
+            intake.push(Side::Right, compressed(5, jpeg, 32, 24), 0),
+            Intaken::Pair(_)
+        ));
+        let c = intake.counts();
+        assert_eq!((c.malformed, c.mixed_transport, c.admitted), ([3, 0], 1, 1));
     }
 
     #[test]

@@ -1,9 +1,12 @@
 //! What `m2v predict --bag` reads: the stereo pairs of a bag as the embedder node pairs
-//! them (equal header stamps), decoded to rgb8, with what could not be paired or decoded
-//! counted.
+//! them (equal header stamps), decoded to rgb8 with the embedder's own checks and
+//! decoders (raw `sensor_msgs/Image`, or image_transport's `CompressedImage` on
+//! `<topic>/compressed`), with what could not be paired or decoded counted.
 
+use crate::embedder::{CameraImage, check_camera_image, decode_checked};
 use anyhow::bail;
-use motion2vec_msgs::{RosMessage, sensor_msgs::Image, topics};
+use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
+use motion2vec_msgs::{RosMessage, topics};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -24,46 +27,76 @@ pub struct StereoPairs {
     pub unpaired: usize,
     /// Images that could not be decoded.
     pub undecodable: usize,
+    /// The topics read (left, right).
+    pub topics: [String; 2],
 }
 
-/// Reads the pairs of `/stereo/left/image_raw` and `/stereo/right/image_raw` of the bag
-/// at `path` (rgb8, bgr8 or mono8 of any size; the two images of a pair the same size).
+/// The camera topic of each side in a bag: the raw one where the bag has it, else its
+/// `/compressed` twin.
+fn camera_topics(path: &Path, here: &[String]) -> anyhow::Result<[String; 2]> {
+    let pick = |base: &str| {
+        let comp = topics::compressed(base);
+        if here.iter().any(|t| t == base) {
+            Ok(base.to_owned())
+        } else if here.contains(&comp) {
+            Ok(comp)
+        } else {
+            bail!(
+                "{}: neither {base} nor {comp} (it has: {}): predict needs both stereo cameras",
+                path.display(),
+                here.join(", ")
+            )
+        }
+    };
+    let [l, r] = [pick(topics::LEFT_IMAGE)?, pick(topics::RIGHT_IMAGE)?];
+    if l.ends_with("/compressed") != r.ends_with("/compressed") {
+        bail!(
+            "{}: the cameras come through different transports ({l} and {r}); the embedder pairs one transport (image_transport:=raw or compressed)",
+            path.display()
+        );
+    }
+    Ok([l, r])
+}
+
+/// Reads the pairs of `/stereo/left/image_raw` and `/stereo/right/image_raw` (or their
+/// `/compressed` topics: JPEG or PNG) of the bag at `path` (rgb8, bgr8 or mono8 of any
+/// size; the two images of a pair the same size and through the same transport).
 pub fn read_stereo_pairs(path: &Path) -> anyhow::Result<StereoPairs> {
     let file = m2v_bag::BagFile::open(path)?;
     let bag = file.bag()?;
     let topics_here: Vec<String> = bag.topics().iter().map(|t| t.topic.clone()).collect();
-    for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
-        if !topics_here.iter().any(|x| x == t) {
-            bail!(
-                "{}: no {t} topic (it has: {}): predict needs both stereo topics",
-                path.display(),
-                topics_here.join(", ")
-            );
-        }
-    }
+    let cams = camera_topics(path, &topics_here)?;
     // stereo pairs by header stamp
     let mut sides: [BTreeMap<u64, Frame>; 2] = [BTreeMap::new(), BTreeMap::new()];
     let mut bad = 0usize;
     for m in bag.messages() {
         let m = m?;
-        let cam = match m.channel.topic.as_str() {
-            topics::LEFT_IMAGE => 0,
-            topics::RIGHT_IMAGE => 1,
-            _ => continue,
+        let Some(cam) = cams.iter().position(|c| *c == m.channel.topic) else {
+            continue;
         };
-        if m.channel.type_name != Image::TYPE_NAME {
+        let compressed = m.channel.topic.ends_with("/compressed");
+        let want = if compressed {
+            CompressedImage::TYPE_NAME
+        } else {
+            Image::TYPE_NAME
+        };
+        if m.channel.type_name != want {
             bail!(
-                "{}: {} has type {}, expected {}",
+                "{}: {} has type {}, expected {want}",
                 path.display(),
                 m.channel.topic,
                 m.channel.type_name,
-                Image::TYPE_NAME
             );
         }
-        let img: Image = m.decode()?;
-        match img.to_rgb8() {
+        let img: CameraImage = if compressed {
+            m.decode::<CompressedImage>()?.into()
+        } else {
+            m.decode::<Image>()?.into()
+        };
+        let stamp_ns = img.stamp_ns();
+        match check_camera_image(img, u32::from(u16::MAX)).and_then(decode_checked) {
             Ok(rgb) => {
-                sides[cam].insert(img.header.stamp.to_nanos(), (rgb, (img.width, img.height)));
+                sides[cam].insert(stamp_ns, (rgb.data, (rgb.width, rgb.height)));
             }
             Err(e) => {
                 bad += 1;
@@ -103,5 +136,6 @@ pub fn read_stereo_pairs(path: &Path) -> anyhow::Result<StereoPairs> {
         pairs,
         unpaired,
         undecodable: bad,
+        topics: cams,
     })
 }

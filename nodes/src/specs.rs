@@ -66,6 +66,18 @@ pub fn embedder() -> Vec<ParamSpec> {
             "report a missing camera after this long with images on one side only",
         ),
         ParamSpec::new(
+            "image_transport",
+            ParamValue::String("raw".into()),
+            Range::Choice(vec!["raw", "compressed"]),
+            "raw: sensor_msgs/Image on the image topics; compressed: image_transport's sensor_msgs/CompressedImage (jpeg, png) on <topic>/compressed",
+        ),
+        ParamSpec::new(
+            "counts_file",
+            ParamValue::String(String::new()),
+            Range::Any,
+            "at shutdown, write every stage's counts (received, paired, skipped, dropped, embedded) as JSON here ('' = none)",
+        ),
+        ParamSpec::new(
             "torch_threads",
             ParamValue::Integer(0),
             Range::Integer { min: 0, max: 256 },
@@ -74,6 +86,7 @@ pub fn embedder() -> Vec<ParamSpec> {
     ];
     for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
         s.extend(qos_specs(t, Direction::Subscription));
+        s.extend(qos_specs(&topics::compressed(t), Direction::Subscription));
     }
     s.extend(qos_specs(topics::EMBEDDING, Direction::Publisher));
     s

@@ -5,12 +5,14 @@
 //! bag's `/jigsaws/gesture`. Node binaries built from other sources than this library
 //! (another clone, an older commit) are refused before anything starts (`m2v_home`).
 
+use crate::intake::EmbedderCounts;
 use anyhow::{Context as _, bail};
 use m2v_ros::qos::TopicQos;
 use m2v_ros::transport::{self, DdsConfig};
 use m2v_ros::typed::{Incoming, subscribe};
+use motion2vec_msgs::RosMessage as _;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
-use motion2vec_msgs::sensor_msgs::{Image, JointState};
+use motion2vec_msgs::sensor_msgs::{CompressedImage, Image, JointState};
 use motion2vec_msgs::std_msgs::String as RosString;
 use motion2vec_msgs::topics;
 use std::collections::BTreeMap;
@@ -87,8 +89,133 @@ pub struct Summary {
     pub recorded_counts: BTreeMap<String, u64>,
     /// Where the nodes' logs are.
     pub logs: String,
-    /// Whether every embedding got its label and pose before the timeout.
+    /// Whether every embedding got its label and pose before the timeout, and every
+    /// stereo pair of the bag at the model's rate its embedding.
     pub complete: bool,
+    /// The camera topics' transport: `raw` or `compressed` (image_transport).
+    pub image_transport: String,
+    /// Stereo pairs in the bag at the model's rate (exact stamps): the labels expected.
+    pub expected_labels: u64,
+    /// Images per camera in the bag (left, right).
+    pub bag_images: [u64; 2],
+    /// The embedder's counts at shutdown (its `counts_file`).
+    pub embedder: Option<EmbedderCounts>,
+    /// Where the missing labels were lost (present when any is).
+    pub lost: Option<Loss>,
+}
+
+/// Where the labels a run did not give were lost, stage by stage (pairs, or images
+/// per camera).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Loss {
+    /// Expected labels without one.
+    pub labels: u64,
+    /// Images of the bag the embedder never received, per camera (transport).
+    pub not_received: [u64; 2],
+    /// Images dropped as malformed or undecodable, per camera.
+    pub malformed: [u64; 2],
+    /// Images without a partner, per camera.
+    pub unpaired: [u64; 2],
+    /// Pairs of different sizes or transports.
+    pub bad_pairs: u64,
+    /// Admitted pairs dropped by the embedder's bounded queue.
+    pub dropped_by_queue: u64,
+    /// Pairs whose forward pass or publication failed.
+    pub failed: u64,
+    /// Embeddings published without a label seen (segmenter, or its topic).
+    pub embedded_not_labelled: u64,
+}
+
+impl Loss {
+    /// `unpaired 3 left + 0 right, dropped by the queue 9, ...` (the non-zero stages).
+    pub fn stages(&self) -> String {
+        let two = |what: &str, v: [u64; 2]| {
+            (v != [0, 0]).then(|| format!("{what} {} left + {} right", v[0], v[1]))
+        };
+        let one = |what: &str, v: u64| (v > 0).then(|| format!("{what} {v}"));
+        let parts: Vec<String> = [
+            two("not received by the embedder", self.not_received),
+            two("malformed", self.malformed),
+            two("unpaired", self.unpaired),
+            one("pairs of different size or transport", self.bad_pairs),
+            one("dropped by the queue", self.dropped_by_queue),
+            one("failed", self.failed),
+            one("embedded but not labelled", self.embedded_not_labelled),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        if parts.is_empty() {
+            "no stage counted a loss (the labels were published but not seen)".into()
+        } else {
+            parts.join(", ")
+        }
+    }
+}
+
+/// What the suite knows of a bag before playing it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BagPlan {
+    /// The camera topics are image_transport's `/compressed` ones.
+    pub compressed: bool,
+    /// Images per camera.
+    pub images: [u64; 2],
+    /// Stereo pairs at the model's rate (exact stamps, the embedder's default).
+    pub expected_pairs: u64,
+}
+
+/// The camera transport and the expected pairs of `bag` at `fps`, as the embedder
+/// with its default parameters pairs and gates them.
+pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
+    let file = m2v_bag::BagFile::open(bag)?;
+    let b = file.bag()?;
+    let here: Vec<String> = b.topics().iter().map(|t| t.topic.clone()).collect();
+    let has = |t: &str| here.iter().any(|x| x == t);
+    let raw = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
+    let comp = raw.map(topics::compressed);
+    let compressed = !raw.iter().all(|t| has(t)) && comp.iter().all(|t| has(t));
+    if !compressed && !raw.iter().all(|t| has(t)) {
+        bail!(
+            "{}: no stereo camera topics ({} and {}, or their /compressed; it has: {})",
+            bag.display(),
+            raw[0],
+            raw[1],
+            here.join(", ")
+        );
+    }
+    let cams: [String; 2] = if compressed {
+        comp
+    } else {
+        raw.map(str::to_owned)
+    };
+    let mut stamps: [Vec<u64>; 2] = [Vec::new(), Vec::new()];
+    for m in b.messages() {
+        let m = m?;
+        let Some(i) = cams.iter().position(|c| *c == m.channel.topic) else {
+            continue;
+        };
+        let stamp = if m.channel.type_name == CompressedImage::TYPE_NAME {
+            m.decode::<CompressedImage>()?.header.stamp
+        } else {
+            m.decode::<Image>()?.header.stamp
+        };
+        stamps[i].push(stamp.to_nanos());
+    }
+    let right: std::collections::BTreeSet<u64> = stamps[1].iter().copied().collect();
+    let mut paired: Vec<u64> = stamps[0]
+        .iter()
+        .copied()
+        .filter(|s| right.contains(s))
+        .collect();
+    paired.sort_unstable();
+    paired.dedup();
+    let mut gate = crate::stereo::RateGate::new(fps);
+    let expected_pairs = paired.iter().filter(|&&s| gate.admit(s)).count() as u64;
+    Ok(BagPlan {
+        compressed,
+        images: [stamps[0].len() as u64, stamps[1].len() as u64],
+        expected_pairs,
+    })
 }
 
 /// Quantile `q` of sorted values.
@@ -146,6 +273,16 @@ impl Summary {
             let total: u64 = s.recorded_counts.values().sum();
             let _ = writeln!(out, "recorded {total} messages to {r}");
         }
+        if let Some(l) = &s.lost {
+            let _ = writeln!(
+                out,
+                "lost: {} of {} expected labels ({} stereo pairs at the model's rate); by stage: {}",
+                l.labels,
+                s.expected_labels,
+                s.image_transport,
+                l.stages()
+            );
+        }
         let _ = writeln!(out, "node logs: {}", s.logs);
         out
     }
@@ -172,12 +309,15 @@ pub fn recorded_topics() -> Vec<(String, String)> {
 
 /// The bag topics the suite plays: the stereo images and the ground-truth gestures (and,
 /// when recording, the ground-truth arm poses).
-pub fn played_topics(recording: bool) -> Vec<String> {
-    let mut t = vec![
-        topics::LEFT_IMAGE.to_owned(),
-        topics::RIGHT_IMAGE.to_owned(),
-        topics::GESTURE.to_owned(),
-    ];
+pub fn played_topics(recording: bool, compressed: bool) -> Vec<String> {
+    let cams = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE].map(|t| {
+        if compressed {
+            topics::compressed(t)
+        } else {
+            t.to_owned()
+        }
+    });
+    let mut t = vec![cams[0].clone(), cams[1].clone(), topics::GESTURE.to_owned()];
     if recording {
         t.push(topics::psm("PSM1", "measured_cp"));
         t.push(topics::psm("PSM2", "measured_cp"));
@@ -367,6 +507,7 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
     let model = std::fs::canonicalize(&args.model)
         .with_context(|| format!("the model {}", args.model.display()))?;
     let model_toml = m2v_learn::checkpoint::read_model(&model)?;
+    let plan = plan_bag(&bag, model_toml.fps)?;
     if let Some(r) = &args.record
         && r.exists()
     {
@@ -421,6 +562,18 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
     }
     let mut seg_args = ros_args.clone();
     seg_args.extend(["-p".to_owned(), format!("look_ahead:={}", args.look_ahead)]);
+    let counts_file = logs.join("embedder_counts.json");
+    let _ = std::fs::remove_file(&counts_file);
+    let mut emb_args = ros_args.clone();
+    emb_args.extend([
+        "-p".to_owned(),
+        format!("counts_file:={}", counts_file.display()),
+        "-p".to_owned(),
+        format!(
+            "image_transport:={}",
+            if plan.compressed { "compressed" } else { "raw" }
+        ),
+    ]);
     eprintln!(
         "suite: starting embedder, segmenter and pose on ROS_DOMAIN_ID {} (loopback) with model {} ({}); logs in {}",
         dds.domain_id,
@@ -431,27 +584,59 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
     let mut nodes = vec![
         spawn_node(&dir, "segmenter", &seg_args, dds.domain_id, &logs)?,
         spawn_node(&dir, "pose", &ros_args, dds.domain_id, &logs)?,
-        spawn_node(&dir, "embedder", &ros_args, dds.domain_id, &logs)?,
+        spawn_node(&dir, "embedder", &emb_args, dds.domain_id, &logs)?,
     ];
-    let result = drive(args, &bag, &dds, &mut nodes).await;
+    let result = drive(args, &bag, &dds, plan.compressed, &mut nodes).await;
     stop_nodes(&mut nodes).await;
     let mut summary = result?;
     summary.model_id = model_toml.id.clone();
     summary.logs = logs.display().to_string();
+    summary.image_transport = if plan.compressed { "compressed" } else { "raw" }.into();
+    summary.expected_labels = plan.expected_pairs;
+    summary.bag_images = plan.images;
+    summary.embedder = std::fs::read_to_string(&counts_file)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    account(&mut summary);
     Ok(summary)
+}
+
+/// Completes `complete` with the expected labels and fills `lost` from the embedder's
+/// counts.
+fn account(s: &mut Summary) {
+    s.complete = s.complete && s.segments >= s.expected_labels;
+    if s.complete {
+        return;
+    }
+    let mut l = Loss {
+        labels: s.expected_labels.saturating_sub(s.segments),
+        ..Loss::default()
+    };
+    if let Some(e) = &s.embedder {
+        let c = &e.intake;
+        l.not_received = [0, 1].map(|i| s.bag_images[i].saturating_sub(c.received[i]));
+        l.malformed = c.malformed;
+        l.unpaired = c.unpaired;
+        l.bad_pairs = c.size_mismatch + c.mixed_transport;
+        l.dropped_by_queue = e.dropped_by_queue;
+        l.failed = e.failed;
+        l.embedded_not_labelled = e.embedded.saturating_sub(s.segments);
+    }
+    s.lost = Some(l);
 }
 
 async fn drive(
     args: &SuiteConfig,
     bag: &Path,
     dds: &DdsConfig,
+    compressed: bool,
     nodes: &mut [NodeProc],
 ) -> anyhow::Result<Summary> {
     // the monitor: our `ros2 topic echo`, and the stamps for latency and accuracy
     let ctx = transport::context(dds)?;
     let mut node = transport::node(&ctx, "suite_monitor")?;
     let _spin = transport::spawn_spinner(&mut node)?;
-    let mut monitor = Monitor::subscribe(&mut node)?;
+    let mut monitor = Monitor::subscribe(&mut node, compressed)?;
     wait_ready(nodes).await?;
     let (rec_stop_tx, rec_stop_rx) = tokio::sync::oneshot::channel::<()>();
     let recorder = args
@@ -460,7 +645,7 @@ async fn drive(
         .map(|out| start_recorder(out, dds, rec_stop_rx));
     // discovery between the nodes, the recorder and the player
     tokio::time::sleep(Duration::from_millis(1500)).await;
-    let mut player = start_player(args, bag, dds)?;
+    let mut player = start_player(args, bag, dds, compressed)?;
     let mut tally = Tally {
         summary: Summary {
             bag: bag.display().to_string(),
@@ -519,6 +704,7 @@ fn start_player(
     args: &SuiteConfig,
     bag: &Path,
     dds: &DdsConfig,
+    compressed: bool,
 ) -> anyhow::Result<tokio::process::Child> {
     let exe = std::env::current_exe()?;
     tokio::process::Command::new(&exe)
@@ -534,7 +720,7 @@ fn start_player(
         ])
         .args(["--domain-id", &dds.domain_id.to_string()])
         .arg("--topics")
-        .args(played_topics(args.record.is_some()))
+        .args(played_topics(args.record.is_some(), compressed))
         .stdout(std::process::Stdio::null())
         .kill_on_drop(true)
         .spawn()
@@ -546,6 +732,7 @@ type Rx<K, M> = tokio::sync::mpsc::Receiver<(K, Incoming<M>)>;
 /// The monitor's subscriptions (their tasks end when it is dropped).
 struct Monitor {
     img: Rx<(), Image>,
+    cimg: Rx<(), CompressedImage>,
     emb: Rx<(), Embedding>,
     /// `true`: `/motion2vec/segment`; `false`: the bag's `/jigsaws/gesture`.
     seg: Rx<bool, Segment>,
@@ -555,15 +742,27 @@ struct Monitor {
 }
 
 impl Monitor {
-    fn subscribe(node: &mut ros2_client::Node) -> anyhow::Result<Self> {
+    fn subscribe(node: &mut ros2_client::Node, compressed: bool) -> anyhow::Result<Self> {
         let qos = TopicQos::default();
         let (img_tx, img) = tokio::sync::mpsc::channel(256);
+        let (cimg_tx, cimg) = tokio::sync::mpsc::channel(256);
+        let left = if compressed {
+            subscribe(
+                node,
+                &topics::compressed(topics::LEFT_IMAGE),
+                &qos,
+                (),
+                cimg_tx,
+            )?
+        } else {
+            subscribe(node, topics::LEFT_IMAGE, &qos, (), img_tx)?
+        };
         let (emb_tx, emb) = tokio::sync::mpsc::channel(1024);
         let (seg_tx, seg) = tokio::sync::mpsc::channel(1024);
         let (name_tx, name) = tokio::sync::mpsc::channel(1024);
         let (js_tx, js) = tokio::sync::mpsc::channel(1024);
         let subs = vec![
-            subscribe(node, topics::LEFT_IMAGE, &qos, (), img_tx)?,
+            left,
             subscribe(node, topics::EMBEDDING, &qos, (), emb_tx)?,
             subscribe(node, topics::SEGMENT, &qos, true, seg_tx.clone())?,
             subscribe(node, topics::GESTURE, &qos, false, seg_tx)?,
@@ -572,6 +771,7 @@ impl Monitor {
         ];
         Ok(Self {
             img,
+            cimg,
             emb,
             seg,
             name,
@@ -625,7 +825,8 @@ impl Monitor {
                     played = Some(Instant::now());
                     false
                 }
-                Some(((), m)) = self.img.recv() => { t.image(m); true }
+                Some(((), m)) = self.img.recv() => { t.image(stamp_of(m, |i| i.header.stamp)); true }
+                Some(((), m)) = self.cimg.recv() => { t.image(stamp_of(m, |i| i.header.stamp)); true }
                 Some(((), m)) = self.emb.recv() => { t.embedding(m); true }
                 Some((is_output, m)) = self.seg.recv() => { t.segment(is_output, m); true }
                 Some(((), m)) = self.name.recv() => {
@@ -654,6 +855,17 @@ impl Monitor {
     }
 }
 
+/// A delivered image's (stamp, arrival) in ns, by either transport.
+fn stamp_of<M>(
+    m: Incoming<M>,
+    stamp: impl Fn(&M) -> motion2vec_msgs::builtin_interfaces::Time,
+) -> Option<(u64, u64)> {
+    match m {
+        Incoming::Msg(d) => Some((stamp(&d.msg).to_nanos(), d.received_ns)),
+        Incoming::Malformed(_) => None,
+    }
+}
+
 /// What the monitor has seen: counts, arrival times by stamp, labels and ground truth.
 #[derive(Default)]
 struct Tally {
@@ -677,12 +889,12 @@ impl Tally {
             && s.segment_names >= s.segments
     }
 
-    fn image(&mut self, m: Incoming<Image>) {
-        if let Incoming::Msg(d) = m {
+    /// A left image's (stamp, arrival) in ns.
+    fn image(&mut self, m: Option<(u64, u64)>) {
+        if let Some((stamp_ns, received_ns)) = m {
             self.first_image.get_or_insert_with(Instant::now);
             self.summary.left_images += 1;
-            self.left_rx_ns
-                .insert(d.msg.header.stamp.to_nanos(), d.received_ns);
+            self.left_rx_ns.insert(stamp_ns, received_ns);
         }
     }
 

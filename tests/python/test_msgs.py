@@ -32,7 +32,7 @@ def test_custom_msg_files_parse():
 
 def test_every_schema_text_parses_and_matches_the_ros2_definition(m2v):
     schemas = json.loads(m2v("msgs", "json"))
-    assert len(schemas) == 12
+    assert len(schemas) == 13
     reference = get_typestore(Stores.ROS2_HUMBLE)
     for typename, text in schemas.items():
         # rosbags builds types from the embedded text alone, as AnyReader does for MCAP.

@@ -2,13 +2,14 @@
 //! model input size, with labels and pose targets, in one memory-mapped file
 //! that gives random access by frame (`m2v data cache`).
 //!
-//! File layout: `M2VCACHE`, `u32` version (3), `u32` header length, the JSON
+//! File layout: `M2VCACHE`, `u32` version (4), `u32` header length, the JSON
 //! [`CacheHeader`], zero padding to a multiple of 64, then `frames` rgb24 frames
 //! of `width * height * 3` bytes each, then one little-endian `u32` CRC-32 per frame
 //! ([`CacheFile::verify`] checks them: training does on open, `m2v data cache --verify`
 //! on request). Frames are decoded at the video's own size and resized with
 //! [`crate::image::resize_rgb8`] (version 1 let ffmpeg scale them, which a ROS image
-//! stream cannot reproduce; version 2 had no checksums).
+//! stream cannot reproduce; version 2 had no checksums; version 3 resized with the
+//! hand-written area average, version 4 with its SIMD box filter).
 
 use crate::classes::Gesture;
 use crate::formats::{Arm, ArmState, KINEMATICS_COLUMNS};
@@ -22,7 +23,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"M2VCACHE";
 /// The cache format version.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// A pose target per arm as the paper uses it: position (3), quaternion x y z w (4), jaw (1).
 pub type PoseTarget = [f64; 8];

@@ -1,7 +1,10 @@
 //! The one image resize of the project: an area-average (box filter) resampler of
-//! packed rgb8 frames. Frame caches, `m2v predict` on bags and the embedder node all
-//! resize with it, so a frame reaches the network with the same pixels whichever way
-//! it came (a video decoded by ffmpeg at its native size, or a ROS image message).
+//! packed rgb8 frames, [`fast_image_resize`]'s SIMD box convolution. Frame caches,
+//! `m2v predict` on bags and the embedder node all resize with it, so a frame reaches
+//! the network with the same pixels whichever way it came (a video decoded by ffmpeg
+//! at its native size, a ROS image message, or a decoded JPEG). The hand-written
+//! resampler of cache formats 1-3 stays as [`resize_rgb8_reference`], the baseline
+//! `m2v data image-bench` measures against.
 //!
 //! ```
 //! use m2v_data::image::resize_rgb8;
@@ -31,20 +34,53 @@ fn taps(src: usize, dst: usize) -> Vec<Vec<(usize, f32)>> {
         .collect()
 }
 
-/// Resizes a packed rgb8 frame `sw x sh` to `dw x dh` by area averaging (rounded to
-/// nearest). The same size returns a copy.
-pub fn resize_rgb8(src: &[u8], sw: u32, sh: u32, dw: u32, dh: u32) -> Result<Vec<u8>, String> {
-    let (sw, sh, dw, dh) = (sw as usize, sh as usize, dw as usize, dh as usize);
+fn check_sizes(src: &[u8], sw: u32, sh: u32, dw: u32, dh: u32) -> Result<(), String> {
     if sw == 0 || sh == 0 || dw == 0 || dh == 0 {
         return Err(format!("cannot resize {sw}x{sh} to {dw}x{dh}: zero size"));
     }
-    if src.len() != sw * sh * 3 {
+    let want = u64::from(sw) * u64::from(sh) * 3;
+    if src.len() as u64 != want {
         return Err(format!(
-            "a {sw}x{sh} rgb8 frame has {} bytes, got {}",
-            sw * sh * 3,
+            "a {sw}x{sh} rgb8 frame has {want} bytes, got {}",
             src.len()
         ));
     }
+    Ok(())
+}
+
+thread_local! {
+    static RESIZER: std::cell::RefCell<fast_image_resize::Resizer> =
+        std::cell::RefCell::new(fast_image_resize::Resizer::new());
+}
+
+/// Resizes a packed rgb8 frame `sw x sh` to `dw x dh` by area averaging (a box filter
+/// as wide as the scale, SIMD). The same size returns a copy.
+pub fn resize_rgb8(src: &[u8], sw: u32, sh: u32, dw: u32, dh: u32) -> Result<Vec<u8>, String> {
+    use fast_image_resize::{FilterType, PixelType, ResizeAlg, ResizeOptions, images};
+    check_sizes(src, sw, sh, dw, dh)?;
+    if (sw, sh) == (dw, dh) {
+        return Ok(src.to_vec());
+    }
+    let from = images::ImageRef::new(sw, sh, src, PixelType::U8x3).map_err(|e| e.to_string())?;
+    let mut to = images::Image::new(dw, dh, PixelType::U8x3);
+    let opts = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Box));
+    RESIZER
+        .with_borrow_mut(|r| r.resize(&from, &mut to, &opts))
+        .map_err(|e| e.to_string())?;
+    Ok(to.into_vec())
+}
+
+/// The hand-written area average of cache formats 1-3 (rounded to nearest): the
+/// baseline of `m2v data image-bench`. Not used by the pipeline.
+pub fn resize_rgb8_reference(
+    src: &[u8],
+    sw: u32,
+    sh: u32,
+    dw: u32,
+    dh: u32,
+) -> Result<Vec<u8>, String> {
+    check_sizes(src, sw, sh, dw, dh)?;
+    let (sw, sh, dw, dh) = (sw as usize, sh as usize, dw as usize, dh as usize);
     if (sw, sh) == (dw, dh) {
         return Ok(src.to_vec());
     }
@@ -87,13 +123,34 @@ mod tests {
             }
         }
         let src = vec![77u8; 320 * 240 * 3];
-        assert!(
-            resize_rgb8(&src, 320, 240, 128, 96)
-                .unwrap()
+        for f in [resize_rgb8, resize_rgb8_reference] {
+            assert!(f(&src, 320, 240, 128, 96).unwrap().iter().all(|&v| v == 77));
+            assert!(f(&src, 320, 240, 0, 96).is_err());
+            assert!(f(&src[1..], 320, 240, 128, 96).is_err());
+        }
+    }
+
+    #[test]
+    fn the_simd_box_filter_agrees_with_the_area_average() {
+        // a smooth frame with noise, at the sizes of real endoscopes
+        for (w, h) in [(640u32, 480u32), (1280, 720), (1920, 1080), (320, 240)] {
+            let src: Vec<u8> = (0..h)
+                .flat_map(|y| {
+                    (0..w).flat_map(move |x| {
+                        let n = (x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663)) % 6;
+                        [(x * 200 / w + n) as u8, (y * 200 / h) as u8, (n * 8) as u8]
+                    })
+                })
+                .collect();
+            let a = resize_rgb8(&src, w, h, 128, 96).unwrap();
+            let b = resize_rgb8_reference(&src, w, h, 128, 96).unwrap();
+            let mean = a
                 .iter()
-                .all(|&v| v == 77)
-        );
-        assert!(resize_rgb8(&src, 320, 240, 0, 96).is_err());
-        assert!(resize_rgb8(&src[1..], 320, 240, 128, 96).is_err());
+                .zip(&b)
+                .map(|(x, y)| (f64::from(*x) - f64::from(*y)).abs())
+                .sum::<f64>()
+                / a.len() as f64;
+            assert!(mean < 1.0, "{w}x{h}: mean abs difference {mean}");
+        }
     }
 }

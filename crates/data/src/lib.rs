@@ -23,6 +23,7 @@ pub mod bench;
 pub mod cache;
 pub mod calibrate;
 pub mod classes;
+pub mod codec;
 pub mod formats;
 pub mod image;
 pub mod layout;
@@ -74,6 +75,22 @@ pub enum DataError {
     /// A message could not be built or encoded.
     #[error(transparent)]
     Msg(#[from] motion2vec_msgs::MsgError),
+    /// A compressed image's `format` names no codec the suite decodes.
+    #[error(
+        "compressed image format {format:?}: expected jpeg or png (image_transport's `ORIG; CODEC compressed FMT`)"
+    )]
+    ImageFormat {
+        /// The format string.
+        format: String,
+    },
+    /// A compressed image could not be encoded or decoded.
+    #[error("{codec}: {detail}")]
+    Codec {
+        /// `jpeg` or `png`.
+        codec: &'static str,
+        /// What is wrong.
+        detail: String,
+    },
     /// An output exists and would be overwritten.
     #[error("{path} already exists: refusing to overwrite it")]
     Exists {

@@ -2,7 +2,9 @@
 //!
 //! Topics: the stereo pair as sensor_msgs/Image on `/stereo/left/image_raw`
 //! (capture1) and `/stereo/right/image_raw` (capture2), one stamp shared by the
-//! pair; the ground-truth kinematics as `/PSM1/measured_cp`, `/PSM2/measured_cp`
+//! pair (with `--compress`: sensor_msgs/CompressedImage, JPEG or PNG, on
+//! `/stereo/left/image_raw/compressed` and `/stereo/right/image_raw/compressed`, as
+//! image_transport's `compressed` plugin publishes them); the ground-truth kinematics as `/PSM1/measured_cp`, `/PSM2/measured_cp`
 //! (PoseStamped, in the endoscope frame `ECM_tip`), `/PSM1/jaw/measured_js`,
 //! `/PSM2/jaw/measured_js`, the masters as `/MTML/measured_cp`, `/MTMR/measured_cp`,
 //! `/MTML/gripper/measured_js`, `/MTMR/gripper/measured_js`; and the ground-truth
@@ -11,11 +13,13 @@
 
 use crate::DataError;
 use crate::classes::ClassMap;
+use crate::codec::Compress;
 use crate::formats::{Arm, ArmState};
 use crate::layout::{Dataset, TrialFiles};
 use crate::resample::aligned_len;
 use crate::video::{ResampledReader, probe};
 use m2v_bag::{BagWriter, Compression, Qos, WriteConfig};
+use motion2vec_msgs::RosMessage as _;
 use motion2vec_msgs::{
     builtin_interfaces::Time, geometry_msgs, motion2vec::Segment, sensor_msgs, std_msgs::Header,
     topics,
@@ -59,15 +63,32 @@ fn jaw(stamp_ns: u64, name: &str, angle: f64) -> sensor_msgs::JointState {
     }
 }
 
+/// How [`convert`] writes a trial.
+#[derive(Debug, Clone, Copy)]
+pub struct BagOptions {
+    /// Output frame rate.
+    pub fps: f64,
+    /// Image size (default: the video's).
+    pub size: Option<(u32, u32)>,
+    /// Chunk compression.
+    pub compression: Compression,
+    /// Camera images compressed (`<topic>/compressed`), or raw (`None`).
+    pub images: Option<Compress>,
+}
+
 /// Converts one trial; returns the number of frames written.
 pub fn convert(
     ds: &Dataset,
     t: &TrialFiles,
-    fps: f64,
-    size: Option<(u32, u32)>,
-    compression: Compression,
+    opts: BagOptions,
     out: &Path,
 ) -> Result<usize, DataError> {
+    let BagOptions {
+        fps,
+        size,
+        compression,
+        images,
+    } = opts;
     if out.exists() {
         return Err(DataError::Layout {
             path: out.display().to_string(),
@@ -100,10 +121,22 @@ pub fn convert(
     };
     let mut bag = BagWriter::create(out, cfg)?;
     let qos = Qos::default();
-    let cams = [
-        bag.add_topic::<sensor_msgs::Image>(topics::LEFT_IMAGE, &qos)?,
-        bag.add_topic::<sensor_msgs::Image>(topics::RIGHT_IMAGE, &qos)?,
-    ];
+    let cams = match images {
+        None => [
+            bag.add_topic::<sensor_msgs::Image>(topics::LEFT_IMAGE, &qos)?,
+            bag.add_topic::<sensor_msgs::Image>(topics::RIGHT_IMAGE, &qos)?,
+        ],
+        Some(_) => [
+            bag.add_topic::<sensor_msgs::CompressedImage>(
+                &topics::compressed(topics::LEFT_IMAGE),
+                &qos,
+            )?,
+            bag.add_topic::<sensor_msgs::CompressedImage>(
+                &topics::compressed(topics::RIGHT_IMAGE),
+                &qos,
+            )?,
+        ],
+    };
     let arms = [
         (
             Arm::PsmL,
@@ -157,9 +190,26 @@ pub fn convert(
             } else {
                 "camera_right_optical"
             };
-            let img =
-                sensor_msgs::Image::packed(header(stamp, frame), w, h, "rgb8", bufs[i].clone())?;
-            bag.write(*ch, stamp, &img)?;
+            match images {
+                None => {
+                    let img = sensor_msgs::Image::packed(
+                        header(stamp, frame),
+                        w,
+                        h,
+                        "rgb8",
+                        bufs[i].clone(),
+                    )?;
+                    bag.write(*ch, stamp, &img)?;
+                }
+                Some(c) => {
+                    let img = sensor_msgs::CompressedImage {
+                        header: header(stamp, frame),
+                        format: c.format_string().to_owned(),
+                        data: c.encode(&bufs[i], w, h)?,
+                    };
+                    bag.write(*ch, stamp, &img)?;
+                }
+            }
         }
         let row = &data.kinematics[s];
         for ((arm, _, _, jname), (cp, js)) in arms.iter().zip(&arm_ch) {
@@ -183,4 +233,95 @@ pub fn convert(
     }
     bag.finish()?;
     Ok(written)
+}
+
+/// What [`compress_bag`] wrote.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CompressReport {
+    /// Camera images compressed.
+    pub images: u64,
+    /// Other messages copied as they were.
+    pub copied: u64,
+    /// Raw image bytes in, compressed image bytes out.
+    pub bytes: (u64, u64),
+}
+
+/// Copies the bag `input` to `out` (never overwritten) with its stereo camera images
+/// (`/stereo/{left,right}/image_raw`, sensor_msgs/Image) as image_transport's
+/// `compressed` topics (`.../compressed`, sensor_msgs/CompressedImage), every other
+/// message as it is, stamps and log times kept (`m2v bag compress`).
+pub fn compress_bag(
+    input: &Path,
+    out: &Path,
+    images: Compress,
+    compression: Compression,
+) -> Result<CompressReport, DataError> {
+    if out.exists() {
+        return Err(DataError::Exists {
+            path: out.display().to_string(),
+        });
+    }
+    let file = m2v_bag::BagFile::open(input)?;
+    let bag = file.bag()?;
+    let mut w = BagWriter::create(
+        out,
+        WriteConfig {
+            compression,
+            ..Default::default()
+        },
+    )?;
+    let cams = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
+    let mut channels = std::collections::BTreeMap::new();
+    let mut report = CompressReport::default();
+    for m in bag.messages() {
+        let m = m?;
+        let ch = &m.channel;
+        let is_cam = cams.contains(&ch.topic.as_str());
+        if is_cam && ch.type_name != sensor_msgs::Image::TYPE_NAME {
+            return Err(DataError::Layout {
+                path: input.display().to_string(),
+                detail: format!(
+                    "{} has type {}, expected {}",
+                    ch.topic,
+                    ch.type_name,
+                    sensor_msgs::Image::TYPE_NAME
+                ),
+            });
+        }
+        let id = match channels.get(&ch.topic) {
+            Some(&id) => id,
+            None => {
+                let id = if is_cam {
+                    w.add_topic_raw(
+                        &topics::compressed(&ch.topic),
+                        sensor_msgs::CompressedImage::TYPE_NAME,
+                        &sensor_msgs::CompressedImage::schema_text(),
+                        &ch.qos,
+                    )?
+                } else {
+                    w.add_topic_raw(&ch.topic, &ch.type_name, &ch.schema_text, &ch.qos)?
+                };
+                channels.insert(ch.topic.clone(), id);
+                id
+            }
+        };
+        if !is_cam {
+            w.write_raw(id, m.log_time_ns, m.publish_time_ns, m.data())?;
+            report.copied += 1;
+            continue;
+        }
+        let img: sensor_msgs::Image = m.decode()?;
+        let rgb = img.to_rgb8()?;
+        let c = sensor_msgs::CompressedImage {
+            format: images.format_string().to_owned(),
+            data: images.encode(&rgb, img.width, img.height)?,
+            header: img.header,
+        };
+        report.images += 1;
+        report.bytes.0 += img.data.len() as u64;
+        report.bytes.1 += c.data.len() as u64;
+        w.write(id, m.log_time_ns, &c)?;
+    }
+    w.finish()?;
+    Ok(report)
 }

@@ -56,6 +56,11 @@ CASES = [
     ("image_edge", "sensor_msgs/msg/Image", {
         "header": h(0, 1, "r"), "height": 1, "width": 5, "encoding": "mono8",
         "is_bigendian": 0, "step": 5, "data": [255, 0, 7, 128, 1]}),
+    ("compressed_image_basic", "sensor_msgs/msg/CompressedImage", {
+        "header": h(3, 33_333_333, "camera_left_optical"), "format": "rgb8; jpeg compressed bgr8",
+        "data": [255, 216, 255, 224, 0, 16, 74, 70, 73, 70, 0, 255, 217]}),
+    ("compressed_image_edge", "sensor_msgs/msg/CompressedImage", {
+        "header": h(0, 0, ""), "format": "", "data": []}),
     ("joint_state_basic", "sensor_msgs/msg/JointState", {
         "header": h(7, 250_000_000, ""),
         "name": ["PSM1_outer_yaw", "PSM1_outer_pitch", "PSM1_outer_insertion"],

@@ -1,16 +1,17 @@
-//! The embedder node: `/stereo/{left,right}/image_raw` -> `/motion2vec/embedding`.
+//! The embedder node: `/stereo/{left,right}/image_raw` (or, with
+//! `image_transport:=compressed`, their `/compressed` topics) -> `/motion2vec/embedding`.
 //! Thin: wiring only; the logic is `m2v_nodes::{intake, embedder}`.
 
 use anyhow::Context as _;
-use m2v_nodes::embedder::{Backlog, EmbedCore, Fusion, PairQueue};
-use m2v_nodes::intake::{CameraWatch, Intake, IntakeCounts, Intaken, Missing};
+use m2v_nodes::embedder::{Backlog, CameraImage, EmbedCore, Fusion, PairQueue};
+use m2v_nodes::intake::{CameraWatch, EmbedderCounts, Intake, IntakeCounts, Intaken, Missing};
 use m2v_nodes::stereo::Side;
 use m2v_ros::params::{ParamValue, Params};
 use m2v_ros::setup::{Faults, NodeLog, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;
 use m2v_ros::typed::Incoming;
 use motion2vec_msgs::motion2vec::Embedding;
-use motion2vec_msgs::sensor_msgs::Image;
+use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
 use motion2vec_msgs::topics;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
@@ -43,6 +44,8 @@ struct Settings {
     missing_after: Duration,
     slop_ns: u64,
     max_queue: usize,
+    compressed: bool,
+    counts_file: Option<std::path::PathBuf>,
 }
 
 impl Settings {
@@ -59,6 +62,11 @@ impl Settings {
             missing_after: Duration::from_secs_f64(p.f64("missing_camera_s")),
             slop_ns: (p.f64("slop_s") * 1e9) as u64,
             max_queue: p.i64("max_queue") as usize,
+            compressed: p.str("image_transport") == "compressed",
+            counts_file: match p.str("counts_file") {
+                "" => None,
+                f => Some(f.into()),
+            },
         })
     }
 }
@@ -76,23 +84,39 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     }
     let core = EmbedCore::load(&model_dir)?;
     let set = Settings::read(&p, core.fps())?;
-    let names = [s.topic(topics::LEFT_IMAGE), s.topic(topics::RIGHT_IMAGE)];
+    // image_transport: `<base>/compressed` carries sensor_msgs/CompressedImage
+    let bases = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
+    let inputs = bases.map(|b| {
+        if set.compressed {
+            topics::compressed(b)
+        } else {
+            b.to_owned()
+        }
+    });
+    let names = [s.topic(&inputs[0]), s.topic(&inputs[1])];
     let spin = spawn_spinner(&mut s.node)?;
-    let (tx, mut rx) = tokio::sync::mpsc::channel::<(Side, Incoming<Image>)>(64);
-    let subs = [
-        s.subscribe::<Image, Side>(topics::LEFT_IMAGE, Side::Left, tx.clone())?,
-        s.subscribe::<Image, Side>(topics::RIGHT_IMAGE, Side::Right, tx.clone())?,
-    ];
-    drop(tx);
+    let (raw_tx, mut raw_rx) = tokio::sync::mpsc::channel::<(Side, Incoming<Image>)>(64);
+    let (comp_tx, mut comp_rx) =
+        tokio::sync::mpsc::channel::<(Side, Incoming<CompressedImage>)>(64);
+    let mut subs = Vec::new();
+    for (side, topic) in [Side::Left, Side::Right].into_iter().zip(&inputs) {
+        subs.push(if set.compressed {
+            s.subscribe::<CompressedImage, Side>(topic, side, comp_tx.clone())?
+        } else {
+            s.subscribe::<Image, Side>(topic, side, raw_tx.clone())?
+        });
+    }
+    drop((raw_tx, comp_tx));
     let publisher = s.publisher::<Embedding>(topics::EMBEDDING)?;
     s.log.info(&format!(
-        "ready: model {} ({}, input {}x{}), {} + {} -> {} at {} Hz, fusion {:?}, when behind: {:?}",
+        "ready: model {} ({}, input {}x{}), {} + {} ({}) -> {} at {} Hz, fusion {:?}, when behind: {:?}",
         core.model_id(),
         model_dir.display(),
         core.input_size().0,
         core.input_size().1,
         names[0],
         names[1],
+        if set.compressed { "compressed" } else { "raw" },
         s.topic(topics::EMBEDDING),
         set.rate_hz,
         set.fusion,
@@ -121,31 +145,13 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                     s.log.error(&missing_message(&m, &names));
                 }
             }
-            msg = rx.recv() => {
+            msg = raw_rx.recv(), if !set.compressed => {
                 let Some((side, incoming)) = msg else { break };
-                watch.saw(side, Instant::now());
-                let d = match incoming {
-                    Incoming::Msg(d) => d,
-                    Incoming::Malformed(e) => {
-                        faults.record(&s.log, "undecodable sample", &format!("{}: {e}", names[side.index()]));
-                        continue;
-                    }
-                };
-                match intake.push(side, d.msg, d.received_ns) {
-                    Intaken::Pair(item) => {
-                        if let Ok(mut g) = shared.0.lock() {
-                            g.queue.push(item);
-                        }
-                        shared.1.notify_one();
-                    }
-                    Intaken::Fault { side: Some(f), fault, .. } => {
-                        faults.record(&s.log, fault.cause(), &format!("{}: {fault}", names[f.index()]));
-                    }
-                    Intaken::Fault { side: None, fault, stamp_ns } => {
-                        faults.record(&s.log, fault.cause(), &format!("pair at {stamp_ns} ns: {fault}"));
-                    }
-                    Intaken::Waiting | Intaken::SkippedByRate => {}
-                }
+                on_image(&s, side, camera(incoming), &names, &mut intake, &mut watch, &mut faults, &shared);
+            }
+            msg = comp_rx.recv(), if set.compressed => {
+                let Some((side, incoming)) = msg else { break };
+                on_image(&s, side, camera(incoming), &names, &mut intake, &mut watch, &mut faults, &shared);
             }
         }
     }
@@ -160,8 +166,91 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         dropped,
         &faults,
     ));
+    if let Some(f) = &set.counts_file {
+        let counts = EmbedderCounts {
+            image_transport: if set.compressed { "compressed" } else { "raw" }.into(),
+            rate_hz: set.rate_hz,
+            intake: intake.counts(),
+            dropped_by_queue: dropped,
+            embedded: done.embedded,
+            batches: done.batches,
+            failed: done.failed,
+            faults: faults.counts().clone(),
+        };
+        let text = serde_json::to_string_pretty(&counts)? + "\n";
+        std::fs::write(f, text).with_context(|| format!("counts_file {}", f.display()))?;
+    }
     drop(spin);
     Ok(())
+}
+
+/// A delivery of either transport as a camera image.
+fn camera<M: Into<CameraImage>>(m: Incoming<M>) -> Incoming<CameraImage> {
+    match m {
+        Incoming::Msg(d) => Incoming::Msg(m2v_ros::typed::Delivered {
+            msg: d.msg.into(),
+            received_ns: d.received_ns,
+            source_ns: d.source_ns,
+        }),
+        Incoming::Malformed(e) => Incoming::Malformed(e),
+    }
+}
+
+/// One camera image: through the intake, a kept pair onto the queue, a fault counted.
+#[allow(clippy::too_many_arguments)]
+fn on_image(
+    s: &NodeSetup,
+    side: Side,
+    incoming: Incoming<CameraImage>,
+    names: &[String; 2],
+    intake: &mut Intake,
+    watch: &mut CameraWatch,
+    faults: &mut Faults,
+    shared: &SharedQueue,
+) {
+    watch.saw(side, Instant::now());
+    let d = match incoming {
+        Incoming::Msg(d) => d,
+        Incoming::Malformed(e) => {
+            faults.record(
+                &s.log,
+                "undecodable sample",
+                &format!("{}: {e}", names[side.index()]),
+            );
+            return;
+        }
+    };
+    match intake.push(side, d.msg, d.received_ns) {
+        Intaken::Pair(item) => {
+            if let Ok(mut g) = shared.0.lock() {
+                g.queue.push(item);
+            }
+            shared.1.notify_one();
+        }
+        Intaken::Fault {
+            side: Some(f),
+            fault,
+            ..
+        } => {
+            faults.record(
+                &s.log,
+                fault.cause(),
+                &format!("{}: {fault}", names[f.index()]),
+            );
+        }
+        Intaken::Fault {
+            side: None,
+            fault,
+            stamp_ns,
+        } => {
+            faults.record(
+                &s.log,
+                fault.cause(),
+                &format!("pair at {stamp_ns} ns: {fault}"),
+            );
+        }
+        Intaken::Waiting | Intaken::SkippedByRate => {}
+    }
 }
 
 /// The dynamic parameters: `slop_s` and `fusion`.

@@ -1,6 +1,7 @@
-//! `m2v bag ...`: from-jigsaws, info, play, record, recover, bench.
+//! `m2v bag ...`: from-jigsaws, compress, info, play, record, recover, reindex, bench.
 
 mod bench;
+mod compress;
 mod from_jigsaws;
 mod info;
 mod play;
@@ -19,6 +20,8 @@ pub struct Args {
 enum Cmd {
     /// Convert a JIGSAWS trial (stereo video, kinematics, gestures) to a bag.
     FromJigsaws(from_jigsaws::Args),
+    /// Copy a bag with its stereo images as image_transport's `compressed` topics (JPEG/PNG).
+    Compress(compress::Args),
     /// Topics, types, counts, duration, compression (like `ros2 bag info`).
     Info(info::Args),
     /// Publish a bag on DDS with the timing of its log times.
@@ -37,6 +40,7 @@ enum Cmd {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.cmd {
         Cmd::Bench(a) => bench::run(a),
+        Cmd::Compress(a) => compress::run(a),
         Cmd::FromJigsaws(a) => from_jigsaws::run(a),
         Cmd::Info(a) => info::run(a),
         Cmd::Play(a) => play::run(a),

@@ -190,9 +190,13 @@ pub fn run_and_report(cfg: &m2v_nodes::suite::SuiteConfig) -> anyhow::Result<()>
     }
     if !summary.complete {
         anyhow::bail!(
-            "the suite lost labels: {} of {} stereo frames labelled (exit 1; the node logs say where)",
+            "the suite lost labels: {} of {} expected stereo pairs labelled (exit 1); lost by stage: {}",
             summary.segments,
-            summary.left_images
+            summary.expected_labels,
+            summary
+                .lost
+                .as_ref()
+                .map_or_else(|| "not counted".to_owned(), |l| l.stages())
         );
     }
     Ok(())

@@ -1,5 +1,6 @@
-//! `m2v bag from-jigsaws --root DIR --trial Suturing_B001 [--fps 3] [--size 320x240] --out FILE.mcap`
-//! (or `--all --out DIR` for one bag per trial).
+//! `m2v bag from-jigsaws --root DIR --trial Suturing_B001 [--fps 3] [--size 320x240]
+//! [--compress jpeg[:QUALITY]|png] --out FILE.mcap` (or `--all --out DIR` for one bag per
+//! trial).
 //!
 //! Topics: the stereo pair as sensor_msgs/Image on `/stereo/left/image_raw`
 //! (capture1) and `/stereo/right/image_raw` (capture2), one stamp shared by the
@@ -12,8 +13,9 @@
 
 use anyhow::{Context as _, bail};
 use m2v_bag::Compression;
+use m2v_data::codec::Compress;
 use m2v_data::layout::{Dataset, TrialFiles};
-use m2v_data::to_bag::convert;
+use m2v_data::to_bag::{BagOptions, convert};
 use std::path::PathBuf;
 
 /// Arguments of `m2v bag from-jigsaws`.
@@ -40,6 +42,11 @@ pub struct Args {
     /// Chunk compression: zstd, lz4 or none.
     #[arg(long, default_value = "zstd")]
     compression: Compression,
+    /// Camera images as image_transport's `compressed` topics
+    /// (`/stereo/{left,right}/image_raw/compressed`, sensor_msgs/CompressedImage): `jpeg`,
+    /// `jpeg:QUALITY` (1-100, default 90) or `png`. Default: raw sensor_msgs/Image.
+    #[arg(long, value_name = "jpeg[:QUALITY]|png")]
+    compress: Option<Compress>,
     /// Output: a `.mcap` file, or else a rosbag2 directory (with --all: a directory of
     /// `<trial>.mcap`). Never overwritten.
     #[arg(long)]
@@ -58,12 +65,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         std::fs::create_dir_all(&args.out)
             .with_context(|| format!("creating {}", args.out.display()))?;
     }
+    let opts = BagOptions {
+        fps: args.fps,
+        size: args.size,
+        compression: args.compression,
+        images: args.compress,
+    };
     let bar = indicatif::ProgressBar::new(trials.len() as u64);
     let mut failed: Vec<String> = Vec::new();
     for t in trials {
         bar.inc(1);
         if !args.all {
-            let n = convert(&ds, t, args.fps, args.size, args.compression, &args.out)
+            let n = convert(&ds, t, opts, &args.out)
                 .with_context(|| format!("converting {}", t.name))?;
             println!(
                 "{}: {n} frames at {} fps -> {}",
@@ -85,7 +98,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             std::fs::remove_file(&partial)
                 .with_context(|| format!("removing the partial {}", partial.display()))?;
         }
-        match convert(&ds, t, args.fps, args.size, args.compression, &partial) {
+        match convert(&ds, t, opts, &partial) {
             Ok(n) => {
                 std::fs::rename(&partial, &out).with_context(|| {
                     format!("renaming {} to {}", partial.display(), out.display())
