@@ -1,10 +1,13 @@
 //! What `m2v suite-bench` measures: the nodes against the bare model, side by side in one run.
 //!
-//! 1. **Bare forward**: the embedder's own code (`EmbedCore::embed`: resize to the
-//!    model's input, one forward pass of the two views) on synthetic 640x480 stereo
-//!    pairs in this process, pair after pair.
+//! 1. **Bare forward**: the embedder's own code (for `--transport compressed` the JPEG
+//!    decode, then `EmbedCore::embed`: resize to the model's input, one forward pass of
+//!    the two views) on synthetic stereo pairs of `--size` in this process, pair after
+//!    pair.
 //! 2. **Through the nodes**: the embedder and segmenter as processes, fed by a publisher
-//!    in this process with 640x480 rgb8 stereo pairs stamped with the wall clock:
+//!    in this process with stereo pairs of `--size` (rgb8 `sensor_msgs/Image`, or JPEG
+//!    `CompressedImage` on `/compressed` encoded before the stream starts, as a camera
+//!    driver would in its own process) stamped with the wall clock:
 //!    image -> segment latency (publish to arrival of the label, look-ahead 0) and
 //!    throughput, at 3 Hz and 30 Hz (embedding at the model's rate and at every pair),
 //!    and in a closed loop (the next pair as soon as one of two in flight is embedded:
@@ -19,12 +22,13 @@ use crate::suite::{
     NodeProc, SuiteConfig, nodes_dir, quantile, run_suite, spawn_node, stop_nodes, wait_ready,
 };
 use anyhow::Context as _;
+use m2v_data::codec::{Codec, Compress};
 use m2v_ros::qos::TopicQos;
 use m2v_ros::transport::{self, DdsConfig, now_ns};
 use m2v_ros::typed::{Incoming, TypedPublisher, subscribe};
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
-use motion2vec_msgs::sensor_msgs::Image;
+use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
 use motion2vec_msgs::std_msgs::Header;
 use motion2vec_msgs::topics;
 use std::collections::BTreeMap;
@@ -51,7 +55,15 @@ pub struct BenchConfig {
     pub bag_rate: f64,
     /// ROS_DOMAIN_ID of the runs.
     pub domain_id: u16,
+    /// The camera -> embedder hop: raw images, or JPEG through image_transport's
+    /// `compressed` topics.
+    pub compressed: bool,
+    /// The offered rate of the fast scenarios (default 30 Hz).
+    pub rate_hz: f64,
 }
+
+/// JPEG quality of the compressed stream (as common camera drivers).
+const JPEG_QUALITY: u8 = 90;
 
 impl BenchConfig {
     fn model(&self) -> &Path {
@@ -84,6 +96,8 @@ pub struct Scenario {
     pub embeddings_per_s: f64,
     pub image_to_embedding_ms: [Option<f64>; 2],
     pub image_to_segment_ms: [Option<f64>; 2],
+    /// The embedder's counts at shutdown.
+    pub embedder: Option<crate::intake::EmbedderCounts>,
 }
 
 /// One look-ahead run of the whole suite.
@@ -94,10 +108,37 @@ pub struct LookAheadRow {
     pub image_to_segment_ms: [Option<f64>; 2],
 }
 
+/// A frame like an endoscope's: smooth shading, two instrument-like discs that move
+/// with `k`, a little sensor noise (JPEG compresses it as it would a real scene).
 fn pattern(w: u32, h: u32, k: u64, right: bool) -> Vec<u8> {
-    (0..(w * h * 3) as u64)
-        .map(|i| ((i * 7 + k * 13 + u64::from(right) * 5 + (i / 1920) * 3) % 251) as u8)
-        .collect()
+    let (wf, hf) = (f64::from(w), f64::from(h));
+    let shift = if right { 0.03 * wf } else { 0.0 };
+    let t = k as f64 * 0.2;
+    let discs = [
+        (0.35 + 0.1 * t.sin(), 0.5 + 0.1 * t.cos(), 0.08),
+        (0.65 - 0.1 * t.cos(), 0.45 + 0.1 * t.sin(), 0.06),
+    ];
+    let mut out = Vec::with_capacity((w * h * 3) as usize);
+    let mut noise = 0x9E37_79B9_u32 ^ (k as u32);
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = ((f64::from(x) + shift) / wf, f64::from(y) / hf);
+            let mut px = [150.0 + 60.0 * fx, 60.0 + 40.0 * fy, 50.0 + 30.0 * (fx * fy)];
+            for (cx, cy, r) in discs {
+                let d = ((fx - cx).powi(2) + ((fy - cy) * hf / wf).powi(2)).sqrt();
+                if d < r {
+                    px = [190.0, 190.0, 200.0];
+                }
+            }
+            for c in px {
+                noise ^= noise << 13;
+                noise ^= noise >> 17;
+                noise ^= noise << 5;
+                out.push((c + f64::from(noise % 7) - 3.0).clamp(0.0, 255.0) as u8);
+            }
+        }
+    }
+    out
 }
 
 /// Everything one `m2v suite-bench` run measured (its JSON).
@@ -111,6 +152,10 @@ pub struct BenchReport {
     pub look_ahead: Vec<LookAheadRow>,
     /// Image size.
     pub size: [u32; 2],
+    /// `raw` or `compressed`.
+    pub transport: String,
+    /// Mean JPEG size of one image (bytes), for `compressed`.
+    pub jpeg_bytes: Option<u64>,
     /// Playback rate of the look-ahead runs.
     #[serde(skip)]
     pub bag_rate: f64,
@@ -119,23 +164,34 @@ pub struct BenchReport {
 /// Runs the three measurements of `m2v suite-bench` (see the module docs).
 pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
     let (w, h) = args.size;
-    eprintln!("bare forward: {} pairs of {w}x{h}", args.pairs);
+    let transport = if args.compressed { "compressed" } else { "raw" };
+    eprintln!(
+        "bare forward: {} pairs of {w}x{h} ({transport})",
+        args.pairs
+    );
     let mut core = EmbedCore::load(args.model())?;
-    let rgb = |k: u64, right: bool| Rgb {
-        data: pattern(w, h, k, right),
-        width: w,
-        height: h,
-        frame_id: String::new(),
-    };
+    let stream = Stream::new(w, h, args.compressed)?;
     let mut times = Vec::new();
     for k in 0..(args.pairs + 5) as u64 {
+        let f = stream.frame(k);
+        let t0 = Instant::now();
+        let rgb = |i: usize| -> anyhow::Result<Rgb> {
+            Ok(Rgb {
+                data: match &f.jpeg {
+                    Some(j) => m2v_data::codec::decode_rgb8(Codec::Jpeg, &j[i], w.max(h))?.0,
+                    None => f.raw[i].clone(),
+                },
+                width: w,
+                height: h,
+                frame_id: String::new(),
+            })
+        };
         let p = StereoRgb {
             stamp_ns: k,
-            left: rgb(k, false),
-            right: rgb(k, true),
+            left: rgb(0)?,
+            right: rgb(1)?,
             received_ns: 0,
         };
-        let t0 = Instant::now();
         core.embed(std::slice::from_ref(&p), Fusion::Mean)?;
         if k >= 5 {
             times.push(t0.elapsed().as_secs_f64() * 1e3);
@@ -151,21 +207,27 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
         pairs_per_s: 1e3 / mean,
     };
     let rt = m2v_ros::runtime::runtime()?;
+    let fast = args.rate_hz;
     let plan = [
-        ("3 Hz stereo, embed every pair", 3.0, 0.0),
-        ("30 Hz stereo, embed at the model's 3 Hz", 30.0, 0.0),
-        ("30 Hz stereo, embed every pair", 30.0, 1000.0),
+        ("3 Hz stereo, embed every pair".to_owned(), 3.0, 0.0),
         (
-            "closed loop: 2 pairs in flight, embed every pair",
+            format!("{fast} Hz stereo, embed at the model's 3 Hz"),
+            fast,
+            0.0,
+        ),
+        (format!("{fast} Hz stereo, embed every pair"), fast, 1000.0),
+        (
+            "closed loop: 2 pairs in flight, embed every pair".to_owned(),
             0.0,
             1000.0,
         ),
     ];
     let mut scenarios = Vec::new();
-    for (name, hz, embed_rate) in plan {
+    for (name, hz, embed_rate) in &plan {
+        let (name, hz, embed_rate) = (name.as_str(), *hz, *embed_rate);
         eprintln!("nodes: {name} ({hz:.1} Hz for {} s)", args.seconds);
         // 0 Hz: a closed loop
-        scenarios.push(rt.block_on(scenario(args, name, hz, embed_rate))?);
+        scenarios.push(rt.block_on(scenario(args, &stream, name, hz, embed_rate))?);
     }
     let mut rows = Vec::new();
     for &l in &args.look_aheads {
@@ -200,8 +262,55 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
         scenarios,
         look_ahead: rows,
         size: [w, h],
+        transport: transport.into(),
+        jpeg_bytes: stream.jpeg_bytes(),
         bag_rate: args.bag_rate,
     })
+}
+
+/// One stereo frame of the benchmark's stream, raw and (for `compressed`) as JPEG.
+struct StreamFrame {
+    raw: [Vec<u8>; 2],
+    jpeg: Option<[Vec<u8>; 2]>,
+}
+
+/// The 8 stereo frames the benchmark streams in a loop, encoded before it starts.
+struct Stream {
+    frames: Vec<StreamFrame>,
+}
+
+impl Stream {
+    fn new(w: u32, h: u32, compressed: bool) -> anyhow::Result<Self> {
+        let jpeg = Compress::Jpeg {
+            quality: JPEG_QUALITY,
+        };
+        let frames = (0..8u64)
+            .map(|k| {
+                let raw = [pattern(w, h, k, false), pattern(w, h, k, true)];
+                let jpeg = if compressed {
+                    Some([jpeg.encode(&raw[0], w, h)?, jpeg.encode(&raw[1], w, h)?])
+                } else {
+                    None
+                };
+                Ok(StreamFrame { raw, jpeg })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        Ok(Self { frames })
+    }
+
+    fn frame(&self, k: u64) -> &StreamFrame {
+        &self.frames[(k % self.frames.len() as u64) as usize]
+    }
+
+    fn jpeg_bytes(&self) -> Option<u64> {
+        let sizes: Vec<u64> = self
+            .frames
+            .iter()
+            .filter_map(|f| f.jpeg.as_ref())
+            .flat_map(|j| j.iter().map(|b| b.len() as u64))
+            .collect();
+        (!sizes.is_empty()).then(|| sizes.iter().sum::<u64>() / sizes.len() as u64)
+    }
 }
 
 impl BenchReport {
@@ -213,23 +322,47 @@ impl BenchReport {
         let bag_rate = self.bag_rate;
         let mut out = String::new();
         let ms = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.1}"));
+        let (what, decode) = match self.jpeg_bytes {
+            Some(b) => (
+                format!(
+                    "JPEG q{JPEG_QUALITY} stereo, {:.0} kB per image",
+                    b as f64 / 1e3
+                ),
+                "JPEG decode + ",
+            ),
+            None => ("rgb8 stereo".to_owned(), ""),
+        };
         let _ = writeln!(
             out,
-            "bare forward (resize {w}x{h} -> model input + one forward of both views), {} pairs: mean {:.1} ms, p50 {:.1} ms, p99 {:.1} ms = {:.1} pairs/s",
+            "bare forward ({decode}resize {w}x{h} -> model input + one forward of both views), {} pairs: mean {:.1} ms, p50 {:.1} ms, p99 {:.1} ms = {:.1} pairs/s",
             bare.pairs, bare.mean_ms, bare.p50_ms, bare.p99_ms, bare.pairs_per_s
         );
         let _ = writeln!(out);
         let _ = writeln!(
             out,
-            "| stream ({w}x{h} rgb8 stereo) | offered Hz | embeddings/s | vs bare | image->embedding p50 / p99 ms | image->segment p50 / p99 ms | p99 - bare p50 ms |"
+            "| stream ({w}x{h} {what}) | offered Hz | pairs sent | embeddings | embeddings/s | vs bare | image->embedding p50 / p99 ms | image->segment p50 / p99 ms | p99 - bare p50 ms | embedder: received L/R, paired, skipped by rate, dropped by queue, malformed |"
         );
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
         for s in scenarios.iter() {
+            let stages = s.embedder.as_ref().map_or("-".to_owned(), |e| {
+                let c = &e.intake;
+                format!(
+                    "{}/{}, {}, {}, {}, {}",
+                    c.received[0],
+                    c.received[1],
+                    c.paired,
+                    c.skipped_by_rate,
+                    e.dropped_by_queue,
+                    c.malformed[0] + c.malformed[1]
+                )
+            });
             let _ = writeln!(
                 out,
-                "| {} | {:.1} | {:.1} | {:.2}x | {} / {} | {} / {} | {} |",
+                "| {} | {:.1} | {} | {} | {:.1} | {:.2}x | {} / {} | {} / {} | {} | {stages} |",
                 s.name,
                 s.offered_hz,
+                s.published_pairs,
+                s.embeddings,
                 s.embeddings_per_s,
                 s.embeddings_per_s / bare.pairs_per_s,
                 ms(s.image_to_embedding_ms[0]),
@@ -264,6 +397,7 @@ impl BenchReport {
 
 async fn scenario(
     args: &BenchConfig,
+    stream: &Stream,
     name: &str,
     hz: f64,
     embed_rate: f64,
@@ -273,6 +407,7 @@ async fn scenario(
         .prefix("m2v-suite-bench-")
         .tempdir()?;
     let dir = nodes_dir(None)?;
+    let counts_file = logs.path().join("embedder_counts.json");
     let model = format!("model:={}", std::fs::canonicalize(args.model())?.display());
     let mut nodes: Vec<NodeProc> = vec![
         spawn_node(
@@ -297,18 +432,31 @@ async fn scenario(
                 format!("rate_hz:={embed_rate}"),
                 "-p".into(),
                 "max_queue:=4096".into(),
+                "-p".into(),
+                format!(
+                    "image_transport:={}",
+                    if args.compressed { "compressed" } else { "raw" }
+                ),
+                "-p".into(),
+                format!("counts_file:={}", counts_file.display()),
             ],
             args.domain_id,
             logs.path(),
         )?,
     ];
-    let r = measure(args, name, hz, embed_rate, w, h, &mut nodes).await;
+    let r = measure(args, stream, name, hz, embed_rate, w, h, &mut nodes).await;
     stop_nodes(&mut nodes).await;
-    r
+    let mut r = r?;
+    r.embedder = std::fs::read_to_string(&counts_file)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    Ok(r)
 }
 
+#[allow(clippy::too_many_arguments)]
 async fn measure(
     args: &BenchConfig,
+    stream: &Stream,
     name: &str,
     hz: f64,
     embed_rate: f64,
@@ -324,8 +472,7 @@ async fn measure(
     let mut node = transport::node(&ctx, "suite_bench")?;
     let _spin = transport::spawn_spinner(&mut node)?;
     let q = TopicQos::default();
-    let left = TypedPublisher::<Image>::new(&mut node, topics::LEFT_IMAGE, &q)?;
-    let right = TypedPublisher::<Image>::new(&mut node, topics::RIGHT_IMAGE, &q)?;
+    let cams = Cameras::new(&mut node, args.compressed, &q)?;
     let (etx, mut erx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(4096);
     let (stx, mut srx) = tokio::sync::mpsc::channel::<((), Incoming<Segment>)>(4096);
     let _subs = [
@@ -334,7 +481,7 @@ async fn measure(
     ];
     wait_ready(nodes).await?;
     let t0 = Instant::now();
-    while left.subscription_count(&node) == 0 || right.subscription_count(&node) == 0 {
+    while !cams.subscribed(&node) {
         anyhow::ensure!(
             t0.elapsed() < Duration::from_secs(30),
             "the embedder did not subscribe to the images within 30 s"
@@ -342,9 +489,6 @@ async fn measure(
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     tokio::time::sleep(Duration::from_millis(1000)).await;
-    let frames: Vec<[Vec<u8>; 2]> = (0..8u64)
-        .map(|k| [pattern(w, h, k, false), pattern(w, h, k, true)])
-        .collect();
     let mut sent: BTreeMap<u64, u64> = BTreeMap::new();
     let (mut to_emb, mut to_seg) = (Vec::new(), Vec::new());
     let (mut n_emb, mut n_seg) = (0u64, 0u64);
@@ -371,18 +515,7 @@ async fn measure(
         tokio::select! {
             _ = tokio::time::sleep_until(next), if publishing && (!closed_loop || k < n_emb + 2) => {
                 let stamp = now_ns();
-                let f = &frames[(k % 8) as usize];
-                let img = |data: &Vec<u8>, frame: &str| Image {
-                    header: Header { stamp: Time::from_nanos(stamp), frame_id: frame.into() },
-                    height: h,
-                    width: w,
-                    encoding: "rgb8".into(),
-                    is_bigendian: 0,
-                    step: w * 3,
-                    data: data.clone(),
-                };
-                left.publish(img(&f[0], topics::LEFT_OPTICAL_FRAME)).context("publishing")?;
-                right.publish(img(&f[1], topics::RIGHT_OPTICAL_FRAME)).context("publishing")?;
+                cams.publish(stream.frame(k), stamp, w, h)?;
                 sent.insert(stamp, stamp);
                 k += 1;
                 next += period;
@@ -432,5 +565,69 @@ async fn measure(
         },
         image_to_embedding_ms: [quantile(&to_emb, 0.5), quantile(&to_emb, 0.99)],
         image_to_segment_ms: [quantile(&to_seg, 0.5), quantile(&to_seg, 0.99)],
+        embedder: None,
     })
+}
+
+/// The two camera publishers of one transport.
+enum Cameras {
+    Raw([TypedPublisher<Image>; 2]),
+    Compressed([TypedPublisher<CompressedImage>; 2]),
+}
+
+impl Cameras {
+    fn new(node: &mut ros2_client::Node, compressed: bool, q: &TopicQos) -> anyhow::Result<Self> {
+        let [l, r] = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
+        Ok(if compressed {
+            Self::Compressed([
+                TypedPublisher::new(node, &topics::compressed(l), q)?,
+                TypedPublisher::new(node, &topics::compressed(r), q)?,
+            ])
+        } else {
+            Self::Raw([
+                TypedPublisher::new(node, l, q)?,
+                TypedPublisher::new(node, r, q)?,
+            ])
+        })
+    }
+
+    fn subscribed(&self, node: &ros2_client::Node) -> bool {
+        match self {
+            Self::Raw(p) => p.iter().all(|p| p.subscription_count(node) > 0),
+            Self::Compressed(p) => p.iter().all(|p| p.subscription_count(node) > 0),
+        }
+    }
+
+    fn publish(&self, f: &StreamFrame, stamp_ns: u64, w: u32, h: u32) -> anyhow::Result<()> {
+        let frames = [topics::LEFT_OPTICAL_FRAME, topics::RIGHT_OPTICAL_FRAME];
+        let header = |i: usize| Header {
+            stamp: Time::from_nanos(stamp_ns),
+            frame_id: frames[i].into(),
+        };
+        for i in 0..2 {
+            match (self, &f.jpeg) {
+                (Self::Compressed(p), Some(j)) => p[i].publish(CompressedImage {
+                    header: header(i),
+                    format: Compress::Jpeg {
+                        quality: JPEG_QUALITY,
+                    }
+                    .format_string()
+                    .into(),
+                    data: j[i].clone(),
+                }),
+                (Self::Raw(p), _) => p[i].publish(Image {
+                    header: header(i),
+                    height: h,
+                    width: w,
+                    encoding: "rgb8".into(),
+                    is_bigendian: 0,
+                    step: w * 3,
+                    data: f.raw[i].clone(),
+                }),
+                (Self::Compressed(_), None) => anyhow::bail!("no JPEG frames encoded"),
+            }
+            .context("publishing")?;
+        }
+        Ok(())
+    }
 }

@@ -1,7 +1,9 @@
 //! The online suite end to end: `m2v suite` (bag play -> embedder -> segmenter + pose ->
 //! record, every node a process of its own, real DDS on loopback) gives exactly the labels
 //! of `m2v predict --policy online --look-ahead L` on the same bag, for L = 0 and L = 8;
-//! every embedding gets its label and its pose; the recording holds them all.
+//! every embedding gets its label and its pose; the recording holds them all. The same on
+//! the bag compressed to JPEG (image_transport's `/compressed` topics); a stream with
+//! corrupt JPEGs loses exactly those pairs, says at which stage, and exits 1.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -33,18 +35,40 @@ fn recorded<M: motion2vec_msgs::RosMessage>(bag: &Path, topic: &str) -> Vec<M> {
         .collect()
 }
 
-/// Stereo pairs in a bag: its left images.
+/// Stereo pairs in a bag: its left images (raw or compressed).
 fn pairs_in(bag: &str) -> usize {
     let file = m2v_bag::BagFile::open(Path::new(bag)).unwrap();
     let b = file.bag().unwrap();
+    let left = motion2vec_msgs::topics::LEFT_IMAGE;
     b.topics()
         .iter()
-        .find(|t| t.topic == motion2vec_msgs::topics::LEFT_IMAGE)
+        .find(|t| t.topic == left || t.topic == motion2vec_msgs::topics::compressed(left))
         .map_or(0, |t| t.count as usize)
+}
+
+/// The shipped bag with its images as JPEG (`m2v bag compress`), in `dir`.
+fn jpeg_bag(dir: &Path) -> String {
+    let out = dir.join("b001_jpeg.mcap");
+    m2v_ok(&[
+        "bag",
+        "compress",
+        &repo("bags/suturing_B001_3fps.mcap"),
+        "--compress",
+        "jpeg:90",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    out.display().to_string()
 }
 
 fn suite_matches_predict(look_ahead: u64, domain: u16) {
     let bag = repo("bags/suturing_B001_3fps.mcap");
+    suite_matches_predict_on(&bag, look_ahead, domain);
+}
+
+/// Runs the suite on `bag` and checks its labels against `m2v predict`'s; returns them.
+fn suite_matches_predict_on(bag: &str, look_ahead: u64, domain: u16) -> Vec<String> {
+    let bag = bag.to_owned();
     let n = pairs_in(&bag);
     assert!(n > 50, "{n} pairs");
     let model = repo("models/suturing-quick");
@@ -109,7 +133,8 @@ fn suite_matches_predict(look_ahead: u64, domain: u16) {
         "--out",
         pred.to_str().unwrap(),
     ]);
-    let want = csv_gestures(&pred.join("suturing_B001_3fps.csv"));
+    let stem = Path::new(&bag).file_stem().unwrap().to_str().unwrap();
+    let want = csv_gestures(&pred.join(format!("{stem}.csv")));
     let mut segs: Vec<motion2vec_msgs::motion2vec::Segment> = recorded(&rec, "/motion2vec/segment");
     segs.sort_by_key(|s| s.header.stamp.to_nanos());
     let got: Vec<String> = segs.iter().map(|s| s.gesture.clone()).collect();
@@ -141,6 +166,125 @@ fn suite_matches_predict(look_ahead: u64, domain: u16) {
     assert_eq!(js[0].name.len(), 14, "{:?}", js[0].name);
     let jp: Vec<motion2vec_msgs::sensor_msgs::JointState> = recorded(&rec, "/PSM1/servo_jp");
     assert_eq!(jp[0].name[0], "outer_yaw");
+    let transport = if bag.ends_with("_jpeg.mcap") {
+        "compressed"
+    } else {
+        "raw"
+    };
+    assert_eq!(summary["image_transport"], transport, "{summary}");
+    assert_eq!(summary["expected_labels"], n, "{summary}");
+    assert_eq!(summary["embedder"]["intake"]["admitted"], n, "{summary}");
+    got
+}
+
+#[test]
+fn the_suite_labels_a_jpeg_stream_as_m2v_predict_and_near_the_raw_labels() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bag = jpeg_bag(tmp.path());
+    let jpeg = suite_matches_predict_on(&bag, 0, 73);
+    // JPEG changes pixels: how far are its labels from the raw bag's?
+    let pred = tmp.path().join("raw");
+    m2v_ok(&[
+        "predict",
+        "--model",
+        &repo("models/suturing-quick"),
+        "--bag",
+        &repo("bags/suturing_B001_3fps.mcap"),
+        "--policy",
+        "online",
+        "--no-pose",
+        "--out",
+        pred.to_str().unwrap(),
+    ]);
+    let raw = csv_gestures(&pred.join("suturing_B001_3fps.csv"));
+    assert_eq!(raw.len(), jpeg.len());
+    let same = raw.iter().zip(&jpeg).filter(|(a, b)| a == b).count();
+    let agreement = same as f64 / raw.len() as f64;
+    eprintln!(
+        "JPEG q90 labels agree with the raw bag's on {same} of {} frames ({agreement:.3})",
+        raw.len()
+    );
+    assert!(agreement >= 0.95, "{agreement}");
+}
+
+#[test]
+fn corrupt_jpegs_are_counted_by_stage_and_the_run_exits_1() {
+    use motion2vec_msgs::RosMessage as _;
+    use motion2vec_msgs::sensor_msgs::CompressedImage;
+    let tmp = tempfile::tempdir().unwrap();
+    let good = jpeg_bag(tmp.path());
+    // 3 left images cut short, one right image in a format nobody decodes
+    let bad = tmp.path().join("corrupt.mcap");
+    {
+        let file = m2v_bag::BagFile::open(Path::new(&good)).unwrap();
+        let b = file.bag().unwrap();
+        let mut w = m2v_bag::BagWriter::create(&bad, Default::default()).unwrap();
+        let mut ids = std::collections::BTreeMap::new();
+        let mut seen = [0usize; 2];
+        for m in b.messages() {
+            let m = m.unwrap();
+            let ch = &m.channel;
+            let id = *ids.entry(ch.topic.clone()).or_insert_with(|| {
+                w.add_topic_raw(&ch.topic, &ch.type_name, &ch.schema_text, &ch.qos)
+                    .unwrap()
+            });
+            let side = [
+                "/stereo/left/image_raw/compressed",
+                "/stereo/right/image_raw/compressed",
+            ]
+            .iter()
+            .position(|t| *t == ch.topic);
+            let Some(side) = side else {
+                w.write_raw(id, m.log_time_ns, m.publish_time_ns, m.data())
+                    .unwrap();
+                continue;
+            };
+            seen[side] += 1;
+            let mut img = CompressedImage::decode_cdr(m.data()).unwrap();
+            match (side, seen[side]) {
+                (0, 10 | 20 | 30) => img.data.truncate(img.data.len() * 2 / 3),
+                (1, 40) => img.format = "rgb8; theora compressed".into(),
+                _ => {}
+            }
+            w.write(id, m.log_time_ns, &img).unwrap();
+        }
+        w.finish().unwrap();
+    }
+    let json = tmp.path().join("summary.json");
+    let (ok, out, err) = m2v(&[
+        "suite",
+        bad.to_str().unwrap(),
+        "--model",
+        &repo("models/suturing-quick"),
+        "--rate",
+        "3",
+        "--no-echo",
+        "--json",
+        json.to_str().unwrap(),
+        "--domain-id",
+        "74",
+        "--timeout",
+        "20",
+    ]);
+    assert!(!ok, "{out}\n{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let n = pairs_in(&good) as u64;
+    assert_eq!(s["expected_labels"], n, "{s}");
+    // the node went on: every other pair was labelled
+    assert_eq!(s["segments"], n - 4, "{s}");
+    assert_eq!(s["lost"]["labels"], 4, "{s}");
+    assert_eq!(s["lost"]["malformed"], serde_json::json!([3, 1]), "{s}");
+    assert_eq!(
+        s["embedder"]["faults"]["corrupt compressed image"], 3,
+        "{s}"
+    );
+    assert_eq!(
+        s["embedder"]["faults"]["unknown compressed format"], 1,
+        "{s}"
+    );
+    assert!(out.contains("lost: 4 of"), "{out}");
+    assert!(err.contains("malformed 3 left + 1 right"), "{err}");
 }
 
 #[test]

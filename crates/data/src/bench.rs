@@ -85,3 +85,107 @@ pub fn reader_throughput(
         select_s: every_s,
     })
 }
+
+/// The image stages of one size (ms per image, means over `reps`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ImageBench {
+    /// Source (width, height).
+    pub size: (u32, u32),
+    /// Resized to.
+    pub to: (u32, u32),
+    /// The hand-written area average (cache formats 1-3).
+    pub resize_reference_ms: f64,
+    /// `fast_image_resize`'s box filter (the pipeline's resize).
+    pub resize_ms: f64,
+    /// Mean absolute difference of the two resized images (0-255).
+    pub resize_mean_abs_diff: f64,
+    /// JPEG q90 encode (jpeg-encoder).
+    pub jpeg_encode_ms: f64,
+    /// JPEG decode (zune-jpeg).
+    pub jpeg_decode_ms: f64,
+    /// JPEG bytes.
+    pub jpeg_bytes: usize,
+    /// PNG decode (png).
+    pub png_decode_ms: f64,
+    /// PNG bytes.
+    pub png_bytes: usize,
+}
+
+/// A smooth frame with mild noise, like an endoscope's.
+fn scene(w: u32, h: u32) -> Vec<u8> {
+    let mut noise = 0x2545_F491_u32;
+    let mut out = Vec::with_capacity((w * h * 3) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (f64::from(x) / f64::from(w), f64::from(y) / f64::from(h));
+            let disc = ((fx - 0.4).powi(2) + (fy - 0.5).powi(2)).sqrt() < 0.1;
+            let px = if disc {
+                [190.0, 190.0, 200.0]
+            } else {
+                [150.0 + 60.0 * fx, 60.0 + 40.0 * fy, 50.0 + 30.0 * fx * fy]
+            };
+            for c in px {
+                noise ^= noise << 13;
+                noise ^= noise >> 17;
+                noise ^= noise << 5;
+                out.push((c + f64::from(noise % 7) - 3.0).clamp(0.0, 255.0) as u8);
+            }
+        }
+    }
+    out
+}
+
+fn mean_ms<T>(reps: usize, mut f: impl FnMut() -> Result<T, DataError>) -> Result<f64, DataError> {
+    f()?;
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        f()?;
+    }
+    Ok(t0.elapsed().as_secs_f64() * 1e3 / reps.max(1) as f64)
+}
+
+/// Times, side by side on the same frame, the old and the new resize to `to` and the
+/// codecs of the compressed transport, at each size (`m2v data image-bench`).
+pub fn image_stages(
+    sizes: &[(u32, u32)],
+    to: (u32, u32),
+    reps: usize,
+) -> Result<Vec<ImageBench>, DataError> {
+    use crate::codec::{Codec, Compress, decode_rgb8};
+    use crate::image::{resize_rgb8, resize_rgb8_reference};
+    let layout = |detail: String| DataError::Layout {
+        path: "image-bench".into(),
+        detail,
+    };
+    let mut rows = Vec::new();
+    for &(w, h) in sizes {
+        let src = scene(w, h);
+        let a = resize_rgb8_reference(&src, w, h, to.0, to.1).map_err(layout)?;
+        let b = resize_rgb8(&src, w, h, to.0, to.1).map_err(layout)?;
+        let diff = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (f64::from(*x) - f64::from(*y)).abs())
+            .sum::<f64>()
+            / a.len() as f64;
+        let jpeg = Compress::Jpeg { quality: 90 };
+        let j = jpeg.encode(&src, w, h)?;
+        let p = Compress::Png.encode(&src, w, h)?;
+        let side = w.max(h);
+        rows.push(ImageBench {
+            size: (w, h),
+            to,
+            resize_reference_ms: mean_ms(reps, || {
+                resize_rgb8_reference(&src, w, h, to.0, to.1).map_err(layout)
+            })?,
+            resize_ms: mean_ms(reps, || resize_rgb8(&src, w, h, to.0, to.1).map_err(layout))?,
+            resize_mean_abs_diff: diff,
+            jpeg_encode_ms: mean_ms(reps, || jpeg.encode(&src, w, h))?,
+            jpeg_decode_ms: mean_ms(reps, || decode_rgb8(Codec::Jpeg, &j, side))?,
+            jpeg_bytes: j.len(),
+            png_decode_ms: mean_ms(reps, || decode_rgb8(Codec::Png, &p, side))?,
+            png_bytes: p.len(),
+        });
+    }
+    Ok(rows)
+}

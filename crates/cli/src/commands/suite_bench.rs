@@ -31,6 +31,14 @@ pub struct Args {
     /// ROS_DOMAIN_ID of the runs.
     #[arg(long, default_value_t = 58, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: u16,
+    /// The camera -> embedder hop: `raw` (sensor_msgs/Image) or `compressed` (JPEG
+    /// through image_transport's `<topic>/compressed`, the embedder with
+    /// `image_transport:=compressed`).
+    #[arg(long, default_value = "raw", value_parser = ["raw", "compressed"])]
+    transport: String,
+    /// Offered rate of the fast scenarios (Hz).
+    #[arg(long, default_value_t = 30.0, value_parser = super::positive)]
+    rate: f64,
     /// Also write the results as JSON here. Never overwritten.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -55,6 +63,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         bag,
         bag_rate: args.bag_rate,
         domain_id: args.domain_id,
+        compressed: args.transport == "compressed",
+        rate_hz: args.rate,
     })?;
     print!("{}", report.tables());
     if let Some(j) = &args.json {

@@ -67,6 +67,18 @@ enum Cmd {
         #[arg(long, default_value = "160x120", value_parser = crate::commands::parse_size)]
         size: (u32, u32),
     },
+    /// The image stages side by side: the old and the SIMD resize, JPEG/PNG encode and decode, at endoscope sizes.
+    ImageBench {
+        /// Source sizes.
+        #[arg(long, value_delimiter = ',', default_value = "640x480,1280x720,1920x1080", value_parser = crate::commands::parse_size)]
+        sizes: Vec<(u32, u32)>,
+        /// Resized to (the shipped model's input).
+        #[arg(long, default_value = "128x96", value_parser = crate::commands::parse_size)]
+        to: (u32, u32),
+        /// Repetitions per stage.
+        #[arg(long, default_value_t = 20, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+        reps: usize,
+    },
     /// The generator's calibration: 1-NN on raw pixels vs a simple sequence model on kinematics.
     Calibrate(calibrate::Args),
     /// Label and motion statistics beside real JIGSAWS Suturing's (gestures per trial,
@@ -93,6 +105,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Cmd::Calibrate(a) => calibrate::run(a),
         Cmd::Stats(a) => stats::run(a),
         Cmd::Bench { video, fps, size } => bench::run(video, *fps, *size),
+        Cmd::ImageBench { sizes, to, reps } => bench::images(sizes, *to, *reps),
     }
 }
 
@@ -256,9 +269,39 @@ fn verify_caches(dir: &std::path::Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `m2v data bench`: reader throughput against ffmpeg alone on the same video.
+/// `m2v data bench`: reader throughput against ffmpeg alone on the same video;
+/// `m2v data image-bench`: the image stages side by side.
 pub mod bench {
     use std::path::Path;
+
+    /// Prints one table row per size: old and new resize (and their ratio), JPEG
+    /// encode and decode, PNG decode (`m2v_data::bench::image_stages`).
+    pub fn images(sizes: &[(u32, u32)], to: (u32, u32), reps: usize) -> anyhow::Result<()> {
+        let rows = m2v_data::bench::image_stages(sizes, to, reps)?;
+        println!(
+            "| source | area average (old) ms | fast_image_resize box ms | old / new | mean abs diff | JPEG q90 encode ms | JPEG decode (zune-jpeg) ms | JPEG kB | PNG decode ms | PNG kB |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|");
+        for r in &rows {
+            println!(
+                "| {}x{} -> {}x{} | {:.2} | {:.2} | {:.1}x | {:.3} | {:.2} | {:.2} | {:.0} | {:.2} | {:.0} |",
+                r.size.0,
+                r.size.1,
+                r.to.0,
+                r.to.1,
+                r.resize_reference_ms,
+                r.resize_ms,
+                r.resize_reference_ms / r.resize_ms,
+                r.resize_mean_abs_diff,
+                r.jpeg_encode_ms,
+                r.jpeg_decode_ms,
+                r.jpeg_bytes as f64 / 1e3,
+                r.png_decode_ms,
+                r.png_bytes as f64 / 1e3
+            );
+        }
+        Ok(())
+    }
 
     /// Prints frames/s of: ffmpeg alone decoding to null; our reader at the native size;
     /// our reader scaled and resampled to `fps` (`m2v_data::bench`).
