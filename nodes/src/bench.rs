@@ -269,18 +269,18 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
 }
 
 /// One stereo frame of the benchmark's stream, raw and (for `compressed`) as JPEG.
-struct StreamFrame {
+pub(crate) struct StreamFrame {
     raw: [Vec<u8>; 2],
     jpeg: Option<[Vec<u8>; 2]>,
 }
 
 /// The 8 stereo frames the benchmark streams in a loop, encoded before it starts.
-struct Stream {
+pub(crate) struct Stream {
     frames: Vec<StreamFrame>,
 }
 
 impl Stream {
-    fn new(w: u32, h: u32, compressed: bool) -> anyhow::Result<Self> {
+    pub(crate) fn new(w: u32, h: u32, compressed: bool) -> anyhow::Result<Self> {
         let jpeg = Compress::Jpeg {
             quality: JPEG_QUALITY,
         };
@@ -298,7 +298,7 @@ impl Stream {
         Ok(Self { frames })
     }
 
-    fn frame(&self, k: u64) -> &StreamFrame {
+    pub(crate) fn frame(&self, k: u64) -> &StreamFrame {
         &self.frames[(k % self.frames.len() as u64) as usize]
     }
 
@@ -570,13 +570,17 @@ async fn measure(
 }
 
 /// The two camera publishers of one transport.
-enum Cameras {
+pub(crate) enum Cameras {
     Raw([TypedPublisher<Image>; 2]),
     Compressed([TypedPublisher<CompressedImage>; 2]),
 }
 
 impl Cameras {
-    fn new(node: &mut ros2_client::Node, compressed: bool, q: &TopicQos) -> anyhow::Result<Self> {
+    pub(crate) fn new(
+        node: &mut ros2_client::Node,
+        compressed: bool,
+        q: &TopicQos,
+    ) -> anyhow::Result<Self> {
         let [l, r] = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
         Ok(if compressed {
             Self::Compressed([
@@ -591,14 +595,20 @@ impl Cameras {
         })
     }
 
-    fn subscribed(&self, node: &ros2_client::Node) -> bool {
+    pub(crate) fn subscribed(&self, node: &ros2_client::Node) -> bool {
         match self {
             Self::Raw(p) => p.iter().all(|p| p.subscription_count(node) > 0),
             Self::Compressed(p) => p.iter().all(|p| p.subscription_count(node) > 0),
         }
     }
 
-    fn publish(&self, f: &StreamFrame, stamp_ns: u64, w: u32, h: u32) -> anyhow::Result<()> {
+    pub(crate) fn publish(
+        &self,
+        f: &StreamFrame,
+        stamp_ns: u64,
+        w: u32,
+        h: u32,
+    ) -> anyhow::Result<()> {
         let frames = [topics::LEFT_OPTICAL_FRAME, topics::RIGHT_OPTICAL_FRAME];
         let header = |i: usize| Header {
             stamp: Time::from_nanos(stamp_ns),

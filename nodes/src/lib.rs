@@ -38,6 +38,7 @@ pub mod intake;
 pub mod offline;
 pub mod pose;
 pub mod segmenter;
+pub mod soak;
 pub mod specs;
 pub mod stereo;
 pub mod suite;

@@ -343,6 +343,18 @@ impl std::fmt::Debug for NodeProc {
     }
 }
 
+impl NodeProc {
+    /// The node's name (`embedder`, ...).
+    pub fn name(&self) -> &'static str {
+        self.name
+    }
+
+    /// Its process id while it runs.
+    pub fn pid(&self) -> Option<u32> {
+        self.child.id()
+    }
+}
+
 fn tail(path: &Path, n: usize) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let lines: Vec<&str> = text.lines().collect();

@@ -233,6 +233,8 @@ fn the_embedder_drops_malformed_images_keeps_running_and_reports_a_missing_camer
     });
     let log = node.wait_for("one camera is missing", 10);
     assert!(log.contains("no image on /stereo/right/image_raw"), "{log}");
+    // its publisher is still on the graph: the message says it may be the transport
+    assert!(log.contains("1 publisher(s) on the graph"), "{log}");
     for cause in [
         "bad step or data length",
         "unsupported encoding",

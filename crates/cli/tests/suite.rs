@@ -311,3 +311,46 @@ fn the_suite_refuses_to_overwrite_a_recording() {
     assert!(!ok && err.contains("already exists"), "{err}");
     assert_eq!(std::fs::read(&rec).unwrap(), b"mine");
 }
+
+#[test]
+fn a_60_s_soak_of_30_hz_jpeg_stereo_through_the_three_nodes_loses_no_label() {
+    // the CI version of `m2v suite-bench --soak 1800` (BENCHMARKS.md)
+    let tmp = tempfile::tempdir().unwrap();
+    let json = tmp.path().join("soak.json");
+    let out = m2v_ok(&[
+        "suite-bench",
+        "--soak",
+        "60",
+        "--size",
+        "640x480",
+        "--transport",
+        "compressed",
+        "--domain-id",
+        "75",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let t = s["totals"].as_array().unwrap();
+    let (sent, expected, labels) = (
+        t[0].as_u64().unwrap(),
+        t[1].as_u64().unwrap(),
+        t[2].as_u64().unwrap(),
+    );
+    assert!(sent > 1000, "{s}");
+    // 60 s at the model's 3 fps
+    assert!((150..=185).contains(&expected), "{s}");
+    assert_eq!(labels, expected, "labels lost:\n{out}");
+    assert_eq!(s["embedder"]["intake"]["compressed"][0], sent, "{s}");
+    assert_eq!(s["windows"].as_array().unwrap().len(), 6, "{s}");
+    for node in ["embedder", "segmenter", "pose"] {
+        let samples = s["rss"][node]["samples"].as_array().unwrap();
+        assert!(samples.len() >= 5, "{node}: {s}");
+        assert!(
+            s["rss"][node]["baseline_mib"].as_f64().unwrap() > 1.0,
+            "{node}"
+        );
+    }
+    assert!(out.contains("| window (s) |"), "{out}");
+}

@@ -142,7 +142,9 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
             _ = tick.tick() => {
                 apply_dynamic(&s, &mut intake, &shared);
                 if let Some(m) = watch.check(Instant::now(), intake.counts().received) {
-                    s.log.error(&missing_message(&m, &names));
+                    // with a publisher on the graph it may be the transport, not the camera
+                    let publishers = s.node.publisher_count(&names[m.quiet.index()]);
+                    s.log.error(&missing_message(&m, &names, publishers));
                 }
             }
             msg = raw_rx.recv(), if !set.compressed => {
@@ -266,12 +268,18 @@ fn apply_dynamic(s: &NodeSetup, intake: &mut Intake, shared: &SharedQueue) {
     }
 }
 
-fn missing_message(m: &Missing, names: &[String; 2]) -> String {
+fn missing_message(m: &Missing, names: &[String; 2], publishers: usize) -> String {
     let (quiet, busy) = (&names[m.quiet.index()], &names[1 - m.quiet.index()]);
     let since = match m.quiet_for_s {
         Some(s) => format!("no image on {quiet} for {:.1} s", s.min(99_999.0)),
         None => format!("no image on {quiet} yet"),
     };
+    if publishers > 0 {
+        return format!(
+            "one camera is missing: {since} while {busy} has {} images, though {quiet} has {publishers} publisher(s) on the graph: its camera stopped sending, or the transport stalls on its samples (large raw images stall RustDDS; image_transport:=compressed carries HD stereo)",
+            m.busy_received
+        );
+    }
     format!(
         "one camera is missing: {since} while {busy} has {} images; stereo pairs need both cameras (not falling back to mono)",
         m.busy_received

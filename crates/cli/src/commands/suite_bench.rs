@@ -39,6 +39,11 @@ pub struct Args {
     /// Offered rate of the fast scenarios (Hz).
     #[arg(long, default_value_t = 30.0, value_parser = super::positive)]
     rate: f64,
+    /// Instead of the tables: a soak of this many seconds of `--size` stereo at `--rate`
+    /// through the three nodes (RSS per node every 10 s, labels lost, latency per
+    /// 5-minute window; `--soak 1800` is the documented 30-minute run).
+    #[arg(long, value_parser = super::positive)]
+    soak: Option<f64>,
     /// Also write the results as JSON here. Never overwritten.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -48,6 +53,22 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     // the defaults, found at run time, before anything starts
     let model = super::model_or_shipped(args.model.as_deref())?;
+    if let Some(seconds) = args.soak {
+        super::refuse_existing(args.json.as_deref())?;
+        let report = m2v_nodes::soak::run_soak(&m2v_nodes::soak::SoakConfig {
+            model,
+            seconds,
+            size: args.size,
+            rate_hz: args.rate,
+            compressed: args.transport == "compressed",
+            domain_id: args.domain_id,
+        })?;
+        print!("{}", report.tables());
+        if let Some(j) = &args.json {
+            super::write_new(j, &(serde_json::to_string_pretty(&report)? + "\n"))?;
+        }
+        return Ok(());
+    }
     let bag = if args.look_aheads.is_empty() {
         PathBuf::new()
     } else {

@@ -1,0 +1,348 @@
+//! What `m2v suite-bench --soak SECONDS` measures: a long stream of stereo pairs (raw or
+//! JPEG through image_transport's `compressed` topics) through the three nodes as
+//! processes, with each node's resident memory sampled every 10 s, the labels lost
+//! against the pairs the model's rate keeps, and the image -> segment latency per
+//! window (5 minutes, or a sixth of a shorter soak). It measures; it does not pass or
+//! fail.
+
+use crate::bench::{Cameras, Stream};
+use crate::intake::EmbedderCounts;
+use crate::stereo::RateGate;
+use crate::suite::{NodeProc, nodes_dir, quantile, spawn_node, stop_nodes, wait_ready};
+use m2v_ros::qos::TopicQos;
+use m2v_ros::transport::{self, DdsConfig, now_ns};
+use m2v_ros::typed::{Incoming, subscribe};
+use motion2vec_msgs::motion2vec::Segment;
+use motion2vec_msgs::sensor_msgs::JointState;
+use motion2vec_msgs::topics;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// A soak run (`m2v suite-bench --soak`'s flags, resolved).
+#[derive(Debug, Clone)]
+pub struct SoakConfig {
+    /// The model directory.
+    pub model: PathBuf,
+    /// Seconds of stream.
+    pub seconds: f64,
+    /// Image size.
+    pub size: (u32, u32),
+    /// Offered stereo rate (Hz).
+    pub rate_hz: f64,
+    /// JPEG through `<topic>/compressed`, or raw.
+    pub compressed: bool,
+    /// ROS_DOMAIN_ID.
+    pub domain_id: u16,
+}
+
+/// One window of the soak.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct SoakWindow {
+    /// Window start, seconds into the stream.
+    pub from_s: f64,
+    /// Window end.
+    pub to_s: f64,
+    /// Pairs published.
+    pub pairs_sent: u64,
+    /// Of those, the pairs the model's rate keeps: the labels expected.
+    pub expected_labels: u64,
+    /// Labels received for them.
+    pub labels: u64,
+    /// Image publication -> label arrival (ms): p50, p90, p99.
+    pub image_to_segment_ms: [Option<f64>; 3],
+}
+
+/// Resident memory of one node over the soak.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RssTrace {
+    /// (seconds into the stream, MiB).
+    pub samples: Vec<(f64, f64)>,
+    /// The value after the first minute (or a third of a shorter soak).
+    pub baseline_mib: Option<f64>,
+    /// The largest later value, relative to the baseline (0.05 = 5 % more).
+    pub max_growth: Option<f64>,
+}
+
+/// Everything one soak measured (its JSON).
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct SoakReport {
+    /// Image size.
+    pub size: [u32; 2],
+    /// `raw` or `compressed`.
+    pub transport: String,
+    /// Offered rate.
+    pub rate_hz: f64,
+    /// Seconds of stream.
+    pub seconds: f64,
+    /// Per window.
+    pub windows: Vec<SoakWindow>,
+    /// Per node.
+    pub rss: BTreeMap<String, RssTrace>,
+    /// Pairs published, labels expected, labels received, `/joint_states` received.
+    pub totals: [u64; 4],
+    /// The embedder's counts at shutdown.
+    pub embedder: Option<EmbedderCounts>,
+}
+
+fn rss_mib(pid: u32) -> Option<f64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let kb: f64 = s
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Runs the soak (see the module docs).
+pub fn run_soak(args: &SoakConfig) -> anyhow::Result<SoakReport> {
+    let (w, h) = args.size;
+    let stream = Stream::new(w, h, args.compressed)?;
+    let logs = tempfile::Builder::new()
+        .prefix("m2v-soak-")
+        .tempdir()?
+        .keep();
+    let counts_file = logs.join("embedder_counts.json");
+    let dir = nodes_dir(None)?;
+    let model = format!("model:={}", std::fs::canonicalize(&args.model)?.display());
+    let model_fps = m2v_learn::checkpoint::read_model(&args.model)?.fps;
+    let transport = if args.compressed { "compressed" } else { "raw" };
+    let p = |v: String| ["-p".to_owned(), v];
+    let rt = m2v_ros::runtime::runtime()?;
+    let mut report = rt.block_on(async {
+        let mut nodes = vec![
+            spawn_node(
+                &dir,
+                "segmenter",
+                &[p(model.clone()), p("flush_after_s:=0.5".into())].concat(),
+                args.domain_id,
+                &logs,
+            )?,
+            spawn_node(&dir, "pose", &p(model.clone()), args.domain_id, &logs)?,
+            spawn_node(
+                &dir,
+                "embedder",
+                &[
+                    p(model.clone()),
+                    p(format!("image_transport:={transport}")),
+                    p(format!("counts_file:={}", counts_file.display())),
+                ]
+                .concat(),
+                args.domain_id,
+                &logs,
+            )?,
+        ];
+        let r = soak_loop(args, &stream, model_fps, &mut nodes).await;
+        stop_nodes(&mut nodes).await;
+        r
+    })?;
+    report.transport = transport.into();
+    report.embedder = std::fs::read_to_string(&counts_file)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    eprintln!("soak: node logs in {}", logs.display());
+    Ok(report)
+}
+
+async fn soak_loop(
+    args: &SoakConfig,
+    stream: &Stream,
+    model_fps: f64,
+    nodes: &mut [NodeProc],
+) -> anyhow::Result<SoakReport> {
+    let (w, h) = args.size;
+    let dds = DdsConfig {
+        domain_id: args.domain_id,
+        loopback_only: true,
+    };
+    let ctx = transport::context(&dds)?;
+    let mut node = transport::node(&ctx, "suite_soak")?;
+    let _spin = transport::spawn_spinner(&mut node)?;
+    let q = TopicQos::default();
+    let cams = Cameras::new(&mut node, args.compressed, &q)?;
+    let (stx, mut srx) = tokio::sync::mpsc::channel::<((), Incoming<Segment>)>(4096);
+    let (jtx, mut jrx) = tokio::sync::mpsc::channel::<((), Incoming<JointState>)>(4096);
+    let _subs = [
+        subscribe(&mut node, topics::SEGMENT, &q, (), stx)?,
+        subscribe(&mut node, topics::JOINT_STATES, &q, (), jtx)?,
+    ];
+    wait_ready(nodes).await?;
+    let t0 = Instant::now();
+    while !cams.subscribed(&node) {
+        anyhow::ensure!(
+            t0.elapsed() < Duration::from_secs(30),
+            "the embedder did not subscribe to the images within 30 s"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let pids: Vec<(&'static str, Option<u32>)> =
+        nodes.iter().map(|n| (n.name(), n.pid())).collect();
+    let window_s = if args.seconds >= 1800.0 {
+        300.0
+    } else {
+        (args.seconds / 6.0).max(1.0)
+    };
+    let baseline_s = 60.0f64.min(args.seconds / 3.0);
+    let period = Duration::from_secs_f64(1.0 / args.rate_hz);
+    let start = tokio::time::Instant::now();
+    let start_ns = now_ns();
+    let end = start + Duration::from_secs_f64(args.seconds);
+    let mut next = start;
+    let mut next_rss = start;
+    let mut gate = RateGate::new(model_fps);
+    // stamp -> (window, sent ns) of every pair the model's rate keeps
+    let mut expected: BTreeMap<u64, usize> = BTreeMap::new();
+    let n_windows = (args.seconds / window_s).ceil().max(1.0) as usize;
+    let mut windows: Vec<SoakWindow> = (0..n_windows)
+        .map(|i| SoakWindow {
+            from_s: i as f64 * window_s,
+            to_s: ((i + 1) as f64 * window_s).min(args.seconds),
+            ..SoakWindow::default()
+        })
+        .collect();
+    let mut latencies: Vec<Vec<f64>> = vec![Vec::new(); n_windows];
+    let mut rss: BTreeMap<String, RssTrace> = BTreeMap::new();
+    let (mut k, mut labels, mut joints) = (0u64, 0u64, 0u64);
+    let bar = indicatif::ProgressBar::new(args.seconds as u64);
+    let mut quiet_since: Option<Instant> = None;
+    loop {
+        let publishing = tokio::time::Instant::now() < end;
+        if !publishing {
+            let q = *quiet_since.get_or_insert_with(Instant::now);
+            if q.elapsed() > Duration::from_secs(5) || (labels as usize) >= expected.len() {
+                break;
+            }
+        }
+        tokio::select! {
+            _ = tokio::time::sleep_until(next), if publishing => {
+                let stamp = now_ns();
+                cams.publish(stream.frame(k), stamp, w, h)?;
+                let at_s = stamp.saturating_sub(start_ns) as f64 / 1e9;
+                let win = ((at_s / window_s) as usize).min(n_windows - 1);
+                windows[win].pairs_sent += 1;
+                if gate.admit(stamp) {
+                    windows[win].expected_labels += 1;
+                    expected.insert(stamp, win);
+                }
+                k += 1;
+                bar.set_position(at_s as u64);
+                next += period;
+                if next < tokio::time::Instant::now() {
+                    next = tokio::time::Instant::now();
+                }
+            }
+            _ = tokio::time::sleep_until(next_rss) => {
+                let at_s = start.elapsed().as_secs_f64();
+                for (name, pid) in &pids {
+                    if let Some(mib) = pid.and_then(rss_mib) {
+                        rss.entry((*name).to_owned()).or_default().samples.push((at_s, mib));
+                    }
+                }
+                next_rss += Duration::from_secs(10);
+            }
+            Some(((), Incoming::Msg(d))) = srx.recv() => {
+                quiet_since = None;
+                let stamp = d.msg.header.stamp.to_nanos();
+                if let Some(&win) = expected.get(&stamp) {
+                    labels += 1;
+                    windows[win].labels += 1;
+                    latencies[win].push(d.received_ns.saturating_sub(stamp) as f64 / 1e6);
+                }
+            }
+            Some(((), Incoming::Msg(_))) = jrx.recv() => { joints += 1; }
+            _ = tokio::time::sleep(Duration::from_millis(200)) => {}
+        }
+    }
+    bar.finish_and_clear();
+    for (win, l) in windows.iter_mut().zip(latencies.iter_mut()) {
+        l.sort_by(f64::total_cmp);
+        win.image_to_segment_ms = [quantile(l, 0.5), quantile(l, 0.9), quantile(l, 0.99)];
+    }
+    for t in rss.values_mut() {
+        t.baseline_mib = t
+            .samples
+            .iter()
+            .find(|(at, _)| *at >= baseline_s)
+            .map(|s| s.1);
+        t.max_growth = t.baseline_mib.and_then(|b| {
+            t.samples
+                .iter()
+                .filter(|(at, _)| *at >= baseline_s)
+                .map(|s| s.1 / b - 1.0)
+                .max_by(f64::total_cmp)
+        });
+    }
+    Ok(SoakReport {
+        size: [w, h],
+        rate_hz: args.rate_hz,
+        seconds: args.seconds,
+        windows,
+        rss,
+        totals: [k, expected.len() as u64, labels, joints],
+        ..SoakReport::default()
+    })
+}
+
+impl SoakReport {
+    /// The tables `m2v suite-bench --soak` prints (markdown, as BENCHMARKS.md holds them).
+    pub fn tables(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
+        let [sent, expected, labels, joints] = self.totals;
+        let ms = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.1}"));
+        let _ = writeln!(
+            out,
+            "soak: {} s of {}x{} {} stereo at {} Hz: {sent} pairs sent, {expected} kept by the model's rate, {labels} labelled ({} lost), {joints} /joint_states",
+            self.seconds,
+            self.size[0],
+            self.size[1],
+            self.transport,
+            self.rate_hz,
+            expected.saturating_sub(labels)
+        );
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "| window (s) | pairs sent | labels expected | labels | image->segment p50 / p90 / p99 ms |"
+        );
+        let _ = writeln!(out, "|---|---|---|---|---|");
+        for w in &self.windows {
+            let _ = writeln!(
+                out,
+                "| {:.0}-{:.0} | {} | {} | {} | {} / {} / {} |",
+                w.from_s,
+                w.to_s,
+                w.pairs_sent,
+                w.expected_labels,
+                w.labels,
+                ms(w.image_to_segment_ms[0]),
+                ms(w.image_to_segment_ms[1]),
+                ms(w.image_to_segment_ms[2])
+            );
+        }
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "| node | RSS after the first minute MiB | at the end MiB | largest growth after it |"
+        );
+        let _ = writeln!(out, "|---|---|---|---|");
+        for (name, t) in &self.rss {
+            let _ = writeln!(
+                out,
+                "| {name} | {} | {} | {} |",
+                t.baseline_mib.map_or("-".into(), |v| format!("{v:.1}")),
+                t.samples
+                    .last()
+                    .map_or("-".into(), |v| format!("{:.1}", v.1)),
+                t.max_growth
+                    .map_or("-".into(), |g| format!("{:+.1} %", g * 100.0))
+            );
+        }
+        out
+    }
+}
