@@ -959,3 +959,55 @@ impl Tally {
         self.summary
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::intake::IntakeCounts;
+
+    #[test]
+    fn lost_labels_are_told_by_stage() {
+        let mut s = Summary {
+            complete: true,
+            expected_labels: 10,
+            segments: 6,
+            bag_images: [10, 10],
+            embedder: Some(EmbedderCounts {
+                intake: IntakeCounts {
+                    received: [9, 10],
+                    malformed: [0, 1],
+                    unpaired: [1, 0],
+                    ..IntakeCounts::default()
+                },
+                dropped_by_queue: 1,
+                embedded: 7,
+                ..EmbedderCounts::default()
+            }),
+            ..Summary::default()
+        };
+        account(&mut s);
+        assert!(!s.complete, "6 of 10 labels is not complete");
+        let l = s.lost.clone().unwrap();
+        assert_eq!((l.labels, l.not_received, l.unpaired), (4, [1, 0], [1, 0]));
+        assert_eq!((l.dropped_by_queue, l.embedded_not_labelled), (1, 1));
+        assert_eq!(
+            l.stages(),
+            "not received by the embedder 1 left + 0 right, malformed 0 left + 1 right, \
+             unpaired 1 left + 0 right, dropped by the queue 1, embedded but not labelled 1"
+        );
+        assert!(
+            s.report().contains("lost: 4 of 10 expected labels"),
+            "{}",
+            s.report()
+        );
+        // every label in: complete, nothing lost
+        let mut s = Summary {
+            complete: true,
+            expected_labels: 10,
+            segments: 10,
+            ..Summary::default()
+        };
+        account(&mut s);
+        assert!(s.complete && s.lost.is_none());
+    }
+}

@@ -435,7 +435,9 @@ where
     let setup = match setup {
         Ok(s) => s,
         Err(SetupError::Help(text)) => {
-            println!("{text}");
+            // `--help | head` closes the pipe early: not a fault
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stdout(), "{text}");
             return std::process::ExitCode::SUCCESS;
         }
         Err(e) => {

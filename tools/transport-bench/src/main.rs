@@ -77,19 +77,26 @@ fn parse(args: &[String]) -> Args {
     a
 }
 
-fn topic(node: &ros2_client::Node, compressed: bool) -> ros2_client::Topic {
+#[cfg(feature = "zenoh")]
+type Topic = ros2_client::Topic;
+#[cfg(not(feature = "zenoh"))]
+type Topic = ros2_client::dds::rustdds::Topic;
+
+fn topic(node: &ros2_client::Node, compressed: bool) -> Topic {
     let (name, ty) = if compressed {
         ("image_raw/compressed", MessageTypeName::new("sensor_msgs", "CompressedImage"))
     } else {
         ("image_raw", MessageTypeName::new("sensor_msgs", "Image"))
     };
     let qos = QosProfile::default();
-    node.create_topic(&Name::new("/stereo/left", name).unwrap(), ty, &qos)
-        .unwrap()
+    let t = node.create_topic(&Name::new("/stereo/left", name).unwrap(), ty, &qos);
+    #[cfg(not(feature = "zenoh"))]
+    let t = t.unwrap();
+    t
 }
 
 fn sub(a: &Args) {
-    let ctx = context(17611, Some(17610));
+    let ctx = context(17611, None);
     #[allow(unused_mut)]
     let mut node = ctx
         .new_node(NodeName::new("/", "bench_sub").unwrap(), NodeOptions::new())
@@ -100,6 +107,7 @@ fn sub(a: &Args) {
     let deadline = Instant::now() + Duration::from_secs_f64(a.seconds + 25.0);
     let mut last = Instant::now();
     let mut started = false;
+    let mut errors = 0u64;
     macro_rules! drain {
         ($m:ty, $len:expr) => {{
             let s = node.create_subscription::<$m>(&t, None).unwrap();
@@ -117,7 +125,13 @@ fn sub(a: &Args) {
                         started = true;
                         last = Instant::now();
                     }
-                    _ => std::thread::sleep(Duration::from_micros(500)),
+                    Err(e) => {
+                        if errors == 0 {
+                            eprintln!("sub: take failed: {e:?}");
+                        }
+                        errors += 1;
+                    }
+                    Ok(None) => std::thread::sleep(Duration::from_micros(500)),
                 }
             }
         }};
@@ -131,19 +145,21 @@ fn sub(a: &Args) {
     let q = |p: f64| lat.get(((lat.len().max(1) - 1) as f64 * p).round() as usize).copied();
     println!(
         "{}",
-        serde_json::json!({"received": lat.len(), "bytes": bytes, "p50_ms": q(0.5), "p99_ms": q(0.99), "max_ms": lat.last()})
+        serde_json::json!({"errors": errors, "received": lat.len(), "bytes": bytes, "p50_ms": q(0.5), "p99_ms": q(0.99), "max_ms": lat.last()})
     );
 }
 
 fn run(a: &Args, raw_args: &[String]) {
     let exe = std::env::current_exe().unwrap();
-    let mut child = std::process::Command::new(exe)
+    let child = std::process::Command::new(exe)
         .arg("sub")
         .args(raw_args)
         .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let ctx = context(17610, None);
+    // the subscriber listens first; the publisher connects to it
+    std::thread::sleep(Duration::from_millis(1500));
+    let ctx = context(17610, Some(17611));
     #[allow(unused_mut)]
     let mut node = ctx
         .new_node(NodeName::new("/", "bench_pub").unwrap(), NodeOptions::new())
@@ -165,7 +181,7 @@ fn run(a: &Args, raw_args: &[String]) {
             std::thread::sleep(Duration::from_secs(2));
             while t0.elapsed().as_secs_f64() < a.seconds + 6.0 {
                 if t0.elapsed().as_secs_f64() >= 6.0 {
-                    let _ = p.publish($make());
+                    if let Err(e) = p.publish($make()) { if sent < 3 { eprintln!("publish: {e:?}"); } }
                     sent += 1;
                 }
                 next += period;
