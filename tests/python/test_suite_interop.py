@@ -1,7 +1,10 @@
 """The online suite against an independent DDS (Eclipse Cyclone DDS, PyPI `cyclonedds`),
 on loopback with the ROS 2 naming rules: a Cyclone publisher of stereo images drives the
 embedder, as a camera driver would, and Cyclone subscribers receive every embedding,
-segment, segment name and pose message the three nodes publish."""
+segment, segment name and pose message the three nodes publish. The same with the images
+as image_transport's `compressed` topics, JPEG encoded by Pillow (libjpeg), the embedder
+started with `image_transport:=compressed`."""
+import io
 import math
 import os
 import subprocess
@@ -28,13 +31,13 @@ READ_QOS = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durabili
                Policy.History.KeepLast(200))
 
 
-def start_nodes(logs: Path):
+def start_nodes(logs: Path, embedder_args=()):
     bindir = m2v_bin().parent
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN))
     model = ROOT / "models" / "suturing-quick"
     procs = []
     for name, extra in [("segmenter", ["-p", "flush_after_s:=0.5"]), ("pose", []),
-                        ("embedder", [])]:
+                        ("embedder", list(embedder_args))]:
         log = open(logs / f"{name}.log", "w")
         procs.append((name, logs / f"{name}.log", subprocess.Popen(
             [str(bindir / name), "--ros-args", "-p", f"model:={model}", *extra],
@@ -125,3 +128,43 @@ def test_cyclone_camera_drives_the_suite_and_cyclone_receives_every_output(tmp_p
     assert len(js.name) == 14 and js.name[0] == "PSM1_outer_yaw"
     assert got["/PSM1/servo_cp"][0].header.frame_id == "ECM_tip"
     assert got["/PSM2/jaw/servo_jp"][0].name == ["jaw"]
+
+
+def test_cyclone_jpeg_camera_through_image_transport_compressed_drives_the_embedder(tmp_path):
+    from PIL import Image as PilImage
+
+    procs = start_nodes(tmp_path, ["-p", "image_transport:=compressed"])
+    try:
+        dp = DomainParticipant(DOMAIN)
+        writers = [DataWriter(dp, Topic(dp, f"rt/stereo/{side}/image_raw/compressed",
+                                        T.CompressedImage, qos=QOS), qos=QOS)
+                   for side in ("left", "right")]
+        reader = DataReader(dp, Topic(dp, "rt/motion2vec/embedding", T.Embedding, qos=READ_QOS),
+                            qos=READ_QOS)
+        time.sleep(3.0)
+        w, h = 320, 240
+        for k in range(FRAMES):
+            ns = k * 333_333_333
+            stamp = T.Time(sec=ns // 10**9, nanosec=ns % 10**9)
+            for side, wr in zip(("left", "right"), writers):
+                img = PilImage.new("RGB", (w, h), (120 + 5 * k, 80, 60 if side == "left" else 70))
+                buf = io.BytesIO()
+                img.save(buf, format="JPEG", quality=90)
+                wr.write(T.CompressedImage(
+                    header=T.Header(stamp=stamp, frame_id=f"camera_{side}_optical"),
+                    format="rgb8; jpeg compressed bgr8", data=list(buf.getvalue())))
+            time.sleep(0.25)
+        got = []
+        deadline = time.time() + 30
+        while time.time() < deadline and len(got) < FRAMES:
+            got.extend(reader.take(N=100))
+            time.sleep(0.05)
+    finally:
+        codes = stop_nodes(procs)
+    log = (tmp_path / "embedder.log").read_text()
+    assert len(got) == FRAMES, f"{len(got)} embeddings\n{log[-2000:]}"
+    assert codes["embedder"] == 0, codes
+    assert "(compressed)" in log, log[-2000:]
+    stamps = [e.header.stamp.sec * 10**9 + e.header.stamp.nanosec for e in got]
+    assert stamps == [k * 333_333_333 for k in range(FRAMES)]
+    assert all(abs(math.sqrt(sum(x * x for x in e.vector)) - 1) < 1e-4 for e in got)
