@@ -194,12 +194,23 @@ pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
         let Some(i) = cams.iter().position(|c| *c == m.channel.topic) else {
             continue;
         };
-        let stamp = if m.channel.type_name == CompressedImage::TYPE_NAME {
-            m.decode::<CompressedImage>()?.header.stamp
+        let want = if compressed {
+            CompressedImage::TYPE_NAME
         } else {
-            m.decode::<Image>()?.header.stamp
+            Image::TYPE_NAME
         };
-        stamps[i].push(stamp.to_nanos());
+        if m.channel.type_name != want {
+            bail!(
+                "{}: {} has type {}, expected {want}",
+                bag.display(),
+                m.channel.topic,
+                m.channel.type_name
+            );
+        }
+        // both types begin with their header: the stamp without copying the pixels
+        let header: motion2vec_msgs::std_msgs::Header = motion2vec_msgs::cdr::from_slice(m.data())
+            .with_context(|| format!("{}: a {} message", bag.display(), m.channel.topic))?;
+        stamps[i].push(header.stamp.to_nanos());
     }
     let right: std::collections::BTreeSet<u64> = stamps[1].iter().copied().collect();
     let mut paired: Vec<u64> = stamps[0]
