@@ -174,22 +174,26 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
     let mut times = Vec::new();
     for k in 0..(args.pairs + 5) as u64 {
         let f = stream.frame(k);
+        // raw frames are moved into the node's pair, not copied: copy them untimed
+        let mut raw = f.jpeg.is_none().then(|| f.raw.clone());
         let t0 = Instant::now();
-        let rgb = |i: usize| -> anyhow::Result<Rgb> {
+        let mut rgb = |i: usize| -> anyhow::Result<Rgb> {
             Ok(Rgb {
-                data: match &f.jpeg {
-                    Some(j) => m2v_data::codec::decode_rgb8(Codec::Jpeg, &j[i], w.max(h))?.0,
-                    None => f.raw[i].clone(),
+                data: match (&f.jpeg, raw.as_mut()) {
+                    (Some(j), _) => m2v_data::codec::decode_rgb8(Codec::Jpeg, &j[i], w.max(h))?.0,
+                    (None, Some(r)) => std::mem::take(&mut r[i]),
+                    (None, None) => anyhow::bail!("no frame"),
                 },
                 width: w,
                 height: h,
                 frame_id: String::new(),
             })
         };
+        let (left, right) = (rgb(0)?, rgb(1)?);
         let p = StereoRgb {
             stamp_ns: k,
-            left: rgb(0)?,
-            right: rgb(1)?,
+            left,
+            right,
             received_ns: 0,
         };
         core.embed(std::slice::from_ref(&p), Fusion::Mean)?;

@@ -13,6 +13,10 @@ use motion2vec_msgs::std_msgs::Header;
 use std::collections::VecDeque;
 use std::path::Path;
 
+/// The default of the embedder's `max_image_side`: images wider or taller are refused
+/// (`m2v predict --bag` refuses them too).
+pub const MAX_IMAGE_SIDE: u32 = 8192;
+
 /// How the two cameras make one embedding (the `fusion` parameter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fusion {

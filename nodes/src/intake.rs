@@ -29,7 +29,7 @@
 //! ```
 
 use crate::embedder::{
-    CameraImage, Checked, ImageFault, StereoRgb, check_camera_image, decode_checked,
+    CameraImage, Checked, ImageFault, Rgb, StereoRgb, check_camera_image, decode_checked,
 };
 use crate::stereo::{RateGate, Side, StereoPairer};
 use std::time::{Duration, Instant};
@@ -105,6 +105,7 @@ pub struct Intake {
     pairer: StereoPairer<(Checked, u64)>,
     gate: RateGate,
     max_side: u32,
+    resize_to: Option<(u32, u32)>,
     counts: IntakeCounts,
 }
 
@@ -116,8 +117,24 @@ impl Intake {
             pairer: StereoPairer::new(slop_ns, 32),
             gate: RateGate::new(rate_hz),
             max_side,
+            resize_to: None,
             counts: IntakeCounts::default(),
         }
+    }
+
+    /// Resizes every kept image to `(width, height)` (the network's input, with the one
+    /// resize of the project) before handing the pair on, so a queue of HD pairs holds
+    /// model-size frames, not decoded HD ones.
+    pub fn resize_to(mut self, width: u32, height: u32) -> Self {
+        self.resize_to = Some((width, height));
+        self
+    }
+
+    /// A sample of `side` that did not decode as a message at all (CDR): received and
+    /// malformed, as an image that fails its checks.
+    pub fn undecodable(&mut self, side: Side) {
+        self.counts.received[side.index()] += 1;
+        self.counts.malformed[side.index()] += 1;
     }
 
     /// Changes the pairing slop (the dynamic `slop_s` parameter).
@@ -168,22 +185,27 @@ impl Intake {
                 right: r.size,
             });
         }
-        if !self.gate.admit(pair.stamp_ns) {
+        if !self.gate.would_admit(pair.stamp_ns) {
+            self.gate.admit(pair.stamp_ns);
             self.counts.skipped_by_rate += 1;
             return Intaken::SkippedByRate;
         }
         let received_ns = pair.left.1.max(pair.right.1);
-        // checked on arrival: only the conversion (or the decode) is left
-        let converted = decode_checked(pair.left.0)
-            .map_err(|f| (Side::Left, f))
-            .and_then(|l| {
-                Ok((
-                    l,
-                    decode_checked(pair.right.0).map_err(|f| (Side::Right, f))?,
-                ))
-            });
+        // checked on arrival: only the conversion (or the decode) and the resize are left
+        let resize_to = self.resize_to;
+        let convert = |c: Checked, side: Side| {
+            decode_checked(c)
+                .and_then(|rgb| match resize_to {
+                    Some((w, h)) => resize_rgb(rgb, w, h),
+                    None => Ok(rgb),
+                })
+                .map_err(|f| (side, f))
+        };
+        let converted = convert(pair.left.0, Side::Left)
+            .and_then(|l| Ok((l, convert(pair.right.0, Side::Right)?)));
         match converted {
             Ok((left, right)) => {
+                self.gate.admit(pair.stamp_ns);
                 self.counts.admitted += 1;
                 Intaken::Pair(StereoRgb {
                     stamp_ns: pair.stamp_ns,
@@ -193,6 +215,8 @@ impl Intake {
                 })
             }
             Err((side, fault)) => {
+                // the slot stays open: the next pair can take it
+                self.gate.pass(pair.stamp_ns);
                 self.counts.malformed[side.index()] += 1;
                 Intaken::Fault {
                     side: Some(side),
@@ -211,6 +235,21 @@ impl Intake {
             ..self.counts
         }
     }
+}
+
+/// `rgb` resized to `w x h` with the project's one resize (unchanged at that size).
+pub fn resize_rgb(rgb: Rgb, w: u32, h: u32) -> Result<Rgb, ImageFault> {
+    if (rgb.width, rgb.height) == (w, h) {
+        return Ok(rgb);
+    }
+    let data = m2v_data::image::resize_rgb8(&rgb.data, rgb.width, rgb.height, w, h)
+        .map_err(ImageFault::Layout)?;
+    Ok(Rgb {
+        data,
+        width: w,
+        height: h,
+        frame_id: rgb.frame_id,
+    })
 }
 
 /// A camera gone quiet while the other goes on.

@@ -33,7 +33,7 @@ pub struct StereoPairs {
 
 /// The camera topic of each side in a bag: the raw one where the bag has it, else its
 /// `/compressed` twin.
-fn camera_topics(path: &Path, here: &[String]) -> anyhow::Result<[String; 2]> {
+pub fn camera_topics(path: &Path, here: &[String]) -> anyhow::Result<[String; 2]> {
     let pick = |base: &str| {
         let comp = topics::compressed(base);
         if here.iter().any(|t| t == base) {
@@ -59,9 +59,14 @@ fn camera_topics(path: &Path, here: &[String]) -> anyhow::Result<[String; 2]> {
 }
 
 /// Reads the pairs of `/stereo/left/image_raw` and `/stereo/right/image_raw` (or their
-/// `/compressed` topics: JPEG or PNG) of the bag at `path` (rgb8, bgr8 or mono8 of any
-/// size; the two images of a pair the same size and through the same transport).
-pub fn read_stereo_pairs(path: &Path) -> anyhow::Result<StereoPairs> {
+/// `/compressed` topics: JPEG or PNG) of the bag at `path` (rgb8, bgr8 or mono8 up to the
+/// embedder's `max_image_side`; the two images of a pair the same size and through the
+/// same transport), each image resized to `resize_to` as it is read (the network's input:
+/// the embedder resizes the same way, and a bag of HD frames is not held at full size).
+pub fn read_stereo_pairs(
+    path: &Path,
+    resize_to: Option<(u32, u32)>,
+) -> anyhow::Result<StereoPairs> {
     let file = m2v_bag::BagFile::open(path)?;
     let bag = file.bag()?;
     let topics_here: Vec<String> = bag.topics().iter().map(|t| t.topic.clone()).collect();
@@ -94,7 +99,13 @@ pub fn read_stereo_pairs(path: &Path) -> anyhow::Result<StereoPairs> {
             m.decode::<Image>()?.into()
         };
         let stamp_ns = img.stamp_ns();
-        match check_camera_image(img, u32::from(u16::MAX)).and_then(decode_checked) {
+        let rgb = check_camera_image(img, crate::embedder::MAX_IMAGE_SIDE)
+            .and_then(decode_checked)
+            .and_then(|rgb| match resize_to {
+                Some((w, h)) => crate::intake::resize_rgb(rgb, w, h),
+                None => Ok(rgb),
+            });
+        match rgb {
             Ok(rgb) => {
                 sides[cam].insert(stamp_ns, (rgb.data, (rgb.width, rgb.height)));
             }

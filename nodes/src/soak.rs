@@ -195,8 +195,11 @@ async fn soak_loop(
     let mut next = start;
     let mut next_rss = start;
     let mut gate = RateGate::new(model_fps);
-    // stamp -> (window, sent ns) of every pair the model's rate keeps
-    let mut expected: BTreeMap<u64, usize> = BTreeMap::new();
+    // stamp -> window of every pair sent; the pairs the model's rate keeps, counted by
+    // this process's own gate (the embedder's gate may start on another pair, so labels
+    // are matched to any pair sent, and the loss is the difference of the counts)
+    let mut sent: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut expected_total = 0u64;
     let n_windows = (args.seconds / window_s).ceil().max(1.0) as usize;
     let mut windows: Vec<SoakWindow> = (0..n_windows)
         .map(|i| SoakWindow {
@@ -214,7 +217,7 @@ async fn soak_loop(
         let publishing = tokio::time::Instant::now() < end;
         if !publishing {
             let q = *quiet_since.get_or_insert_with(Instant::now);
-            if q.elapsed() > Duration::from_secs(5) || (labels as usize) >= expected.len() {
+            if q.elapsed() > Duration::from_secs(5) || labels >= expected_total {
                 break;
             }
         }
@@ -225,9 +228,10 @@ async fn soak_loop(
                 let at_s = stamp.saturating_sub(start_ns) as f64 / 1e9;
                 let win = ((at_s / window_s) as usize).min(n_windows - 1);
                 windows[win].pairs_sent += 1;
+                sent.insert(stamp, win);
                 if gate.admit(stamp) {
                     windows[win].expected_labels += 1;
-                    expected.insert(stamp, win);
+                    expected_total += 1;
                 }
                 k += 1;
                 bar.set_position(at_s as u64);
@@ -248,7 +252,7 @@ async fn soak_loop(
             Some(((), Incoming::Msg(d))) = srx.recv() => {
                 quiet_since = None;
                 let stamp = d.msg.header.stamp.to_nanos();
-                if let Some(&win) = expected.get(&stamp) {
+                if let Some(&win) = sent.get(&stamp) {
                     labels += 1;
                     windows[win].labels += 1;
                     latencies[win].push(d.received_ns.saturating_sub(stamp) as f64 / 1e6);
@@ -283,7 +287,7 @@ async fn soak_loop(
         seconds: args.seconds,
         windows,
         rss,
-        totals: [k, expected.len() as u64, labels, joints],
+        totals: [k, expected_total, labels, joints],
         ..SoakReport::default()
     })
 }

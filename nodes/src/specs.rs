@@ -52,7 +52,7 @@ pub fn embedder() -> Vec<ParamSpec> {
         ),
         ParamSpec::new(
             "max_image_side",
-            ParamValue::Integer(8192),
+            ParamValue::Integer(i64::from(crate::embedder::MAX_IMAGE_SIDE)),
             Range::Integer { min: 1, max: 65535 },
             "images wider or taller than this are dropped as absurd",
         ),

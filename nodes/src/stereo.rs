@@ -204,6 +204,25 @@ impl RateGate {
         }
     }
 
+    /// Whether [`RateGate::admit`] would keep `stamp_ns`, without taking its slot (the
+    /// intake decodes first, and a frame that does not decode leaves the slot to the next).
+    pub fn would_admit(&self, stamp_ns: u64) -> bool {
+        if self.period_ns == 0 || self.last_ns.is_some_and(|l| stamp_ns < l) {
+            return true;
+        }
+        self.first_ns.is_none_or(|first| {
+            stamp_ns + RATE_TOLERANCE_NS >= first + self.next_k * self.period_ns
+        })
+    }
+
+    /// Sees a frame that was due but is not kept (it did not decode): its slot stays open.
+    pub fn pass(&mut self, stamp_ns: u64) {
+        if self.last_ns.is_some_and(|l| stamp_ns < l) {
+            self.reset();
+        }
+        self.last_ns = Some(stamp_ns);
+    }
+
     /// Starts over (a new stream).
     pub fn reset(&mut self) {
         self.first_ns = None;

@@ -104,8 +104,9 @@ pub struct Summary {
     pub lost: Option<Loss>,
 }
 
-/// Where the labels a run did not give were lost, stage by stage (pairs, or images
-/// per camera).
+/// Where the labels a run did not give were lost, stage by stage: images per camera up
+/// to the pairing (an image refused on arrival also leaves its partner unpaired, so one
+/// lost pair can show in two stages), pairs after it.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Loss {
     /// Expected labels without one.
@@ -124,6 +125,12 @@ pub struct Loss {
     pub failed: u64,
     /// Embeddings published without a label seen (segmenter, or its topic).
     pub embedded_not_labelled: u64,
+    /// Labels without their pose on `/joint_states`.
+    pub poses_missing: u64,
+    /// Labels without their name on `/motion2vec/segment_name`.
+    pub names_missing: u64,
+    /// Whether the embedder's counts were read (it wrote its `counts_file` on a clean stop).
+    pub counted: bool,
 }
 
 impl Loss {
@@ -141,6 +148,12 @@ impl Loss {
             one("dropped by the queue", self.dropped_by_queue),
             one("failed", self.failed),
             one("embedded but not labelled", self.embedded_not_labelled),
+            one("labels without a pose", self.poses_missing),
+            one("labels without a name", self.names_missing),
+            (!self.counted).then(|| {
+                "the embedder's counts are unavailable (it did not stop cleanly: see its log)"
+                    .to_owned()
+            }),
         ]
         .into_iter()
         .flatten()
@@ -170,24 +183,9 @@ pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
     let file = m2v_bag::BagFile::open(bag)?;
     let b = file.bag()?;
     let here: Vec<String> = b.topics().iter().map(|t| t.topic.clone()).collect();
-    let has = |t: &str| here.iter().any(|x| x == t);
-    let raw = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
-    let comp = raw.map(topics::compressed);
-    let compressed = !raw.iter().all(|t| has(t)) && comp.iter().all(|t| has(t));
-    if !compressed && !raw.iter().all(|t| has(t)) {
-        bail!(
-            "{}: no stereo camera topics ({} and {}, or their /compressed; it has: {})",
-            bag.display(),
-            raw[0],
-            raw[1],
-            here.join(", ")
-        );
-    }
-    let cams: [String; 2] = if compressed {
-        comp
-    } else {
-        raw.map(str::to_owned)
-    };
+    // the topics `m2v predict --bag` reads: raw where the bag has them, else /compressed
+    let cams = crate::offline::camera_topics(bag, &here)?;
+    let compressed = cams[0].ends_with("/compressed");
     let mut stamps: [Vec<u64>; 2] = [Vec::new(), Vec::new()];
     for m in b.messages() {
         let m = m?;
@@ -212,16 +210,15 @@ pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
             .with_context(|| format!("{}: a {} message", bag.display(), m.channel.topic))?;
         stamps[i].push(header.stamp.to_nanos());
     }
+    // the embedder's pairs (equal stamps) through its gate, in the order it receives them
     let right: std::collections::BTreeSet<u64> = stamps[1].iter().copied().collect();
-    let mut paired: Vec<u64> = stamps[0]
-        .iter()
-        .copied()
-        .filter(|s| right.contains(s))
-        .collect();
-    paired.sort_unstable();
-    paired.dedup();
+    let mut seen = std::collections::BTreeSet::new();
     let mut gate = crate::stereo::RateGate::new(fps);
-    let expected_pairs = paired.iter().filter(|&&s| gate.admit(s)).count() as u64;
+    let expected_pairs = stamps[0]
+        .iter()
+        .filter(|s| right.contains(s) && seen.insert(**s))
+        .filter(|&&s| gate.admit(s))
+        .count() as u64;
     Ok(BagPlan {
         compressed,
         images: [stamps[0].len() as u64, stamps[1].len() as u64],
@@ -633,6 +630,9 @@ fn account(s: &mut Summary) {
     }
     let mut l = Loss {
         labels: s.expected_labels.saturating_sub(s.segments),
+        poses_missing: s.segments.saturating_sub(s.joint_states),
+        names_missing: s.segments.saturating_sub(s.segment_names),
+        counted: s.embedder.is_some(),
         ..Loss::default()
     };
     if let Some(e) = &s.embedder {
@@ -982,6 +982,8 @@ mod tests {
             complete: true,
             expected_labels: 10,
             segments: 6,
+            joint_states: 6,
+            segment_names: 6,
             bag_images: [10, 10],
             embedder: Some(EmbedderCounts {
                 intake: IntakeCounts {
@@ -1020,5 +1022,20 @@ mod tests {
         };
         account(&mut s);
         assert!(s.complete && s.lost.is_none());
+        // every label, but poses missing and no counts from the embedder
+        let mut s = Summary {
+            complete: false,
+            expected_labels: 10,
+            segments: 10,
+            segment_names: 10,
+            joint_states: 7,
+            ..Summary::default()
+        };
+        account(&mut s);
+        let stages = s.lost.map(|l| l.stages()).unwrap_or_default();
+        assert_eq!(
+            stages,
+            "labels without a pose 3, the embedder's counts are unavailable (it did not stop cleanly: see its log)"
+        );
     }
 }

@@ -261,6 +261,20 @@ pub fn compress_bag(
             path: out.display().to_string(),
         });
     }
+    let r = compress_into(input, out, images, compression);
+    if r.is_err() {
+        // ours, and incomplete: a rerun must not find it in the way
+        let _ = std::fs::remove_file(out).or_else(|_| std::fs::remove_dir_all(out));
+    }
+    r
+}
+
+fn compress_into(
+    input: &Path,
+    out: &Path,
+    images: Compress,
+    compression: Compression,
+) -> Result<CompressReport, DataError> {
     let file = m2v_bag::BagFile::open(input)?;
     let bag = file.bag()?;
     let mut w = BagWriter::create(
@@ -320,7 +334,8 @@ pub fn compress_bag(
         report.images += 1;
         report.bytes.0 += img.data.len() as u64;
         report.bytes.1 += c.data.len() as u64;
-        w.write(id, m.log_time_ns, &c)?;
+        let cdr = c.encode_cdr()?;
+        w.write_raw(id, m.log_time_ns, m.publish_time_ns, &cdr)?;
     }
     w.finish()?;
     Ok(report)

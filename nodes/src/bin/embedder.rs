@@ -83,6 +83,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         tch::set_num_threads(threads as i32);
     }
     let core = EmbedCore::load(&model_dir)?;
+    let (input_w, input_h) = core.input_size();
     let set = Settings::read(&p, core.fps())?;
     // image_transport: `<base>/compressed` carries sensor_msgs/CompressedImage
     let bases = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
@@ -131,7 +132,8 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         Condvar::new(),
     ));
     let worker = spawn_worker(core, publisher, Arc::clone(&shared), &set, s.log.clone())?;
-    let mut intake = Intake::new(set.slop_ns, set.rate_hz, set.max_side);
+    let mut intake = Intake::new(set.slop_ns, set.rate_hz, set.max_side)
+        .resize_to(input_w as u32, input_h as u32);
     let mut watch = CameraWatch::new(set.missing_after);
     let mut faults = Faults::default();
     let mut tick = tokio::time::interval(Duration::from_millis(500));
@@ -214,6 +216,7 @@ fn on_image(
     let d = match incoming {
         Incoming::Msg(d) => d,
         Incoming::Malformed(e) => {
+            intake.undecodable(side);
             faults.record(
                 &s.log,
                 "undecodable sample",

@@ -190,7 +190,7 @@ pub fn run_and_report(cfg: &m2v_nodes::suite::SuiteConfig) -> anyhow::Result<()>
     }
     if !summary.complete {
         anyhow::bail!(
-            "the suite lost labels: {} of {} expected stereo pairs labelled (exit 1); lost by stage: {}",
+            "the suite did not complete: {} of {} expected stereo pairs labelled (exit 1); by stage: {}",
             summary.segments,
             summary.expected_labels,
             summary

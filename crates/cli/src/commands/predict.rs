@@ -137,7 +137,8 @@ fn predict_bag(
     if csv.exists() {
         bail!("{} already exists: refusing to overwrite it", csv.display());
     }
-    let sp = m2v_nodes::offline::read_stereo_pairs(path)?;
+    let input = (p.net.spec.input_width, p.net.spec.input_height);
+    let sp = m2v_nodes::offline::read_stereo_pairs(path, Some(input))?;
     if sp.unpaired > 0 || sp.undecodable > 0 {
         eprintln!(
             "{}: {} images without a partner of the same stamp, {} undecodable: skipped",

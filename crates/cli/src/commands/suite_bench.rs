@@ -41,7 +41,8 @@ pub struct Args {
     rate: f64,
     /// Instead of the tables: a soak of this many seconds of `--size` stereo at `--rate`
     /// through the three nodes (RSS per node every 10 s, labels lost, latency per
-    /// 5-minute window; `--soak 1800` is the documented 30-minute run).
+    /// window: 5 minutes from 1800 s on, a sixth of a shorter soak; `--soak 1800` is the
+    /// documented 30-minute run).
     #[arg(long, value_parser = super::positive)]
     soak: Option<f64>,
     /// Also write the results as JSON here. Never overwritten.
