@@ -284,7 +284,10 @@ fn corrupt_jpegs_are_counted_by_stage_and_the_run_exits_1() {
         "{s}"
     );
     assert!(out.contains("lost: 4 of"), "{out}");
-    assert!(err.contains("malformed 3 left + 1 right, unpaired 1 left + 0 right"), "{err}");
+    assert!(
+        err.contains("malformed 3 left + 1 right, unpaired 1 left + 0 right"),
+        "{err}"
+    );
 }
 
 #[test]
