@@ -308,7 +308,9 @@ fn train_info_embed_round_trip() {
         tmp.path().join("p11").to_str().unwrap(),
     ]);
     assert!(
-        !ok && err.contains("no /stereo/left/image_raw topic (it has: /jigsaws/gesture)"),
+        !ok && err.contains(
+            "neither /stereo/left/image_raw nor /stereo/left/image_raw/compressed (it has: /jigsaws/gesture)"
+        ),
         "{err}"
     );
 }
