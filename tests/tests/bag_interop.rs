@@ -40,6 +40,9 @@ fn write_all<W: Write + Seek>(w: &mut BagWriter<W>) -> u64 {
                 "std_msgs/msg/String" => put::<std_msgs::String, _>(w, &case, f, t),
                 "rosgraph_msgs/msg/Clock" => put::<rosgraph_msgs::Clock, _>(w, &case, f, t),
                 "sensor_msgs/msg/Image" => put::<sensor_msgs::Image, _>(w, &case, f, t),
+                "sensor_msgs/msg/CompressedImage" => {
+                    put::<sensor_msgs::CompressedImage, _>(w, &case, f, t)
+                }
                 "sensor_msgs/msg/JointState" => put::<sensor_msgs::JointState, _>(w, &case, f, t),
                 "geometry_msgs/msg/Point" => put::<geometry_msgs::Point, _>(w, &case, f, t),
                 "geometry_msgs/msg/Quaternion" => {
@@ -121,6 +124,9 @@ fn we_read_bags_written_by_rosbags() {
             "std_msgs/msg/String" => serde_json::to_value(m.decode::<std_msgs::String>().unwrap()),
             "rosgraph_msgs/msg/Clock" => {
                 serde_json::to_value(m.decode::<rosgraph_msgs::Clock>().unwrap())
+            }
+            "sensor_msgs/msg/CompressedImage" => {
+                serde_json::to_value(m.decode::<sensor_msgs::CompressedImage>().unwrap())
             }
             "sensor_msgs/msg/Image" => {
                 serde_json::to_value(m.decode::<sensor_msgs::Image>().unwrap())
