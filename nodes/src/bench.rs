@@ -484,14 +484,7 @@ async fn measure(
         subscribe(&mut node, topics::SEGMENT, &q, (), stx)?,
     ];
     wait_ready(nodes).await?;
-    let t0 = Instant::now();
-    while !cams.subscribed(&node) {
-        anyhow::ensure!(
-            t0.elapsed() < Duration::from_secs(30),
-            "the embedder did not subscribe to the images within 30 s"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    cams.wait_subscribed(&node).await?;
     tokio::time::sleep(Duration::from_millis(1000)).await;
     let mut sent: BTreeMap<u64, u64> = BTreeMap::new();
     let (mut to_emb, mut to_seg) = (Vec::new(), Vec::new());
@@ -599,11 +592,24 @@ impl Cameras {
         })
     }
 
-    pub(crate) fn subscribed(&self, node: &ros2_client::Node) -> bool {
+    fn subscribed(&self, node: &ros2_client::Node) -> bool {
         match self {
             Self::Raw(p) => p.iter().all(|p| p.subscription_count(node) > 0),
             Self::Compressed(p) => p.iter().all(|p| p.subscription_count(node) > 0),
         }
+    }
+
+    /// Waits (30 s at most) until the embedder subscribes to both cameras.
+    pub(crate) async fn wait_subscribed(&self, node: &ros2_client::Node) -> anyhow::Result<()> {
+        let t0 = Instant::now();
+        while !self.subscribed(node) {
+            anyhow::ensure!(
+                t0.elapsed() < Duration::from_secs(30),
+                "the embedder did not subscribe to the images within 30 s"
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        Ok(())
     }
 
     pub(crate) fn publish(

@@ -58,6 +58,33 @@ pub fn camera_topics(path: &Path, here: &[String]) -> anyhow::Result<[String; 2]
     Ok([l, r])
 }
 
+/// The camera (0 left, 1 right) of a message on one of `cams`, and whether it comes
+/// compressed; `None` for any other topic, an error for a camera topic of the wrong type.
+pub fn camera_side(
+    path: &Path,
+    cams: &[String; 2],
+    m: &m2v_bag::RawMessage<'_>,
+) -> anyhow::Result<Option<(usize, bool)>> {
+    let Some(cam) = cams.iter().position(|c| *c == m.channel.topic) else {
+        return Ok(None);
+    };
+    let compressed = m.channel.topic.ends_with("/compressed");
+    let want = if compressed {
+        CompressedImage::TYPE_NAME
+    } else {
+        Image::TYPE_NAME
+    };
+    if m.channel.type_name != want {
+        bail!(
+            "{}: {} has type {}, expected {want}",
+            path.display(),
+            m.channel.topic,
+            m.channel.type_name,
+        );
+    }
+    Ok(Some((cam, compressed)))
+}
+
 /// Reads the pairs of `/stereo/left/image_raw` and `/stereo/right/image_raw` (or their
 /// `/compressed` topics: JPEG or PNG) of the bag at `path` (rgb8, bgr8 or mono8 up to the
 /// embedder's `max_image_side`; the two images of a pair the same size and through the
@@ -76,23 +103,9 @@ pub fn read_stereo_pairs(
     let mut bad = 0usize;
     for m in bag.messages() {
         let m = m?;
-        let Some(cam) = cams.iter().position(|c| *c == m.channel.topic) else {
+        let Some((cam, compressed)) = camera_side(path, &cams, &m)? else {
             continue;
         };
-        let compressed = m.channel.topic.ends_with("/compressed");
-        let want = if compressed {
-            CompressedImage::TYPE_NAME
-        } else {
-            Image::TYPE_NAME
-        };
-        if m.channel.type_name != want {
-            bail!(
-                "{}: {} has type {}, expected {want}",
-                path.display(),
-                m.channel.topic,
-                m.channel.type_name,
-            );
-        }
         let img: CameraImage = if compressed {
             m.decode::<CompressedImage>()?.into()
         } else {

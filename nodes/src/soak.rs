@@ -171,14 +171,7 @@ async fn soak_loop(
         subscribe(&mut node, topics::JOINT_STATES, &q, (), jtx)?,
     ];
     wait_ready(nodes).await?;
-    let t0 = Instant::now();
-    while !cams.subscribed(&node) {
-        anyhow::ensure!(
-            t0.elapsed() < Duration::from_secs(30),
-            "the embedder did not subscribe to the images within 30 s"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    cams.wait_subscribed(&node).await?;
     tokio::time::sleep(Duration::from_millis(1500)).await;
     let pids: Vec<(&'static str, Option<u32>)> =
         nodes.iter().map(|n| (n.name(), n.pid())).collect();

@@ -10,7 +10,6 @@ use anyhow::{Context as _, bail};
 use m2v_ros::qos::TopicQos;
 use m2v_ros::transport::{self, DdsConfig};
 use m2v_ros::typed::{Incoming, subscribe};
-use motion2vec_msgs::RosMessage as _;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
 use motion2vec_msgs::sensor_msgs::{CompressedImage, Image, JointState};
 use motion2vec_msgs::std_msgs::String as RosString;
@@ -189,22 +188,9 @@ pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
     let mut stamps: [Vec<u64>; 2] = [Vec::new(), Vec::new()];
     for m in b.messages() {
         let m = m?;
-        let Some(i) = cams.iter().position(|c| *c == m.channel.topic) else {
+        let Some((i, _)) = crate::offline::camera_side(bag, &cams, &m)? else {
             continue;
         };
-        let want = if compressed {
-            CompressedImage::TYPE_NAME
-        } else {
-            Image::TYPE_NAME
-        };
-        if m.channel.type_name != want {
-            bail!(
-                "{}: {} has type {}, expected {want}",
-                bag.display(),
-                m.channel.topic,
-                m.channel.type_name
-            );
-        }
         // both types begin with their header: the stamp without copying the pixels
         let header: motion2vec_msgs::std_msgs::Header = motion2vec_msgs::cdr::from_slice(m.data())
             .with_context(|| format!("{}: a {} message", bag.display(), m.channel.topic))?;
