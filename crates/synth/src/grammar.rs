@@ -44,15 +44,30 @@ pub struct SurgeonStyle {
     pub closed_grip: f64,
     /// Gripper angle of an open gripper (rad).
     pub open_grip: f64,
+    /// Where this surgeon habitually puts each tool's targets, relative to the task's
+    /// keyframes (m; left, right): real surgeons differ in paths, not only in durations.
+    pub target_offset_m: [[f64; 3]; 2],
+    /// How far the targets of one gesture scatter around them from one time to the next (m).
+    pub target_scatter_m: f64,
+    /// The side each tool habitually approaches a target from (unit-free direction; left,
+    /// right): a via point this far off the straight path, scaled by the move's length.
+    pub approach: [[f64; 3]; 2],
+    /// Of each interval between keys, the share spent moving (the rest dwells at the key).
+    pub move_share: f64,
+    /// Probability that a grasp slips and the tool re-grasps (opens, backs off, closes again).
+    pub regrasp: f64,
+    /// Probability, per gesture, that the tool that is not working rests still (no
+    /// corrective moves, a quarter of the tremor) for the whole gesture.
+    pub rest: f64,
 }
 
 impl SurgeonStyle {
     /// A style for surgeon `user` of `skill`, varied by `rng`.
     pub fn new(user: char, skill: Skill, rng: &mut ChaCha8Rng) -> Self {
         let (slow, tremor, hes, detour) = match skill {
-            Skill::N => (1.2, 0.00018, 0.45, 0.006),
-            Skill::I => (1.0, 0.00013, 0.3, 0.004),
-            Skill::E => (0.82, 0.00009, 0.18, 0.002),
+            Skill::N => (1.2, 0.00018, 0.6, 0.006),
+            Skill::I => (1.0, 0.00013, 0.45, 0.004),
+            Skill::E => (0.82, 0.00009, 0.3, 0.002),
         };
         let j = |rng: &mut ChaCha8Rng, v: f64, by: f64| v * rng.random_range(1.0 - by..1.0 + by);
         Self {
@@ -66,9 +81,42 @@ impl SurgeonStyle {
             fidget_period_s: j(rng, 1.0, 0.2),
             hold_grip: rng.random_range(-1.05..-0.85),
             closed_grip: rng.random_range(-0.5..-0.3),
-            open_grip: rng.random_range(0.45..0.7),
+            open_grip: rng.random_range(0.4..0.62),
+            target_offset_m: [0, 1].map(|_| {
+                [0.004, 0.004, 0.002].map(|m: f64| rng.random_range(-m..m) * scatter::SURGEON)
+            }),
+            target_scatter_m: j(rng, 0.0025, 0.3) * scatter::INSTANCE,
+            approach: [0, 1].map(|_| {
+                let d = [
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(0.0..1.0),
+                ];
+                let n = d.iter().map(|x: &f64| x * x).sum::<f64>().sqrt().max(1e-6);
+                d.map(|x| x / n * 0.18 * scatter::APPROACH)
+            }),
+            move_share: rng.random_range(0.42..0.7),
+            regrasp: j(rng, hes * 0.35, 0.3),
+            rest: rng.random_range(0.3..0.6),
         }
     }
+}
+
+/// How much real surgeons' paths vary, as factors of the generator's base sizes: tuned
+/// so that classifiers read the set's kinematics as well as real JIGSAWS' and no better
+/// (`m2v data stats`: 1-NN 0.813, gradient boosting 0.908).
+pub mod scatter {
+    /// Each surgeon's habitual target offset (base: 4 mm across, 2 mm deep).
+    pub const SURGEON: f64 = 1.0;
+    /// Each trial's own offset of the targets on top of the surgeon's (base as above).
+    pub const TRIAL: f64 = 1.3;
+    /// One gesture's targets from one time to the next (base 2.5 mm).
+    pub const INSTANCE: f64 = 1.6;
+    /// The approach side's via point (base 18 % of the move's length).
+    pub const APPROACH: f64 = 1.0;
+    /// Annotation boundaries: up to this many 30 Hz frames off (real annotators disagree
+    /// by a few frames).
+    pub const LABEL_FRAMES: i64 = 12;
 }
 
 /// The skill mix's mean slowness (JIGSAWS' 8 surgeons: 4 novices, 2 intermediates, 2
@@ -102,6 +150,9 @@ pub struct Segment {
     pub frames: usize,
     /// Stitch number it belongs to (0-based).
     pub stitch: usize,
+    /// A failed needle pass (G3 only): the needle goes in part way and is pulled back,
+    /// and the surgeon positions (G2) and pushes again.
+    pub failed: bool,
 }
 
 /// Which optional gestures one trial has.
@@ -119,6 +170,8 @@ pub struct TrialPlan {
     pub after_pull: Vec<Option<Gesture>>,
     /// An IDLE pause after the gesture with this index of the sequence, if any.
     pub idle_after: Option<usize>,
+    /// Stitch `k`'s first push fails (G3 > G2 > G3).
+    pub failed_pass: Vec<bool>,
 }
 
 /// Rates per slot, from real JIGSAWS Suturing's counts (39 trials).
@@ -137,6 +190,9 @@ mod rates {
     pub const LOOSEN: f64 = 0.026;
     /// Trials with an IDLE pause between gestures.
     pub const IDLE_PAUSE: f64 = 0.15;
+    /// Stitches whose first push fails (G3 > G2 > G3: under the 27 per 39 trials of the
+    /// 8th most frequent real transition, which G3 > G2 is not).
+    pub const FAILED_PASS: f64 = 0.08;
 }
 
 /// `floor(n rate + u)` of `n` slots, chosen at random.
@@ -182,6 +238,7 @@ pub fn plan_set(trials: usize, stitches: usize, rng: &mut ChaCha8Rng) -> Vec<Tri
     }
     let mut after = after.into_iter();
     let pauses = quota(trials, rates::IDLE_PAUSE, rng);
+    let mut failed = quota(pulls, rates::FAILED_PASS, rng).into_iter();
     (0..trials)
         .map(|t| TrialPlan {
             reach: reach[t],
@@ -192,6 +249,9 @@ pub fn plan_set(trials: usize, stitches: usize, rng: &mut ChaCha8Rng) -> Vec<Tri
                 .collect(),
             after_pull: (0..stitches).map(|_| after.next().flatten()).collect(),
             idle_after: pauses[t].then(|| rng.random_range(2..8)),
+            failed_pass: (0..stitches)
+                .map(|_| failed.next().unwrap_or(false))
+                .collect(),
         })
         .collect()
 }
@@ -205,31 +265,36 @@ pub fn sequence(
     rng: &mut ChaCha8Rng,
 ) -> Vec<Segment> {
     use Gesture::*;
-    let mut gs: Vec<(Gesture, usize)> = Vec::new();
+    // (gesture, stitch, failed pass)
+    let mut gs: Vec<(Gesture, usize, bool)> = Vec::new();
     if plan.reach {
-        gs.push((G1, 0));
+        gs.push((G1, 0, false));
     }
     if plan.to_centre {
-        gs.push((G5, 0));
+        gs.push((G5, 0, false));
     }
     if plan.orient_first {
-        gs.push((G8, 0));
+        gs.push((G8, 0, false));
     }
     for k in 0..stitches {
-        gs.push((G2, k));
-        gs.push((G3, k));
-        gs.push((G6, k));
+        gs.push((G2, k, false));
+        if plan.failed_pass.get(k).copied().unwrap_or(false) {
+            gs.push((G3, k, true));
+            gs.push((G2, k, false));
+        }
+        gs.push((G3, k, false));
+        gs.push((G6, k, false));
         if let Some(g) = plan.after_pull.get(k).copied().flatten() {
-            gs.push((g, k));
+            gs.push((g, k, false));
         }
         if k + 1 < stitches {
-            gs.push((G4, k));
+            gs.push((G4, k, false));
             if plan.orient_after_transfer.get(k).copied().unwrap_or(false) {
-                gs.push((G8, k + 1));
+                gs.push((G8, k + 1, false));
             }
         }
     }
-    gs.push((G11, stitches.saturating_sub(1)));
+    gs.push((G11, stitches.saturating_sub(1), false));
     let dur = |rng: &mut ChaCha8Rng, (mean_s, sigma): (f64, f64)| -> usize {
         // log-normal with this mean, at least half a second
         let z: f64 = (0..4).map(|_| rng.random_range(-1.0..1.0)).sum::<f64>() * 0.87;
@@ -243,19 +308,24 @@ pub fn sequence(
         gesture: Idle,
         frames: dur(rng, (0.9, 0.3)),
         stitch: 0,
+        failed: false,
     }];
-    for (i, (g, k)) in gs.into_iter().enumerate() {
+    for (i, (g, k, failed)) in gs.into_iter().enumerate() {
         let (mean, sigma) = duration(g);
+        // a failed push is cut short; the mean over all pushes stays the real one
+        let mean = if failed { mean * 0.45 } else { mean };
         out.push(Segment {
             gesture: g,
             frames: dur(rng, (mean * scale, sigma)),
             stitch: k,
+            failed,
         });
         if plan.idle_after == Some(i) {
             out.push(Segment {
                 gesture: Idle,
                 frames: dur(rng, (1.5, 0.3)),
                 stitch: k,
+                failed: false,
             });
         }
     }
@@ -263,6 +333,7 @@ pub fn sequence(
         gesture: Idle,
         frames: dur(rng, (0.7, 0.3)),
         stitch: stitches.saturating_sub(1),
+        failed: false,
     });
     out
 }
@@ -289,12 +360,15 @@ mod tests {
         let mut per_trial = 0.0;
         for p in &plans {
             let s = sequence(&style, p, 4, 30.0, &mut rng);
+            let passes = s.iter().filter(|s| s.gesture == Gesture::G3 && !s.failed);
+            assert_eq!(passes.count(), 4);
+            let failed = s.iter().filter(|s| s.failed).count();
+            assert_eq!(failed, p.failed_pass.iter().filter(|f| **f).count());
             let g: Vec<Gesture> = s
                 .iter()
                 .map(|s| s.gesture)
                 .filter(|g| *g != Gesture::Idle)
                 .collect();
-            assert_eq!(g.iter().filter(|g| **g == Gesture::G3).count(), 4);
             assert_eq!(g.iter().filter(|g| **g == Gesture::G4).count(), 3);
             assert_eq!(g.last(), Some(&Gesture::G11));
             per_trial += g.len() as f64 / plans.len() as f64;

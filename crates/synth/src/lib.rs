@@ -264,6 +264,30 @@ pub fn transcription(segments: &[grammar::Segment]) -> Vec<Interval> {
     intervals
 }
 
+/// The transcription an annotator writes of `segments`: [`transcription`] with each
+/// boundary between two touching gestures moved by up to
+/// [`grammar::scatter::LABEL_FRAMES`] frames either way (real annotations put boundaries
+/// a few frames off the motion, and differently each time); every gesture keeps at
+/// least two frames.
+pub fn annotated(segments: &[grammar::Segment], rng: &mut ChaCha8Rng) -> Vec<Interval> {
+    let mut ivs = transcription(segments);
+    let l = grammar::scatter::LABEL_FRAMES;
+    for i in 1..ivs.len() {
+        if ivs[i - 1].end + 1 != ivs[i].start || l == 0 {
+            continue;
+        }
+        let d = rng.random_range(-l..=l);
+        // room on either side: both keep two frames
+        let lo = -(ivs[i - 1].end as i64 - ivs[i - 1].start as i64 - 1);
+        let hi = ivs[i].end as i64 - ivs[i].start as i64 - 1;
+        let d = d.clamp(lo.min(0), hi.max(0));
+        let b = (ivs[i].start as i64 + d) as usize;
+        ivs[i - 1].end = b - 1;
+        ivs[i].start = b;
+    }
+    ivs
+}
+
 /// The 76-column kinematics of a trial: PSM tool tips in the endoscope frame, velocities
 /// by differences, gripper angles as recorded; MTM columns as the master motion (3:1
 /// scaling, a gripper of 1.3x the PSM's minus 0.2).
@@ -436,7 +460,7 @@ pub fn generate(
             let plan = &plans[s * cfg.trials + t - 1];
             let segments = grammar::sequence(&style, plan, cfg.stitches, cfg.fps, &mut rng);
             let frames = motion::simulate(&stage.dv, &style, &segments, cfg.fps, &mut rng);
-            let intervals = transcription(&segments);
+            let intervals = annotated(&segments, &mut rng);
             let world_from_cam = stage.trial_camera(&mut rng);
             let rows = kinematics_rows(&frames, &world_from_cam, cfg.fps);
             write_new(

@@ -7,7 +7,7 @@
 //! recorded in the kinematics goes past zero when a gripper squeezes the needle (as
 //! JIGSAWS' does), while the rendered jaw opening is never negative.
 
-use super::grammar::{Segment, SurgeonStyle};
+use super::grammar::{Segment, SurgeonStyle, scatter};
 use m2v_data::classes::Gesture;
 use m2v_kinematics::{DaVinci, IkConfig, Isometry3, Psm, UnitQuaternion};
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
@@ -60,6 +60,11 @@ pub struct SegmentPlan {
     /// Small corrective moves added to each arm's path: offsets (position, roll) at
     /// times; empty for none.
     pub wander: [Vec<Key>; 2],
+    /// Of each interval between keys, the share spent moving (the surgeon's habit).
+    pub move_share: f64,
+    /// An arm that rests still through the segment (a quarter of the tremor, no
+    /// corrective moves).
+    pub still: [bool; 2],
 }
 
 /// Everything drawn in one frame.
@@ -119,10 +124,16 @@ const MOVE_SHARE: f64 = 0.55;
 
 /// The target at time `t` between the keys around it.
 pub fn interp(keys: &[Key], t: f64) -> Key {
+    interp_with(keys, t, MOVE_SHARE)
+}
+
+/// The target at time `t` between the keys around it, moving for `move_share` of each
+/// interval and dwelling for the rest.
+pub fn interp_with(keys: &[Key], t: f64, move_share: f64) -> Key {
     let mut a = keys[0];
     for &b in &keys[1..] {
         if t <= b.t {
-            let s = minjerk((t - a.t) / ((b.t - a.t) * MOVE_SHARE).max(1e-9));
+            let s = minjerk((t - a.t) / ((b.t - a.t) * move_share).max(1e-9));
             return Key {
                 t,
                 pos: a.pos + (b.pos - a.pos) * s,
@@ -233,6 +244,8 @@ pub struct Layout {
     pub needle_start: Isometry3<f64>,
     /// Each tool's habitual roll in this trial (rad).
     pub roll_bias: [f64; 2],
+    /// This trial's offset of each tool's targets, on top of the surgeon's (m).
+    pub target_offset_m: [Vector3<f64>; 2],
 }
 
 impl Layout {
@@ -249,6 +262,10 @@ impl Layout {
                 UnitQuaternion::from_euler_angles(0.0, 0.0, rng.random_range(0.0..6.2)),
             ),
             roll_bias: [j(rng, 0.3), j(rng, 0.3)],
+            target_offset_m: [0, 1].map(|_| {
+                Vector3::new(j(rng, 0.004), j(rng, 0.004), j(rng, 0.002))
+                    * super::grammar::scatter::TRIAL
+            }),
         }
     }
 }
@@ -331,6 +348,16 @@ pub fn keyframes(
                 r0,
                 k(0.7, e + v(0.004, 0.009, 0.009), 0.9, hold),
                 k(1.0, e + v(0.002, 0.006, 0.004), 1.0, hold),
+            ],
+        ],
+        Gesture::G3 if seg.failed => [
+            rest(l0),
+            // in part way, then the needle is backed out to where the push began
+            vec![
+                r0,
+                k(0.25, e + v(0.001, 0.002, 0.002), 1.3, hold),
+                k(0.55, e + v(-0.001, -0.002, 0.0), 1.6, hold),
+                k(1.0, e + v(0.004, 0.009, 0.009), 0.9, hold),
             ],
         ],
         Gesture::G3 => {
@@ -423,11 +450,29 @@ pub fn keyframes(
         }
         _ => [rest(l0), rest(r0)],
     };
+    let mut keys = keys;
+    // the surgeon's and the trial's habitual targets: every key the tool moves to
+    for (a, ks) in keys.iter_mut().enumerate() {
+        let off = Vector3::from(style.target_offset_m[a]) + layout.target_offset_m[a];
+        let start = ks[0].pos;
+        for key in ks.iter_mut().skip(1) {
+            if (key.pos - start).norm() > 1e-9 {
+                key.pos += off;
+            }
+        }
+    }
+    let events = if seg.failed {
+        Vec::new()
+    } else {
+        gesture_events(seg.gesture, seg.stitch, holder)
+    };
     SegmentPlan {
         keys,
-        events: gesture_events(seg.gesture, seg.stitch, holder),
+        events,
         pause: None,
         wander: [Vec::new(), Vec::new()],
+        move_share: style.move_share,
+        still: [false, false],
     }
 }
 
@@ -442,9 +487,43 @@ pub fn with_habits(
 ) -> SegmentPlan {
     // corrective moves: an offset wandering between random points every period,
     // from and back to zero, added to the path (it never splits the gesture's moves)
+    let rnd3 = |rng: &mut ChaCha8Rng, z0: f64| {
+        Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(z0..1.0),
+        )
+    };
+    // this time's scatter of the targets around the habitual ones, of the moments the
+    // tool reaches them, and of how hard the jaws close or how far they open
+    for keys in &mut plan.keys {
+        let off = rnd3(rng, -1.0) * style.target_scatter_m;
+        let grip_off = rng.random_range(-1.0..1.0) * 0.12 * scatter::INSTANCE;
+        let roll_off = rng.random_range(-1.0..1.0) * 0.05 * scatter::INSTANCE;
+        let start = keys[0];
+        for key in keys.iter_mut().skip(1) {
+            if (key.pos - start.pos).norm() > 1e-9 {
+                key.pos += off;
+                key.roll += roll_off;
+            }
+            if (key.grip - start.grip).abs() > 1e-9 {
+                key.grip += grip_off;
+            }
+        }
+        for i in 1..keys.len().saturating_sub(1) {
+            let (lo, hi) = (keys[i - 1].t, keys[i + 1].t);
+            let t = keys[i].t + rng.random_range(-1.0..1.0) * 0.5 * (hi - lo) * 0.5;
+            keys[i].t = t.clamp(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo));
+        }
+    }
     for (a, keys) in plan.keys.iter().enumerate() {
         let path: f64 = keys.windows(2).map(|w| (w[1].pos - w[0].pos).norm()).sum();
-        let size = if path < 0.004 {
+        let resting = path < 0.004;
+        if resting && rng.random_bool(style.rest.clamp(0.0, 1.0)) {
+            plan.still[a] = true;
+            continue;
+        }
+        let size = if resting {
             style.fidget_m
         } else {
             style.fidget_m * 0.6
@@ -472,16 +551,17 @@ pub fn with_habits(
         knots.push(Key { t: 1.0, ..knots[0] });
         plan.wander[a] = knots;
     }
-    for keys in &mut plan.keys {
-        if keys.len() < 2 || (keys[1].pos - keys[0].pos).norm() < 0.004 {
+    // the first long move goes round by the surgeon's side of approach, and wanders
+    for (a, keys) in plan.keys.iter_mut().enumerate() {
+        let len = match keys.get(1) {
+            Some(k1) => (k1.pos - keys[0].pos).norm(),
+            None => continue,
+        };
+        if len < 0.004 {
             continue;
         }
         let mid = interp(keys, keys[1].t * 0.5);
-        let off = Vector3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(0.0..1.0),
-        ) * style.detour_m;
+        let off = Vector3::from(style.approach[a]) * len + rnd3(rng, 0.0) * style.detour_m;
         keys.insert(
             1,
             Key {
@@ -489,6 +569,34 @@ pub fn with_habits(
                 ..mid
             },
         );
+    }
+    // a grasp that slips: the jaws open, the tool backs off and closes again
+    for keys in &mut plan.keys {
+        if !rng.random_bool(style.regrasp.clamp(0.0, 1.0)) {
+            continue;
+        }
+        let grasp = (1..keys.len().saturating_sub(1))
+            .find(|&i| keys[i].grip < -0.7 && keys[i - 1].grip > 0.2);
+        if let Some(i) = grasp {
+            let (ki, dt) = (keys[i], keys[i + 1].t - keys[i].t);
+            let back = Vector3::new(0.0, 0.0, 0.003) + rnd3(rng, -1.0) * 0.0015;
+            keys.insert(
+                i + 1,
+                Key {
+                    t: ki.t + 0.35 * dt,
+                    pos: ki.pos + back,
+                    grip: style.open_grip,
+                    ..ki
+                },
+            );
+            keys.insert(
+                i + 2,
+                Key {
+                    t: ki.t + 0.7 * dt,
+                    ..ki
+                },
+            );
+        }
     }
     plan.pause = rng
         .random_bool(style.hesitation.clamp(0.0, 1.0))
@@ -598,7 +706,7 @@ pub fn simulate(
                 !due
             });
             let keys = [0, 1].map(|a| {
-                let k = interp(&plan.keys[a], t);
+                let k = interp_with(&plan.keys[a], t, plan.move_share);
                 if plan.wander[a].is_empty() {
                     return k;
                 }
@@ -610,7 +718,8 @@ pub fn simulate(
                 }
             });
             let poses = [0, 1].map(|a| {
-                tremor_step(&mut tremor[a], style.tremor_m, rng);
+                let amplitude = style.tremor_m * if plan.still[a] { 0.4 } else { 1.0 };
+                tremor_step(&mut tremor[a], amplitude, rng);
                 let pos = keys[a].pos + tremor[a];
                 let target = Isometry3::from_parts(
                     Translation3::from(pos),
@@ -620,7 +729,7 @@ pub fn simulate(
             });
             cur = [0, 1].map(|a| Key {
                 t: 0.0,
-                ..interp(&plan.keys[a], t)
+                ..interp_with(&plan.keys[a], t, plan.move_share)
             });
             out.push(SceneFrame::of(
                 &poses,

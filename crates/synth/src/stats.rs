@@ -13,10 +13,13 @@
 //! - *transitions* are pairs of consecutive segments (IDLE runs skipped);
 //! - *tool-tip speed* is |p(i+1) - p(i)| x rate of each PSM's position column, both PSMs
 //!   pooled, in mm/s; the *gripper angle* pools both PSMs' gripper columns (rad);
-//! - the *classifier* is 1-nearest-neighbour on the 76 kinematics columns standardised
-//!   with the training frames' mean and deviation, trained on the paper's training
-//!   trials and scored on its test trials; *majority* is the share of test frames whose
-//!   label is the most frequent training label.
+//! - the *classifiers* say how hard the set is to read: 1-nearest-neighbour on the 76
+//!   kinematics columns standardised with the training frames' mean and deviation, and
+//!   gradient boosting on those columns plus the tool-tip and gripper deltas at +-1 s and
+//!   +-2 s (scikit-learn, `scripts/stats_gb.py`, which `m2v data stats` runs), both
+//!   trained on the paper's training trials and scored on its test trials, both to be
+//!   within 0.03 of real JIGSAWS'; *majority* is the share of test frames whose label is
+//!   the most frequent training label.
 
 use m2v_data::DataError;
 use m2v_data::classes::Gesture;
@@ -67,6 +70,9 @@ pub struct Stats {
     pub gripper_rad: [f64; 2],
     /// Frame accuracy of 1-NN on standardised kinematics (paper split).
     pub knn_accuracy: f64,
+    /// Frame accuracy of gradient boosting on the kinematics and their deltas
+    /// (`scripts/stats_gb.py`); `None` where it was not measured.
+    pub gradient_boosting_accuracy: Option<f64>,
     /// Frame accuracy of always answering the most frequent training label.
     pub majority_accuracy: f64,
     /// Test frames the accuracies are over.
@@ -343,6 +349,7 @@ pub fn compute(
         tip_speed_mm_s,
         gripper_rad,
         knn_accuracy: ok_knn as f64 / n_test.max(1) as f64,
+        gradient_boosting_accuracy: None,
         majority_accuracy: ok_major as f64 / n_test.max(1) as f64,
         test_frames: n_test,
     })
@@ -357,15 +364,16 @@ pub struct Check {
     pub ours: f64,
     /// Real JIGSAWS'.
     pub real: f64,
-    /// The bound it must meet: within 25 % of the real value, or within 0.1 for accuracies.
+    /// The bound it must meet: within 25 % of the real value; for the classifiers'
+    /// accuracies within 0.03, for the majority class within 0.1.
     pub bound: String,
     /// Whether it does.
     pub ok: bool,
 }
 
-/// Every statistic of `s` beside `real`: relative ones within 25 %, accuracies within
-/// 0.1 (the bounds). Transition counts are scaled to the reference's number of
-/// trials.
+/// Every statistic of `s` beside `real`: relative ones within 25 %, the classifiers
+/// within 0.03 (gradient boosting where measured), the majority class within 0.1.
+/// Transition counts are scaled to the reference's number of trials.
 pub fn compare(s: &Stats, real: &Reference) -> Vec<Check> {
     let rel = |name: String, ours: f64, real: f64| Check {
         ok: (ours - real).abs() <= 0.25 * real.abs(),
@@ -374,9 +382,9 @@ pub fn compare(s: &Stats, real: &Reference) -> Vec<Check> {
         ours,
         real,
     };
-    let abs = |name: String, ours: f64, real: f64| Check {
-        ok: (ours - real).abs() <= 0.1,
-        bound: "within 0.1".into(),
+    let abs = |name: String, ours: f64, real: f64, by: f64| Check {
+        ok: (ours - real).abs() <= by + 1e-12,
+        bound: format!("within {by}"),
         name,
         ours,
         real,
@@ -425,11 +433,21 @@ pub fn compare(s: &Stats, real: &Reference) -> Vec<Check> {
         "1-NN on standardised kinematics".into(),
         s.knn_accuracy,
         real.knn_accuracy,
+        0.03,
     ));
+    if let Some(gb) = s.gradient_boosting_accuracy {
+        out.push(abs(
+            "gradient boosting on kinematics + deltas".into(),
+            gb,
+            real.gradient_boosting_accuracy,
+            0.03,
+        ));
+    }
     out.push(abs(
         "majority class".into(),
         s.majority_accuracy,
         real.majority_accuracy,
+        0.1,
     ));
     out
 }
@@ -526,9 +544,20 @@ mod tests {
             tip_speed_mm_s: r.tip_speed_mm_s,
             gripper_rad: r.gripper_rad,
             knn_accuracy: r.knn_accuracy,
+            gradient_boosting_accuracy: Some(r.gradient_boosting_accuracy),
             majority_accuracy: r.majority_accuracy,
             test_frames: 1,
         };
-        assert!(compare(&s, &r).iter().all(|c| c.ok));
+        let checks = compare(&s, &r);
+        assert!(checks.iter().all(|c| c.ok));
+        assert!(checks.iter().any(|c| c.name.starts_with("gradient boosting")));
+        // the classifiers' bound is 0.03: an easier set is out
+        let easy = Stats {
+            knn_accuracy: r.knn_accuracy + 0.04,
+            ..s
+        };
+        let out: Vec<_> = compare(&easy, &r).into_iter().filter(|c| !c.ok).collect();
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].bound, "within 0.03");
     }
 }

@@ -167,6 +167,27 @@ pub fn bag_or_shipped(given: Option<&std::path::Path>) -> anyhow::Result<std::pa
     }
 }
 
+/// The project venv's Python (scripts/setup.sh), else `python3`.
+pub fn project_python() -> String {
+    let cache = std::env::var_os("M2V_CACHE")
+        .map(std::path::PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".cache/motion2vec"))
+        });
+    cache
+        .map(|c| c.join("venv-py/bin/python"))
+        .filter(|p| p.exists())
+        .map_or_else(|| "python3".to_owned(), |p| p.display().to_string())
+}
+
+/// The Python a command runs a project script with: `--python`, else `$M2V_PYTHON`,
+/// else [`project_python`].
+pub fn python_for(flag: Option<&str>) -> String {
+    flag.map(str::to_owned)
+        .or_else(|| std::env::var("M2V_PYTHON").ok())
+        .unwrap_or_else(project_python)
+}
+
 /// A file of the checkout found at run time (a script, a sample config), or an error that
 /// says where it was looked for.
 pub fn home_file(rel: &str) -> anyhow::Result<std::path::PathBuf> {

@@ -20,17 +20,6 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
-/// The project venv's Python (scripts/setup.sh), else `python3`.
-fn project_python() -> String {
-    let cache = std::env::var_os("M2V_CACHE")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/motion2vec")));
-    cache
-        .map(|c| c.join("venv-py/bin/python"))
-        .filter(|p| p.exists())
-        .map_or_else(|| "python3".to_owned(), |p| p.display().to_string())
-}
-
 /// Runs `m2v bag bench`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let tmp = tempfile::tempdir()?;
@@ -53,11 +42,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ours.push((name, w, r, size));
         files.push(path);
     }
-    let python = args
-        .python
-        .clone()
-        .or_else(|| std::env::var("M2V_PYTHON").ok())
-        .unwrap_or_else(project_python);
+    let python = crate::commands::python_for(args.python.as_deref());
     let theirs: Option<serde_json::Value> = if python == "none" {
         None
     } else {
