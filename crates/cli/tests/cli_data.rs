@@ -89,6 +89,11 @@ fn synth_info_calibrate_and_bags() {
         assert!(out.contains(row), "{row}: {out}");
     }
     assert!(out.contains("statistics within their bounds"), "{out}");
+    assert!(out.contains("gradient boosting on kinematics + deltas"), "{out}");
+    let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--python", "/nonexistent/python"]);
+    assert!(!ok && err.contains("/nonexistent/python"), "{out}{err}");
+    let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--python", "none"]);
+    assert!(ok && out.contains("gradient boosting left out"), "{out}{err}");
     let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--json"]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -379,4 +384,33 @@ fn a_recording_without_metadata_is_named_and_reindexed() {
         n > 0 && n < before["message_count"].as_u64().unwrap(),
         "{info}"
     );
+}
+
+/// Issue 24: the default generator is as hard to read as real JIGSAWS Suturing, not
+/// easier, on two seeds: every bound of `m2v data stats`, the two classifiers within 0.03
+/// of real (1-NN 0.813, gradient boosting 0.908), tool-tip speed percentiles within 25 %.
+#[test]
+fn the_default_generator_reads_as_hard_as_real_jigsaws_on_two_seeds() {
+    let tmp = tempfile::tempdir().unwrap();
+    for seed in ["2020", "777"] {
+        let root = tmp.path().join(format!("k{seed}"));
+        let r = root.to_str().unwrap();
+        let (ok, _, err) = m2v(&["synth", "--out", r, "--seed", seed, "--no-video"]);
+        assert!(ok, "{err}");
+        let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--json"]);
+        assert!(ok, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let checks = v["checks"].as_array().unwrap();
+        let out_of_bounds: Vec<_> = checks.iter().filter(|c| c["ok"] != true).collect();
+        assert!(out_of_bounds.is_empty(), "seed {seed}: {out_of_bounds:?}");
+        for name in [
+            "1-NN on standardised kinematics",
+            "gradient boosting on kinematics + deltas",
+            "tool-tip speed p10 (mm/s)",
+        ] {
+            assert!(checks.iter().any(|c| c["name"] == name), "{name}");
+        }
+        let gb = v["stats"]["gradient_boosting_accuracy"].as_f64().unwrap();
+        assert!((gb - 0.908).abs() <= 0.03, "seed {seed}: {gb}");
+    }
 }

@@ -555,3 +555,95 @@ fn write_splits(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use grammar::Segment;
+
+    fn seg(gesture: Gesture, frames: usize) -> Segment {
+        Segment {
+            gesture,
+            frames,
+            stitch: 0,
+            failed: false,
+        }
+    }
+
+    #[test]
+    fn annotations_move_touching_boundaries_a_few_frames_and_keep_every_gesture() {
+        let segs = [
+            seg(Gesture::Idle, 20),
+            seg(Gesture::G1, 3),
+            seg(Gesture::G5, 60),
+            seg(Gesture::G8, 90),
+            seg(Gesture::Idle, 15),
+            seg(Gesture::G2, 50),
+        ];
+        let exact = transcription(&segs);
+        let l = grammar::scatter::LABEL_FRAMES as usize;
+        let mut moved = 0;
+        for seed in 0..50 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let ivs = annotated(&segs, &mut rng);
+            assert_eq!(ivs.len(), exact.len());
+            for (a, e) in ivs.iter().zip(&exact) {
+                assert_eq!(a.gesture, e.gesture);
+                assert!(a.end >= a.start + 1, "{a:?}");
+                assert!(a.start.abs_diff(e.start) <= l && a.end.abs_diff(e.end) <= l);
+            }
+            // touching gestures stay touching; the boundaries at IDLE do not move
+            assert_eq!(ivs[0].end + 1, ivs[1].start);
+            assert_eq!(ivs[1].end + 1, ivs[2].start);
+            assert_eq!((ivs[0].start, ivs[2].end, ivs[3].start), (21, 173, 189));
+            moved += usize::from(ivs[1].start != exact[1].start);
+        }
+        assert!(moved > 30, "{moved}");
+    }
+
+    #[test]
+    fn a_failed_pass_backs_the_needle_out_and_a_slipping_grasp_reopens() {
+        let dv = DaVinci::default_model().unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut style = SurgeonStyle::new('B', Skill::N, &mut rng);
+        style.regrasp = 1.0;
+        let mut segs = vec![
+            seg(Gesture::Idle, 10),
+            seg(Gesture::G2, 90),
+            seg(Gesture::G3, 120),
+            seg(Gesture::G2, 90),
+            seg(Gesture::G3, 240),
+        ];
+        segs[2].failed = true;
+        let frames = motion::simulate(&dv, &style, &segs, 30.0, &mut rng);
+        assert_eq!(frames.len(), 550);
+        // the needle has not passed after the failed push, and has after the second
+        assert_eq!(frames[309].stitches_passed, 0);
+        assert_eq!(frames[549].stitches_passed, 1);
+        // the right tool's tip ends the failed push near where it began it
+        let tip = |i: usize| frames[i].tip_in_world[1].translation.vector;
+        assert!((tip(219) - tip(100)).norm() < 0.012, "{}", (tip(219) - tip(100)).norm());
+
+        // reaching for the needle: the jaws close on it, and with a slip open and close again
+        let reach = [seg(Gesture::Idle, 10), seg(Gesture::G1, 150)];
+        let reopens = |regrasp: f64, seed: u64| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut style = SurgeonStyle::new('B', Skill::N, &mut rng);
+            style.regrasp = regrasp;
+            let frames = motion::simulate(&dv, &style, &reach, 30.0, &mut rng);
+            let mut closed = false;
+            let mut n = 0;
+            for f in &frames {
+                if f.grip[1] < -0.5 {
+                    closed = true;
+                } else if closed && f.grip[1] > 0.2 {
+                    closed = false;
+                    n += 1;
+                }
+            }
+            n
+        };
+        assert_eq!(reopens(0.0, 4), 0);
+        assert_eq!(reopens(1.0, 4), 1);
+    }
+}
