@@ -89,11 +89,24 @@ fn synth_info_calibrate_and_bags() {
         assert!(out.contains(row), "{row}: {out}");
     }
     assert!(out.contains("statistics within their bounds"), "{out}");
-    assert!(out.contains("gradient boosting on kinematics + deltas"), "{out}");
-    let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--python", "/nonexistent/python"]);
+    assert!(
+        out.contains("gradient boosting on kinematics + deltas"),
+        "{out}"
+    );
+    let (ok, out, err) = m2v(&[
+        "data",
+        "stats",
+        "--root",
+        r,
+        "--python",
+        "/nonexistent/python",
+    ]);
     assert!(!ok && err.contains("/nonexistent/python"), "{out}{err}");
     let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--python", "none"]);
-    assert!(ok && out.contains("gradient boosting left out"), "{out}{err}");
+    assert!(
+        ok && out.contains("gradient boosting left out"),
+        "{out}{err}"
+    );
     let (ok, out, err) = m2v(&["data", "stats", "--root", r, "--json"]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();

@@ -199,3 +199,57 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     assert!(fr.join("cells/m2v-f1/seed0/ss/semi.json").is_file());
     is_png(&fr.join("figures/fig5_labeled_fraction.png"));
 }
+
+/// Issue 24: Table I under LOUO, the protocol of the JIGSAWS literature: one fold per
+/// surgeon (a tiny set has two), each in its own OUT, then mean and spread over folds
+/// beside the published figure.
+#[test]
+fn table1_louo_runs_a_fold_per_surgeon_and_averages_over_folds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 2, 2, "160x120", 32);
+    let out = tmp.path().join("louo");
+    let text = m2v_ok(&[
+        "experiment",
+        "table1",
+        "--protocol",
+        "louo",
+        "--root",
+        root.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--cache",
+        tmp.path().join("cache").to_str().unwrap(),
+        "--quick",
+        "--quick-epochs",
+        "1",
+        "--rnn-steps",
+        "20",
+        "--rows",
+        "m2v",
+        "--columns",
+        "knn,rnn",
+    ]);
+    assert!(
+        text.contains("Table I under LOUO: 2 folds")
+            && text.contains("| TCN (video), published | 0.817 | 86.6 | 0.910 |"),
+        "{text}"
+    );
+    let t = json(&out.join("table1_louo.json"));
+    assert_eq!(t["folds"], serde_json::json!([1, 2]));
+    for col in ["knn", "rnn"] {
+        let c = &t["cells"]["m2v"][col];
+        let acc = c["accuracy"].as_array().unwrap();
+        assert_eq!(acc.len(), 2, "{c}");
+        let mean = (acc[0].as_f64().unwrap() + acc[1].as_f64().unwrap()) / 2.0;
+        assert!((c["mean"].as_f64().unwrap() - mean).abs() < 1e-12, "{c}");
+        assert!((0.0..=100.0).contains(&c["edit"].as_f64().unwrap()));
+    }
+    // each fold holds out one surgeon's two trials, and is an OUT of its own
+    for k in [1, 2] {
+        let fold = json(&out.join(format!("louo/fold{k}/table1.json")));
+        assert_eq!(fold["test_trials"], 2, "fold {k}");
+        let settings = json(&out.join(format!("louo/fold{k}/experiment.json")));
+        assert_eq!(settings["split"], format!("louo:{k}"));
+    }
+}

@@ -15,7 +15,7 @@
 
 use anyhow::{Context as _, bail};
 use m2v_data::layout::Dataset;
-use m2v_learn::config::{EmbedConfig, LossKind};
+use m2v_learn::config::{EmbedConfig, LossKind, Split};
 use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
 use m2v_learn::train::{TrainRequest, train_embedding, write_untrained};
 use std::path::{Path, PathBuf};
@@ -43,6 +43,18 @@ pub struct Common {
     /// The commit the running program was built from, recorded in the model directories
     /// the experiments train.
     pub commit: String,
+    /// The train/test split every cell of this OUT uses (the paper's, or one fold of
+    /// LOUO/LOSO: `table1 --protocol louo` runs each fold in its own OUT).
+    pub split: Split,
+}
+
+/// `paper`, `loso:K` or `louo:K`: the `[data] split` string of `split`.
+pub fn split_name(split: Split) -> String {
+    match split {
+        Split::Paper => "paper".into(),
+        Split::Loso(k) => format!("loso:{k}"),
+        Split::Louo(k) => format!("louo:{k}"),
+    }
 }
 
 impl Common {
@@ -62,6 +74,7 @@ impl Common {
         };
         c.loss.kind = loss;
         c.train.seed = seed;
+        c.data.split = split_name(self.split);
         if let Some(w) = &self.weights {
             c.model.weights = Some(w.clone());
         }
@@ -84,13 +97,23 @@ impl Common {
     /// experiments of one OUT share their cells (Table I's M2V and svTCN embeddings are
     /// Fig. 5's and Table II's), so they must agree on these.
     pub fn settings_json(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut v = serde_json::json!({
             "root": self.root.display().to_string(),
             "quick": self.quick,
             "quick_epochs": self.quick_epochs,
             "weights": self.weights.as_ref().map(|w| w.display().to_string()),
             "rnn_steps": self.rnn_steps,
-        })
+        });
+        // the paper split is left implicit, so OUTs written before folds existed resume
+        if self.split != Split::Paper {
+            v["split"] = split_name(self.split).into();
+        }
+        v
+    }
+
+    /// The (train, test) trials of this OUT's split.
+    pub fn split_trials(&self, ds: &Dataset) -> anyhow::Result<(Vec<String>, Vec<String>)> {
+        Ok(m2v_learn::data::split_trials(ds, self.split)?)
     }
 
     /// Opens OUT for one experiment: takes its lock (one experiment at a time per OUT)

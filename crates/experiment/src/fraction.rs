@@ -341,6 +341,7 @@ impl Shares<'_> {
                 Some(&labelled),
                 &opts,
                 self.ds,
+                m2v_learn::config::Split::Paper,
                 out,
                 &t,
                 &mut self.hmm,
@@ -372,7 +373,12 @@ impl Shares<'_> {
         embedded(&ss_embed, &dir, &c.root, c.cache.as_deref())?;
         let pred = cell.join("pred-ss");
         once(&pred, |tmp| {
-            let (_, test) = load_split(&ss_embed, self.ds, &self.classes)?;
+            let (_, test) = load_split(
+                &ss_embed,
+                self.ds,
+                &self.classes,
+                m2v_learn::config::Split::Paper,
+            )?;
             let (_, seg) = load_segmenter(&dir, m2v_learn::train::device())?;
             let p: Vec<Vec<usize>> = test
                 .iter()

@@ -275,7 +275,7 @@ fn images_cell(
     let noise_std = (noise > 0.0).then(|| (noise.sqrt(), cfg.train.seed ^ 0xfeed));
     crate::table1::images_embedding(ds, c, model, noise_std, &embed)?;
     let classes = ClassMap::suturing();
-    let (train, test) = load_split(&embed, ds, &classes)?;
+    let (train, test) = load_split(&embed, ds, &classes, m2v_learn::config::Split::Paper)?;
     let train: Vec<TrialSeq> = train
         .iter()
         .map(|s| with_poses(s, ds))

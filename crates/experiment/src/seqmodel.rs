@@ -154,8 +154,9 @@ pub fn load_split(
     embed: &Path,
     ds: &Dataset,
     classes: &ClassMap,
+    split: m2v_learn::config::Split,
 ) -> anyhow::Result<(Vec<Seq>, Vec<Seq>)> {
-    let (train_names, test_names) = ds.paper_split();
+    let (train_names, test_names) = m2v_learn::data::split_trials(ds, split)?;
     // (present, absent) names: each file looked at once, nothing read before the checks
     let split = |names: Vec<String>| -> (Vec<String>, Vec<String>) {
         names
@@ -483,7 +484,7 @@ pub fn fit_predict_write(
 ) -> anyhow::Result<Summary> {
     let ds = Dataset::open(root, "Suturing")?;
     let classes = ClassMap::suturing();
-    let (train, test) = load_split(embed, &ds, &classes)?;
+    let (train, test) = load_split(embed, &ds, &classes, m2v_learn::config::Split::Paper)?;
     if out.exists() {
         bail!("{}: already exists (refusing to overwrite)", out.display());
     }

@@ -167,6 +167,9 @@ pub struct CellScore {
     pub edit: f64,
     /// Mean F1@25.
     pub f1_25: f64,
+    /// Mean F1@10.
+    #[serde(default)]
+    pub f1_10: f64,
     /// The paper's accuracy.
     pub paper: f64,
 }
@@ -220,7 +223,7 @@ pub fn pca_embed(
     let names: Vec<String> = ds.trials.iter().map(|t| t.name.clone()).collect();
     let hidden = indicatif::ProgressBar::hidden();
     let set = FrameSet::open(ds, &names, &BTreeSet::new(), &spec, &hidden)?;
-    let (train, _) = ds.paper_split();
+    let (train, _) = c.split_trials(ds)?;
     let train: BTreeSet<&String> = train.iter().collect();
     let mut pca: Option<IncrementalPca> = None;
     for v in 0..set.videos.len() {
@@ -417,6 +420,7 @@ pub fn column_score(
     labelled: Option<&BTreeSet<String>>,
     opts: &SeqOptions,
     ds: &Dataset,
+    split: m2v_learn::config::Split,
     out_dir: &Path,
     tag: &str,
     hmm: &mut HmmCache,
@@ -424,7 +428,7 @@ pub fn column_score(
     let pred = out_dir.join(format!("pred-{tag}"));
     once(&pred, |tmp| {
         let classes = ClassMap::suturing();
-        let (train, test) = load_split(embed, ds, &classes)?;
+        let (train, test) = load_split(embed, ds, &classes, split)?;
         let mask: Vec<bool> = train
             .iter()
             .map(|s| labelled.is_none_or(|l| l.contains(&s.name)))
@@ -433,7 +437,16 @@ pub fn column_score(
         write_predictions(tmp, &test, &p, &classes)
     })?;
     once_json(&out_dir.join(format!("{tag}.json")), || {
-        Ok(score_dir(&pred, ds)?)
+        if split == m2v_learn::config::Split::Paper {
+            return Ok(score_dir(&pred, ds)?);
+        }
+        // a fold's test trials, by name
+        let (_, test) = m2v_learn::data::split_trials(ds, split)?;
+        Ok(m2v_eval::scoring::score_selected(
+            &pred,
+            ds,
+            &test.join(","),
+        )?)
     })
 }
 
@@ -446,8 +459,33 @@ pub fn run(
     columns: Option<&[Kind]>,
     report: &mut dyn Write,
 ) -> anyhow::Result<Table1> {
-    let t0 = std::time::Instant::now();
     let ds = c.dataset()?;
+    let table = cells_table(c, &ds, rows, columns)?;
+    let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
+    let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
+    let figs = write_result(&c.out, "table1", &table, &markdown(&table), report)?;
+    // the figures show M2V (or the last row run) with seed 0
+    let shown = if rows.contains(&Row::M2v) {
+        Row::M2v
+    } else {
+        rows.last().copied().unwrap_or(Row::M2v)
+    };
+    let cell = c.out.join("cells").join(shown.name()).join("seed0");
+    crate::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
+        .context("drawing the figures")?;
+    crate::cells::report_figures(report, &figs, table.seconds)?;
+    Ok(table)
+}
+
+/// The cells of Table I in `c.out` (made once, on `c.split`) and the table of every cell
+/// that OUT holds.
+fn cells_table(
+    c: &Common,
+    ds: &Dataset,
+    rows: Option<&[Row]>,
+    columns: Option<&[Kind]>,
+) -> anyhow::Result<Table1> {
+    let t0 = std::time::Instant::now();
     let seeds = c.seed_list(4);
     let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
     let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
@@ -480,6 +518,7 @@ pub fn run(
                     None,
                     &c.seq_options(seed),
                     &ds,
+                    c.split,
                     &cell,
                     kind.name(),
                     &mut hmm,
@@ -537,30 +576,160 @@ pub fn run(
                 std,
                 edit: mean_std(&rs.iter().map(|r| r.edit).collect::<Vec<_>>()).0,
                 f1_25: mean_std(&rs.iter().map(|r| r.f1_25).collect::<Vec<_>>()).0,
+                f1_10: mean_std(&rs.iter().map(|r| r.f1_10).collect::<Vec<_>>()).0,
                 paper: ROWS[*ri].paper()[*ci],
             },
         );
     }
-    let table = Table1 {
+    Ok(Table1 {
         quick: c.quick,
         seeds,
         test_trials,
         test_frames,
         cells,
         seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// LOUO figures published on JIGSAWS Suturing video, to sit beside ours: Lea et al.'s
+/// TCN as issue 24 cites it (accuracy, edit 0..100, F1@10).
+pub const PUBLISHED_LOUO: (&str, f64, f64, f64) = ("TCN (video)", 0.817, 86.6, 0.910);
+
+/// One cell of Table I under LOUO.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LouoCell {
+    /// Test frame accuracy per fold (each the mean over seeds), in fold order.
+    pub accuracy: Vec<f64>,
+    /// Mean over folds.
+    pub mean: f64,
+    /// Standard deviation over folds.
+    pub std: f64,
+    /// Mean edit over folds (0..100).
+    pub edit: f64,
+    /// Mean F1@10 over folds.
+    pub f1_10: f64,
+}
+
+/// `table1_louo.json`: Table I's cells under LOUO.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Louo {
+    /// The folds run (JIGSAWS' UserOut K: surgeon K's trials held out).
+    pub folds: Vec<usize>,
+    /// Seeds per fold.
+    pub seeds: Vec<u64>,
+    /// Settings.
+    pub quick: bool,
+    /// row -> column -> score.
+    pub cells: BTreeMap<String, BTreeMap<String, LouoCell>>,
+    /// Each fold's Table I (`OUT/louo/foldK/table1.json` holds the same).
+    pub per_fold: Vec<Table1>,
+    /// Wall-clock seconds of this invocation.
+    pub seconds: f64,
+}
+
+/// Table I under the LOUO protocol of the JIGSAWS literature (`m2v experiment table1
+/// --protocol louo`): the cells of `rows` x `columns` on each UserOut fold (one surgeon's
+/// trials held out, the other seven's trained on), each fold in its own OUT
+/// (`OUT/louo/foldK`, resumable like any OUT); the table is each cell's mean and spread
+/// over folds, beside [`PUBLISHED_LOUO`]. Writes `table1_louo.json` and `.md` into OUT.
+pub fn run_louo(
+    c: &Common,
+    rows: Option<&[Row]>,
+    columns: Option<&[Kind]>,
+    report: &mut dyn Write,
+) -> anyhow::Result<Louo> {
+    let t0 = std::time::Instant::now();
+    let ds = c.dataset()?;
+    let folds: Vec<usize> = (1..=8)
+        .filter(|&k| ds.experimental_split("UserOut", k, false).is_ok())
+        .collect();
+    if folds.is_empty() {
+        anyhow::bail!(
+            "{}: no UserOut fold under Experimental_setup/Suturing/unBalanced/GestureClassification/UserOut (JIGSAWS ships them, m2v synth writes them)",
+            c.root.display()
+        );
+    }
+    let _lock = c.open_out()?;
+    let mut per_fold = Vec::new();
+    for &k in &folds {
+        let ck = Common {
+            out: c.out.join("louo").join(format!("fold{k}")),
+            split: m2v_learn::config::Split::Louo(k),
+            ..c.clone()
+        };
+        let t = cells_table(&ck, &ds, rows, columns).with_context(|| format!("LOUO fold {k}"))?;
+        std::fs::write(
+            ck.out.join("table1.json"),
+            serde_json::to_string_pretty(&t)?,
+        )?;
+        log::info!("LOUO fold {k} of {}: done", folds.len());
+        per_fold.push(t);
+    }
+    let mut cells: BTreeMap<String, BTreeMap<String, LouoCell>> = BTreeMap::new();
+    for row in ROWS {
+        for col in COLUMNS {
+            let got: Vec<&CellScore> = per_fold
+                .iter()
+                .filter_map(|t| t.cells.get(row.name()).and_then(|r| r.get(col.name())))
+                .collect();
+            if got.len() != per_fold.len() {
+                continue;
+            }
+            let acc: Vec<f64> = got.iter().map(|s| s.mean).collect();
+            let (mean, std) = mean_std(&acc);
+            cells.entry(row.name().into()).or_default().insert(
+                col.name().into(),
+                LouoCell {
+                    accuracy: acc,
+                    mean,
+                    std,
+                    edit: mean_std(&got.iter().map(|s| s.edit).collect::<Vec<_>>()).0,
+                    f1_10: mean_std(&got.iter().map(|s| s.f1_10).collect::<Vec<_>>()).0,
+                },
+            );
+        }
+    }
+    let louo = Louo {
+        folds,
+        seeds: c.seed_list(4),
+        quick: c.quick,
+        cells,
+        per_fold,
+        seconds: t0.elapsed().as_secs_f64(),
     };
-    let figs = write_result(&c.out, "table1", &table, &markdown(&table), report)?;
-    // the figures show M2V (or the last row run) with seed 0
-    let shown = if rows.contains(&Row::M2v) {
-        Row::M2v
-    } else {
-        rows.last().copied().unwrap_or(Row::M2v)
-    };
-    let cell = c.out.join("cells").join(shown.name()).join("seed0");
-    crate::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
-        .context("drawing the figures")?;
-    crate::cells::report_figures(report, &figs, table.seconds)?;
-    Ok(table)
+    write_result(&c.out, "table1_louo", &louo, &markdown_louo(&louo), report)?;
+    writeln!(report, "{:.1} min", louo.seconds / 60.0)?;
+    Ok(louo)
+}
+
+/// The LOUO table: one line per cell, mean +- std over folds, beside the published figure.
+pub fn markdown_louo(t: &Louo) -> String {
+    let (name, acc, edit, f1) = PUBLISHED_LOUO;
+    let mut s = format!(
+        "Table I under LOUO: {} folds (one surgeon held out each), test frame accuracy mean ± std over folds (each fold: mean over {} seed(s)){}; edit and F1@10 mean over folds.\n\n| cell | accuracy | edit | F1@10 |\n|---|---|---|---|\n",
+        t.folds.len(),
+        t.seeds.len(),
+        if t.quick { ", --quick" } else { "" }
+    );
+    for row in ROWS {
+        for col in COLUMNS {
+            if let Some(c) = t.cells.get(row.name()).and_then(|r| r.get(col.name())) {
+                s.push_str(&format!(
+                    "| {}-{} | {:.3} ± {:.3} | {:.1} | {:.3} |\n",
+                    row.label(),
+                    col.name().to_uppercase(),
+                    c.mean,
+                    c.std,
+                    c.edit,
+                    c.f1_10
+                ));
+            }
+        }
+    }
+    s.push_str(&format!(
+        "| {name}, published | {acc:.3} | {edit:.1} | {f1:.3} |\n"
+    ));
+    s
 }
 
 /// The markdown table: ours (mean +- std over seeds) with the paper's in parentheses.

@@ -622,7 +622,11 @@ mod tests {
         assert_eq!(frames[549].stitches_passed, 1);
         // the right tool's tip ends the failed push near where it began it
         let tip = |i: usize| frames[i].tip_in_world[1].translation.vector;
-        assert!((tip(219) - tip(100)).norm() < 0.012, "{}", (tip(219) - tip(100)).norm());
+        assert!(
+            (tip(219) - tip(100)).norm() < 0.012,
+            "{}",
+            (tip(219) - tip(100)).norm()
+        );
 
         // reaching for the needle: the jaws close on it, and with a slip open and close again
         let reach = [seg(Gesture::Idle, 10), seg(Gesture::G1, 150)];

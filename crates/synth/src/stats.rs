@@ -550,7 +550,11 @@ mod tests {
         };
         let checks = compare(&s, &r);
         assert!(checks.iter().all(|c| c.ok));
-        assert!(checks.iter().any(|c| c.name.starts_with("gradient boosting")));
+        assert!(
+            checks
+                .iter()
+                .any(|c| c.name.starts_with("gradient boosting"))
+        );
         // the classifiers' bound is 0.03: an easier set is out
         let easy = Stats {
             knn_accuracy: r.knn_accuracy + 0.04,

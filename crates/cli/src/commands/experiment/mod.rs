@@ -46,14 +46,24 @@ pub enum Which {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut stdout = std::io::stdout();
     match &args.which {
-        Which::Table1(a) => {
-            m2v_experiment::table1::run(
-                &a.common.settings(),
-                a.rows.as_deref(),
-                a.columns.as_deref(),
-                &mut stdout,
-            )?;
-        }
+        Which::Table1(a) => match a.protocol {
+            Protocol::Paper => {
+                m2v_experiment::table1::run(
+                    &a.common.settings(),
+                    a.rows.as_deref(),
+                    a.columns.as_deref(),
+                    &mut stdout,
+                )?;
+            }
+            Protocol::Louo => {
+                m2v_experiment::table1::run_louo(
+                    &a.common.settings(),
+                    a.rows.as_deref(),
+                    a.columns.as_deref(),
+                    &mut stdout,
+                )?;
+            }
+        },
         Which::LabeledFraction(a) => {
             m2v_experiment::fraction::run(
                 &a.common.settings(),
@@ -111,6 +121,7 @@ impl Common {
             quick_epochs: self.quick_epochs,
             rnn_steps: self.rnn_steps,
             commit: env!("M2V_GIT_COMMIT").into(),
+            split: m2v_learn::config::Split::Paper,
         }
     }
 }
@@ -126,6 +137,19 @@ pub struct Table1Args {
     /// Only these columns (knn, hmm, hsmm, crf, rnn; default all).
     #[arg(long, value_delimiter = ',', value_enum)]
     columns: Option<Vec<Kind>>,
+    /// The evaluation protocol: the paper's split, or LOUO (JIGSAWS' UserOut: 8 folds,
+    /// one surgeon held out each; `OUT/louo/foldK`, then `OUT/table1_louo.{json,md}`).
+    #[arg(long, value_enum, default_value_t = Protocol::Paper)]
+    protocol: Protocol,
+}
+
+/// Table I's evaluation protocols.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Protocol {
+    /// The paper's split: each surgeon's last trial held out.
+    Paper,
+    /// Leave one user out, the 8 UserOut folds of the JIGSAWS literature.
+    Louo,
 }
 
 /// Arguments of `m2v experiment labeled-fraction`.
