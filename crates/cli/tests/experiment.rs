@@ -253,3 +253,46 @@ fn table1_louo_runs_a_fold_per_surgeon_and_averages_over_folds() {
         assert_eq!(settings["split"], format!("louo:{k}"));
     }
 }
+
+/// Issue 24: `--paper` is the command for a user with JIGSAWS and a GPU. It needs the
+/// ImageNet weights, says what it will run and how long that takes on one GPU, and
+/// `--plan` stops there.
+#[test]
+fn table1_paper_says_its_plan_and_needs_the_imagenet_weights() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 2, 2, "64x48", 33);
+    let out = tmp.path().join("paper");
+    let weights = tmp.path().join("inception_v3_imagenet.safetensors");
+    std::fs::write(&weights, b"not read by --plan").unwrap();
+    let base = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = ["experiment", "table1", "--root"]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect();
+        v.push(root.to_str().unwrap().into());
+        v.push("--out".into());
+        v.push(out.to_str().unwrap().into());
+        v.extend(extra.iter().map(|s| (*s).to_owned()));
+        v
+    };
+    let args = base(&["--paper"]);
+    let (ok, _, err) = m2v(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        !ok && err.contains("--weights FILE") && err.contains("export_torchvision.py"),
+        "{err}"
+    );
+    let args = base(&["--paper", "--quick"]);
+    let (ok, _, err) = m2v(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!ok && err.contains("cannot be used with"), "{err}");
+    let args = base(&["--paper", "--plan", "--weights", weights.to_str().unwrap()]);
+    let text = m2v_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        text.contains("paper size: inception-v3 at 320x240")
+            && text.contains("FC 2048 -> 32-D, 30 epochs")
+            && text.contains("5 trained embedding(s) x 4 seed(s)")
+            && text.contains("expected on one GPU:"),
+        "{text}"
+    );
+    assert!(!out.join("cells").exists(), "--plan trains nothing");
+}

@@ -43,6 +43,9 @@ pub struct Common {
     /// The commit the running program was built from, recorded in the model directories
     /// the experiments train.
     pub commit: String,
+    /// The paper's size exactly (`--paper`): [`EmbedConfig::paper`] (Inception-v3 with
+    /// ImageNet weights at 320x240, 30 epochs), the paper's seeds (4).
+    pub paper: bool,
     /// The train/test split every cell of this OUT uses (the paper's, or one fold of
     /// LOUO/LOSO: `table1 --protocol louo` runs each fold in its own OUT).
     pub split: Split,
@@ -65,7 +68,9 @@ impl Common {
 
     /// The embedding configuration of this size for `loss` and `seed`.
     pub fn embed_config(&self, loss: LossKind, seed: u64) -> EmbedConfig {
-        let mut c = if self.quick {
+        let mut c = if self.paper {
+            EmbedConfig::paper()
+        } else if self.quick {
             let mut c = EmbedConfig::quick();
             c.train.epochs = self.quick_epochs;
             c
@@ -104,11 +109,67 @@ impl Common {
             "weights": self.weights.as_ref().map(|w| w.display().to_string()),
             "rnn_steps": self.rnn_steps,
         });
-        // the paper split is left implicit, so OUTs written before folds existed resume
+        // the paper split and size are left implicit, so OUTs written before they existed
+        // resume
         if self.split != Split::Paper {
             v["split"] = split_name(self.split).into();
         }
+        if self.paper {
+            v["paper"] = true.into();
+        }
         v
+    }
+
+    /// What `--paper` will run, and how long it should take on one GPU: `trained` trained
+    /// embeddings per seed over `ds`'s training frames, then every trial embedded. The
+    /// rates are assumptions, said as such (no GPU here to measure them on).
+    pub fn paper_plan(&self, ds: &Dataset, trained: usize) -> anyhow::Result<String> {
+        /// Inception-v3 to Mixed_5d at 320x240, fp32, batch 128, forward + backward
+        /// (an A100/H100-class GPU; assumed, not measured).
+        const TRAIN_IMAGES_S: f64 = 500.0;
+        /// The same network forward only.
+        const EMBED_IMAGES_S: f64 = 2000.0;
+        let cfg = self.embed_config(LossKind::Triplet, 0);
+        let (train, _) = self.split_trials(ds)?;
+        let per_trial = |name: &String| -> anyhow::Result<f64> {
+            let t = ds.trial(name)?;
+            let n = ds.load(t)?.kinematics.len() as f64;
+            // both cameras, at the model's rate
+            Ok(2.0 * n * cfg.data.fps / m2v_data::layout::SOURCE_FPS)
+        };
+        let train_images: f64 = train.iter().map(per_trial).sum::<anyhow::Result<f64>>()?;
+        let all_images: f64 = ds
+            .trials
+            .iter()
+            .map(|t| per_trial(&t.name))
+            .sum::<anyhow::Result<f64>>()?;
+        let seeds = self.seed_list(4).len();
+        let runs = (trained * seeds) as f64;
+        let train_s = runs * cfg.train.epochs as f64 * train_images / TRAIN_IMAGES_S;
+        let embed_s = runs * all_images / EMBED_IMAGES_S;
+        Ok(format!(
+            "paper size: {} at {}x{} (weights {}), head {}x3x3 conv x2 -> spatial softmax -> FC {} -> {}-D, {} epochs of {:.0} training images, batch {}; {} trained embedding(s) x {} seed(s)\nexpected on one GPU: {:.1} h ({:.1} h training at an assumed {} images/s, {:.1} h embedding at {} images/s; the sequence models add minutes on a CPU)",
+            cfg.model.backbone.name(),
+            cfg.model.size.width,
+            cfg.model.size.height,
+            cfg.model
+                .weights
+                .as_ref()
+                .map_or_else(|| "none".to_owned(), |w| w.display().to_string()),
+            cfg.model.head_channels,
+            cfg.model.head_fc,
+            cfg.model.embedding_dim,
+            cfg.train.epochs,
+            train_images,
+            cfg.train.batch,
+            trained,
+            seeds,
+            (train_s + embed_s) / 3600.0,
+            train_s / 3600.0,
+            TRAIN_IMAGES_S,
+            embed_s / 3600.0,
+            EMBED_IMAGES_S,
+        ))
     }
 
     /// The (train, test) trials of this OUT's split.

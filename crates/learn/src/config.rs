@@ -584,6 +584,23 @@ impl EmbedConfig {
         Self::from_toml(&text, &path.display().to_string())
     }
 
+    /// The paper's size (Sec. IV-A, `configs/embed-paper-inception.toml`): Inception-v3 up
+    /// to Mixed_5d at 320x240, two 512-deep convolutions, spatial softmax, FC 2048, 32-D;
+    /// triplets with random negatives, batch 128, 30 epochs at 3e-4. Meant for a GPU, with
+    /// the ImageNet weights in `model.weights`.
+    pub fn paper() -> Self {
+        let mut c = Self::default();
+        c.model.backbone = Backbone::InceptionV3;
+        c.model.size = Size::new(320, 240);
+        c.model.head_channels = 512;
+        c.model.head_fc = 2048;
+        c.loss.mining = Mining::Random;
+        c.train.batch = 128;
+        c.train.epochs = 30;
+        c.train.lr = 3e-4;
+        c
+    }
+
     /// The preset for our 2-core CPUs (`--quick`): the small backbone at 128x96 with a
     /// narrower head (128-deep convolutions, FC 512), semi-hard triplets, 12 epochs (on the
     /// default 4-stitch set, ~1,850 optimiser steps: what 24 epochs were on the 2-stitch set
@@ -808,6 +825,14 @@ mod tests {
             panic!("{e}");
         });
         assert_eq!(c, EmbedConfig::default());
+    }
+
+    #[test]
+    fn the_paper_preset_is_the_shipped_paper_config() {
+        let text = include_str!("../../../configs/embed-paper-inception.toml");
+        let c = EmbedConfig::from_toml(text, "configs/embed-paper-inception.toml")
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(c, EmbedConfig::paper());
     }
 
     #[test]

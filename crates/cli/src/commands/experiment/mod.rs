@@ -45,6 +45,33 @@ pub enum Which {
 /// stdout.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut stdout = std::io::stdout();
+    let common = match &args.which {
+        Which::Table1(a) => &a.common,
+        Which::LabeledFraction(a) => &a.common,
+        Which::Pose(a) => &a.common,
+    };
+    if common.paper && common.weights.is_none() {
+        anyhow::bail!(
+            "--paper trains the paper's Inception-v3 from its ImageNet weights: give them with --weights FILE (safetensors by torchvision name; `python scripts/export_torchvision.py --weights DEFAULT --out inception_v3_imagenet.safetensors` writes them where torchvision can download them)"
+        );
+    }
+    if let Which::Table1(a) = &args.which
+        && a.common.paper
+    {
+        let c = a.common.settings();
+        let rows = a
+            .rows
+            .clone()
+            .unwrap_or_else(|| m2v_experiment::table1::ROWS.to_vec());
+        let trained = rows
+            .iter()
+            .filter(|r| !matches!(r, Row::Ipca | Row::Images))
+            .count();
+        println!("{}", c.paper_plan(&c.dataset()?, trained)?);
+        if a.plan {
+            return Ok(());
+        }
+    }
     match &args.which {
         Which::Table1(a) => match a.protocol {
             Protocol::Paper => {
@@ -89,8 +116,13 @@ pub struct Common {
     pub out: PathBuf,
     /// The size for our 2-core CPUs (small backbone, few epochs, one seed); without it
     /// the paper's size (Inception-v3 at 320x240, meant for a GPU).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "paper")]
     pub quick: bool,
+    /// The paper's size exactly, for a user with JIGSAWS and a GPU: Inception-v3 from its
+    /// ImageNet weights (--weights) at 320x240, 30 epochs, 4 seeds; prints what it will
+    /// run and its expected time on one GPU first.
+    #[arg(long)]
+    pub paper: bool,
     /// Seeds to average over (default: 1 with --quick, the paper's 4 without).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=16))]
     pub seeds: Option<u64>,
@@ -122,6 +154,7 @@ impl Common {
             rnn_steps: self.rnn_steps,
             commit: env!("M2V_GIT_COMMIT").into(),
             split: m2v_learn::config::Split::Paper,
+            paper: self.paper,
         }
     }
 }
@@ -141,6 +174,9 @@ pub struct Table1Args {
     /// one surgeon held out each; `OUT/louo/foldK`, then `OUT/table1_louo.{json,md}`).
     #[arg(long, value_enum, default_value_t = Protocol::Paper)]
     protocol: Protocol,
+    /// With --paper: print what it would run and its expected GPU time, and stop.
+    #[arg(long, requires = "paper")]
+    plan: bool,
 }
 
 /// Table I's evaluation protocols.
