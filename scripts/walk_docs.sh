@@ -47,6 +47,8 @@ for f in "${files[@]}"; do
       *" BAG"*|*"[--"*) skipped+=("$f.md: $cmd (a template; docs/suite.md's own commands run it)"); continue ;;
       M2V_CUDA=1*|M2V_GOLDEN=1*) skipped+=("$f.md: $cmd (downloads gigabytes of wheels)"); continue ;;
       *"m2v learn bench"*) [ -x "${M2V_CACHE:-$HOME/.cache/motion2vec}/venv-golden/bin/python" ] || { skipped+=("$f.md: $cmd (needs M2V_GOLDEN=1 scripts/setup.sh first)"); continue; } ;;
+      *"--root JIGSAWS"*) skipped+=("$f.md: $cmd (needs JIGSAWS, which a user brings)"); continue ;;
+      *"export_torchvision.py --weights DEFAULT"*) skipped+=("$f.md: $cmd (downloads the ImageNet weights)"); continue ;;
       M2V_SCCACHE=0*) skipped+=("$f.md: $cmd (would leave this clone's cargo config without sccache)"); continue ;;
       *"~/.local/bin"*) cmd=${cmd//\~\/.local\/bin/@WALK@/bin2} ;;
     esac
@@ -59,6 +61,7 @@ for f in "${files[@]}"; do
       case "$cmd" in
         "m2v train "*--quick*) cmd="$cmd --epochs 1 --size 32x24" ;;
         # one --out holds the three: every run with the same settings (experiment.json)
+        "m2v experiment table1 "*"--protocol louo"*) cmd="$cmd --quick-epochs 1 --rnn-steps 20" ;;
         "m2v experiment table1 "*) cmd="$cmd --quick-epochs 1 --rnn-steps 20 --rows ipca,m2v --columns knn,rnn" ;;
         "m2v experiment pose "*) cmd="$cmd --quick-epochs 1 --rnn-steps 20" ;;
         "m2v experiment labeled-fraction "*) cmd="$cmd --quick-epochs 1 --rnn-steps 20 --fractions 1,all" ;;

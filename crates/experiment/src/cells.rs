@@ -27,8 +27,8 @@ pub struct Common {
     pub root: PathBuf,
     /// Output directory (created; a rerun with the same settings resumes it).
     pub out: PathBuf,
-    /// The size for our 2-core CPUs (small backbone, few epochs, one seed); without it
-    /// the paper's size (Inception-v3 at 320x240, meant for a GPU).
+    /// The size for our 2-core CPUs (small backbone at 128x96, few epochs, one seed);
+    /// without it (or `paper`) the library's default size.
     pub quick: bool,
     /// Seeds to average over (default: 1 with `quick`, the paper's 4 without).
     pub seeds: Option<u64>,

@@ -114,8 +114,9 @@ pub struct Common {
     /// Output directory (created; a rerun with the same settings resumes it).
     #[arg(long)]
     pub out: PathBuf,
-    /// The size for our 2-core CPUs (small backbone, few epochs, one seed); without it
-    /// the paper's size (Inception-v3 at 320x240, meant for a GPU).
+    /// The size for our 2-core CPUs (small backbone at 128x96, few epochs, one seed);
+    /// without it (or --paper) the library's default size (small backbone at 160x120, 20
+    /// epochs, 4 seeds).
     #[arg(long, conflicts_with = "paper")]
     pub quick: bool,
     /// The paper's size exactly, for a user with JIGSAWS and a GPU: Inception-v3 from its
