@@ -499,7 +499,7 @@ fn cells_table(
             let ri = ROWS.iter().position(|r| *r == row).unwrap_or(0);
             pb.set_message(format!("{} seed {seed}: embedding", row.label()));
             let t1 = std::time::Instant::now();
-            let embed = row_embedding(row, seed, c, &ds)
+            let embed = row_embedding(row, seed, c, ds)
                 .with_context(|| format!("{} seed {seed}", row.label()))?;
             log::info!(
                 "{} seed {seed}: embedding ({:.1} s)",
@@ -517,7 +517,7 @@ fn cells_table(
                     kind,
                     None,
                     &c.seq_options(seed),
-                    &ds,
+                    ds,
                     c.split,
                     &cell,
                     kind.name(),

@@ -589,7 +589,7 @@ mod tests {
             assert_eq!(ivs.len(), exact.len());
             for (a, e) in ivs.iter().zip(&exact) {
                 assert_eq!(a.gesture, e.gesture);
-                assert!(a.end >= a.start + 1, "{a:?}");
+                assert!(a.end > a.start, "{a:?}");
                 assert!(a.start.abs_diff(e.start) <= l && a.end.abs_diff(e.end) <= l);
             }
             // touching gestures stay touching; the boundaries at IDLE do not move
