@@ -57,7 +57,7 @@ pub struct SurgeonStyle {
     /// Probability that a grasp slips and the tool re-grasps (opens, backs off, closes again).
     pub regrasp: f64,
     /// Probability, per gesture, that the tool that is not working rests still (no
-    /// corrective moves, a quarter of the tremor) for the whole gesture.
+    /// corrective moves, 0.4 of the tremor) for the whole gesture.
     pub rest: f64,
 }
 

@@ -62,7 +62,7 @@ pub struct SegmentPlan {
     pub wander: [Vec<Key>; 2],
     /// Of each interval between keys, the share spent moving (the surgeon's habit).
     pub move_share: f64,
-    /// An arm that rests still through the segment (a quarter of the tremor, no
+    /// An arm that rests still through the segment (0.4 of the tremor, no
     /// corrective moves).
     pub still: [bool; 2],
 }
@@ -485,8 +485,6 @@ pub fn with_habits(
     seconds: f64,
     rng: &mut ChaCha8Rng,
 ) -> SegmentPlan {
-    // corrective moves: an offset wandering between random points every period,
-    // from and back to zero, added to the path (it never splits the gesture's moves)
     let rnd3 = |rng: &mut ChaCha8Rng, z0: f64| {
         Vector3::new(
             rng.random_range(-1.0..1.0),
@@ -516,6 +514,9 @@ pub fn with_habits(
             keys[i].t = t.clamp(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo));
         }
     }
+    // corrective moves: an offset wandering between random points every period,
+    // from and back to zero, added to the path (it never splits the gesture's moves);
+    // a resting tool may instead stay still
     for (a, keys) in plan.keys.iter().enumerate() {
         let path: f64 = keys.windows(2).map(|w| (w[1].pos - w[0].pos).norm()).sum();
         let resting = path < 0.004;
