@@ -265,28 +265,20 @@ fn table1_paper_says_its_plan_and_needs_the_imagenet_weights() {
     let out = tmp.path().join("paper");
     let weights = tmp.path().join("inception_v3_imagenet.safetensors");
     std::fs::write(&weights, b"not read by --plan").unwrap();
-    let base = |extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = ["experiment", "table1", "--root"]
-            .iter()
-            .map(|s| (*s).to_owned())
-            .collect();
-        v.push(root.to_str().unwrap().into());
-        v.push("--out".into());
-        v.push(out.to_str().unwrap().into());
-        v.extend(extra.iter().map(|s| (*s).to_owned()));
-        v
-    };
-    let args = base(&["--paper"]);
-    let (ok, _, err) = m2v(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (r, o, w) = (
+        root.to_str().unwrap(),
+        out.to_str().unwrap(),
+        weights.to_str().unwrap(),
+    );
+    let table1 = ["experiment", "table1", "--root", r, "--out", o];
+    let (ok, _, err) = m2v(&[&table1[..], &["--paper"]].concat());
     assert!(
         !ok && err.contains("--weights FILE") && err.contains("export_torchvision.py"),
         "{err}"
     );
-    let args = base(&["--paper", "--quick"]);
-    let (ok, _, err) = m2v(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, _, err) = m2v(&[&table1[..], &["--paper", "--quick"]].concat());
     assert!(!ok && err.contains("cannot be used with"), "{err}");
-    let args = base(&["--paper", "--plan", "--weights", weights.to_str().unwrap()]);
-    let text = m2v_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let text = m2v_ok(&[&table1[..], &["--paper", "--plan", "--weights", w]].concat());
     assert!(
         text.contains("paper size: inception-v3 at 320x240")
             && text.contains("FC 2048 -> 32-D, 30 epochs")

@@ -51,15 +51,6 @@ pub struct Common {
     pub split: Split,
 }
 
-/// `paper`, `loso:K` or `louo:K`: the `[data] split` string of `split`.
-pub fn split_name(split: Split) -> String {
-    match split {
-        Split::Paper => "paper".into(),
-        Split::Loso(k) => format!("loso:{k}"),
-        Split::Louo(k) => format!("louo:{k}"),
-    }
-}
-
 impl Common {
     /// The seeds.
     pub fn seed_list(&self, full: u64) -> Vec<u64> {
@@ -79,7 +70,7 @@ impl Common {
         };
         c.loss.kind = loss;
         c.train.seed = seed;
-        c.data.split = split_name(self.split);
+        c.data.split = self.split.name();
         if let Some(w) = &self.weights {
             c.model.weights = Some(w.clone());
         }
@@ -112,7 +103,7 @@ impl Common {
         // the paper split and size are left implicit, so OUTs written before they existed
         // resume
         if self.split != Split::Paper {
-            v["split"] = split_name(self.split).into();
+            v["split"] = self.split.name().into();
         }
         if self.paper {
             v["paper"] = true.into();
@@ -131,18 +122,17 @@ impl Common {
         const EMBED_IMAGES_S: f64 = 2000.0;
         let cfg = self.embed_config(LossKind::Triplet, 0);
         let (train, _) = self.split_trials(ds)?;
-        let per_trial = |name: &String| -> anyhow::Result<f64> {
-            let t = ds.trial(name)?;
+        // images per trial: both cameras, at the model's rate (each trial read once)
+        let mut images = std::collections::BTreeMap::new();
+        for t in &ds.trials {
             let n = ds.load(t)?.kinematics.len() as f64;
-            // both cameras, at the model's rate
-            Ok(2.0 * n * cfg.data.fps / m2v_data::layout::SOURCE_FPS)
-        };
-        let train_images: f64 = train.iter().map(per_trial).sum::<anyhow::Result<f64>>()?;
-        let all_images: f64 = ds
-            .trials
-            .iter()
-            .map(|t| per_trial(&t.name))
-            .sum::<anyhow::Result<f64>>()?;
+            images.insert(
+                &t.name,
+                2.0 * n * cfg.data.fps / m2v_data::layout::SOURCE_FPS,
+            );
+        }
+        let train_images: f64 = train.iter().filter_map(|n| images.get(n)).sum();
+        let all_images: f64 = images.values().sum();
         let seeds = self.seed_list(4).len();
         let runs = (trained * seeds) as f64;
         let train_s = runs * cfg.train.epochs as f64 * train_images / TRAIN_IMAGES_S;

@@ -460,9 +460,9 @@ pub fn run(
     report: &mut dyn Write,
 ) -> anyhow::Result<Table1> {
     let ds = c.dataset()?;
-    let table = cells_table(c, &ds, rows, columns)?;
     let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
     let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
+    let table = cells_table(c, &ds, &rows, &columns)?;
     let figs = write_result(&c.out, "table1", &table, &markdown(&table), report)?;
     // the figures show M2V (or the last row run) with seed 0
     let shown = if rows.contains(&Row::M2v) {
@@ -477,25 +477,18 @@ pub fn run(
     Ok(table)
 }
 
-/// The cells of Table I in `c.out` (made once, on `c.split`) and the table of every cell
-/// that OUT holds.
-fn cells_table(
-    c: &Common,
-    ds: &Dataset,
-    rows: Option<&[Row]>,
-    columns: Option<&[Kind]>,
-) -> anyhow::Result<Table1> {
+/// The cells `rows` x `columns` of Table I in `c.out` (made once, on `c.split`) and the
+/// table of every cell that OUT holds.
+fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> anyhow::Result<Table1> {
     let t0 = std::time::Instant::now();
     let seeds = c.seed_list(4);
-    let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
-    let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
     let _lock = c.open_out()?;
     let mut hmm = HmmCache::new();
     let total = (seeds.len() * rows.len() * (1 + columns.len())) as u64;
     let pb = cells_bar(total, "table1");
     let mut reports: BTreeMap<(usize, usize), Vec<EvalReport>> = BTreeMap::new();
     for &seed in &seeds {
-        for &row in &rows {
+        for &row in rows {
             let ri = ROWS.iter().position(|r| *r == row).unwrap_or(0);
             pb.set_message(format!("{} seed {seed}: embedding", row.label()));
             let t1 = std::time::Instant::now();
@@ -508,7 +501,7 @@ fn cells_table(
             );
             pb.inc(1);
             let cell = embed.parent().map(Path::to_owned).unwrap_or_default();
-            for &kind in &columns {
+            for &kind in columns {
                 let ci = COLUMNS.iter().position(|k| *k == kind).unwrap_or(0);
                 pb.set_message(format!("{} seed {seed}: {}", row.label(), kind.name()));
                 let t1 = std::time::Instant::now();
@@ -649,6 +642,8 @@ pub fn run_louo(
             c.root.display()
         );
     }
+    let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
+    let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
     let _lock = c.open_out()?;
     let mut per_fold = Vec::new();
     for &k in &folds {
@@ -657,7 +652,7 @@ pub fn run_louo(
             split: m2v_learn::config::Split::Louo(k),
             ..c.clone()
         };
-        let t = cells_table(&ck, &ds, rows, columns).with_context(|| format!("LOUO fold {k}"))?;
+        let t = cells_table(&ck, &ds, &rows, &columns).with_context(|| format!("LOUO fold {k}"))?;
         std::fs::write(
             ck.out.join("table1.json"),
             serde_json::to_string_pretty(&t)?,

@@ -795,6 +795,17 @@ pub enum Split {
     Louo(usize),
 }
 
+impl Split {
+    /// `paper`, `loso:K` or `louo:K`: what [`parse_split`] reads (the `[data] split` string).
+    pub fn name(self) -> String {
+        match self {
+            Split::Paper => "paper".into(),
+            Split::Loso(k) => format!("loso:{k}"),
+            Split::Louo(k) => format!("louo:{k}"),
+        }
+    }
+}
+
 /// Parses `paper`, `loso:K` or `louo:K`.
 pub fn parse_split(s: &str) -> Result<Split, String> {
     if s == "paper" {
@@ -825,6 +836,13 @@ mod tests {
             panic!("{e}");
         });
         assert_eq!(c, EmbedConfig::default());
+    }
+
+    #[test]
+    fn split_names_parse_back() {
+        for s in [Split::Paper, Split::Loso(3), Split::Louo(8)] {
+            assert_eq!(parse_split(&s.name()), Ok(s));
+        }
     }
 
     #[test]

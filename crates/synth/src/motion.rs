@@ -451,15 +451,10 @@ pub fn keyframes(
         _ => [rest(l0), rest(r0)],
     };
     let mut keys = keys;
-    // the surgeon's and the trial's habitual targets: every key the tool moves to
+    // the surgeon's and the trial's habitual targets
     for (a, ks) in keys.iter_mut().enumerate() {
         let off = Vector3::from(style.target_offset_m[a]) + layout.target_offset_m[a];
-        let start = ks[0].pos;
-        for key in ks.iter_mut().skip(1) {
-            if (key.pos - start).norm() > 1e-9 {
-                key.pos += off;
-            }
-        }
+        move_targets(ks, off, 0.0);
     }
     let events = if seg.failed {
         Vec::new()
@@ -473,6 +468,18 @@ pub fn keyframes(
         wander: [Vec::new(), Vec::new()],
         move_share: style.move_share,
         still: [false, false],
+    }
+}
+
+/// Moves every key the tool moves to (one away from where the segment starts) by `pos`
+/// and rolls it by `roll`; keys where the tool stays where it started are left.
+fn move_targets(keys: &mut [Key], pos: Vector3<f64>, roll: f64) {
+    let start = keys.first().map_or_else(Vector3::zeros, |k| k.pos);
+    for key in keys.iter_mut().skip(1) {
+        if (key.pos - start).norm() > 1e-9 {
+            key.pos += pos;
+            key.roll += roll;
+        }
     }
 }
 
@@ -498,13 +505,10 @@ pub fn with_habits(
         let off = rnd3(rng, -1.0) * style.target_scatter_m;
         let grip_off = rng.random_range(-1.0..1.0) * 0.12 * scatter::INSTANCE;
         let roll_off = rng.random_range(-1.0..1.0) * 0.05 * scatter::INSTANCE;
-        let start = keys[0];
+        move_targets(keys, off, roll_off);
+        let start_grip = keys[0].grip;
         for key in keys.iter_mut().skip(1) {
-            if (key.pos - start.pos).norm() > 1e-9 {
-                key.pos += off;
-                key.roll += roll_off;
-            }
-            if (key.grip - start.grip).abs() > 1e-9 {
+            if (key.grip - start_grip).abs() > 1e-9 {
                 key.grip += grip_off;
             }
         }
