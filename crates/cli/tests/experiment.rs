@@ -115,6 +115,18 @@ fn table1_cells_resume_and_refuse_other_settings() {
     let b: Vec<&str> = a2.iter().map(String::as_str).collect();
     let (ok, _, err) = m2v(&b);
     assert!(!ok && err.contains("other settings"), "{err}");
+    // so is another biLSTM recipe (its cells would differ), and noise must be >= 0
+    let mut z = a.clone();
+    z.extend(["--rnn-noise", "0.2"]);
+    let (ok, _, err) = m2v(&z);
+    assert!(!ok && err.contains("other settings"), "{err}");
+    let n = z.len();
+    z[n - 1] = "-1";
+    let (ok, _, err) = m2v(&z);
+    assert!(
+        !ok && err.contains("--rnn-noise") && err.contains("finite number >= 0"),
+        "{err}"
+    );
     // a row that does not exist is named
     let mut c = a.clone();
     let i = c.iter().position(|s| *s == "ipca,images,m2v").unwrap();
@@ -198,6 +210,44 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     );
     assert!(fr.join("cells/m2v-f1/seed0/ss/semi.json").is_file());
     is_png(&fr.join("figures/fig5_labeled_fraction.png"));
+
+    // another semi-supervised recipe in the same OUT: the supervised cells are reused,
+    // its own cells and figure sit beside the first recipe's, which stay as they were
+    let before = std::fs::read_to_string(fr.join("fig5.json")).unwrap();
+    let text = m2v_ok(&[
+        "experiment",
+        "labeled-fraction",
+        "--root",
+        r,
+        "--out",
+        fr.to_str().unwrap(),
+        "--cache",
+        c,
+        "--quick",
+        "--quick-epochs",
+        "1",
+        "--rnn-steps",
+        "40",
+        "--fractions",
+        "1,all",
+        "--semi-rounds",
+        "2",
+        "--semi-pseudo-segmenter",
+    ]);
+    assert!(text.contains("semi-supervised recipe r2-pseudo"), "{text}");
+    assert_eq!(
+        std::fs::read_to_string(fr.join("fig5.json")).unwrap(),
+        before
+    );
+    let g = json(&fr.join("fig5-r2-pseudo.json"));
+    assert_eq!(g["semi"]["rounds"], 2);
+    assert_eq!(g["semi"]["segmenter_pseudo"], true);
+    assert_eq!(g["methods"]["triplet-rnn"], f["methods"]["triplet-rnn"]);
+    let semi = json(&fr.join("cells/m2v-f1/seed0/ss-r2-pseudo/semi.json"));
+    let rounds = semi["rounds"].as_array().unwrap();
+    assert!((1..=2).contains(&rounds.len()), "{semi}");
+    assert!(rounds[0]["kept_frames"].as_u64().unwrap() > 0, "{semi}");
+    is_png(&fr.join("figures/fig5_labeled_fraction-r2-pseudo.png"));
 }
 
 /// Issue 24: Table I under LOUO, the protocol of the JIGSAWS literature: one fold per

@@ -40,6 +40,9 @@ pub struct Common {
     pub quick_epochs: usize,
     /// biLSTM optimiser steps, instead of the size's (400 with `quick`, 1500 without).
     pub rnn_steps: Option<usize>,
+    /// Gaussian noise on the biLSTM's training embeddings (`[segmenter] input_noise`),
+    /// instead of none.
+    pub rnn_noise: Option<f64>,
     /// The commit the running program was built from, recorded in the model directories
     /// the experiments train.
     pub commit: String,
@@ -80,11 +83,14 @@ impl Common {
         c
     }
 
-    /// The sequence models' settings of this size (and `rnn_steps`).
+    /// The sequence models' settings of this size (and `rnn_steps`, `rnn_noise`).
     pub fn seq_options(&self, seed: u64) -> crate::seqmodel::SeqOptions {
         let mut o = crate::table1::seq_options(self.quick, seed);
         if let Some(n) = self.rnn_steps {
             o.rnn.steps = n;
+        }
+        if let Some(z) = self.rnn_noise {
+            o.rnn.input_noise = z;
         }
         o
     }
@@ -107,6 +113,9 @@ impl Common {
         }
         if self.paper {
             v["paper"] = true.into();
+        }
+        if let Some(z) = self.rnn_noise {
+            v["rnn_noise"] = z.into();
         }
         v
     }

@@ -65,11 +65,62 @@ pub struct Point {
     pub std: f64,
 }
 
+/// How `triplet-rnn-ss`'s semi-supervised rounds run: the size's `[semi]` (with
+/// `quick`: 1 round of 1 epoch), with these changes. Each recipe has cells of its own
+/// (`ss<suffix>`, `ss-embed<suffix>`, `pred-ss<suffix>`, `ss<suffix>.json`), so recipes
+/// can be compared in one OUT.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SemiRecipe {
+    /// Rounds (`[semi] max_rounds`), instead of the size's.
+    pub rounds: Option<usize>,
+    /// Embedding epochs per round (`[semi] epochs`), instead of the size's.
+    pub epochs: Option<usize>,
+    /// Each round's segmenter also trains on the kept pseudo-labels (`[semi]
+    /// segmenter_pseudo`; the paper's trains on the labelled trials only).
+    pub segmenter_pseudo: bool,
+}
+
+impl SemiRecipe {
+    /// `config` of this recipe at the size (`quick`: 1 round of 1 epoch by default).
+    pub fn apply(&self, config: &mut m2v_learn::config::SemiConfig, quick: bool) {
+        if quick {
+            config.max_rounds = 1;
+            config.epochs = 1;
+        }
+        if let Some(r) = self.rounds {
+            config.max_rounds = r;
+        }
+        if let Some(e) = self.epochs {
+            config.epochs = e;
+        }
+        config.segmenter_pseudo = self.segmenter_pseudo;
+    }
+
+    /// The suffix of this recipe's cells: empty for the size's own, else e.g. `-r3-e2-pseudo`.
+    pub fn suffix(&self) -> String {
+        let mut s = String::new();
+        if let Some(r) = self.rounds {
+            s.push_str(&format!("-r{r}"));
+        }
+        if let Some(e) = self.epochs {
+            s.push_str(&format!("-e{e}"));
+        }
+        if self.segmenter_pseudo {
+            s.push_str("-pseudo");
+        }
+        s
+    }
+}
+
 /// `fig5.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Fig5 {
     /// Settings.
     pub quick: bool,
+    /// The semi-supervised rounds' recipe.
+    #[serde(default)]
+    pub semi: SemiRecipe,
     /// Seeds.
     pub seeds: Vec<u64>,
     /// Training trials.
@@ -104,7 +155,7 @@ fn steps_per_epoch(model: &Path) -> anyhow::Result<usize> {
 
 /// The semi-supervised model of a fraction, made once: a copy of the triplet embedding,
 /// its biLSTM on the labelled trials, then the rounds.
-fn semi_model(model: &Path, dir: &Path, c: &Common, quick: bool) -> anyhow::Result<()> {
+fn semi_model(model: &Path, dir: &Path, c: &Common, semi: SemiRecipe) -> anyhow::Result<()> {
     once(dir, |tmp| {
         std::fs::create_dir_all(tmp)?;
         for f in [MODEL_TOML, EMBED_FILE, "config.toml"] {
@@ -112,11 +163,10 @@ fn semi_model(model: &Path, dir: &Path, c: &Common, quick: bool) -> anyhow::Resu
                 .with_context(|| format!("copying {}", model.join(f).display()))?;
         }
         let mut config = read_model(model)?.training.config;
-        if quick {
+        if c.quick {
             config.segmenter = c.seq_options(0).rnn;
-            config.semi.max_rounds = 1;
-            config.semi.epochs = 1;
         }
+        semi.apply(&mut config.semi, c.quick);
         let req = StageRequest {
             dir: tmp.to_owned(),
             root: c.root.clone(),
@@ -154,6 +204,7 @@ type Accuracies = BTreeMap<&'static str, BTreeMap<usize, (usize, Vec<f64>)>>;
 pub fn run(
     c: &Common,
     fractions: Option<&[Labelled]>,
+    semi: SemiRecipe,
     report: &mut dyn Write,
 ) -> anyhow::Result<Fig5> {
     let t0 = std::time::Instant::now();
@@ -170,6 +221,7 @@ pub fn run(
         classes: ClassMap::suturing(),
         train_trials: train_names.len(),
         hmm: HmmCache::new(),
+        semi,
         pb: cells_bar((seeds.len() * (1 + fractions.len() * 6)) as u64, "fig5  "),
         acc: BTreeMap::new(),
     };
@@ -179,6 +231,7 @@ pub fn run(
     shares.pb.finish_and_clear();
     let fig = Fig5 {
         quick: c.quick,
+        semi,
         seeds,
         train_trials: train_names.len(),
         methods: points(&shares.acc, &fractions, train_names.len()),
@@ -215,9 +268,12 @@ fn points(
         .collect()
 }
 
-/// `fig5.json`, `fig5.md` and the curve PNG; the table and the figure's place to `report`.
+/// `fig5.json`, `fig5.md` and the curve PNG (`fig5<suffix>.*` and
+/// `fig5_labeled_fraction<suffix>.png` for another semi-supervised recipe, so that no
+/// recipe's figure replaces another's); the table and the figure's place to `report`.
 fn write_fig(c: &Common, fig: &Fig5, report: &mut dyn Write) -> anyhow::Result<()> {
-    let figs = write_result(&c.out, "fig5", fig, &markdown(fig), report)?;
+    let sfx = fig.semi.suffix();
+    let figs = write_result(&c.out, &format!("fig5{sfx}"), fig, &markdown(fig), report)?;
     let series: Vec<(String, Vec<(f64, f64)>)> = METHODS
         .iter()
         .filter_map(|m| {
@@ -236,7 +292,7 @@ fn write_fig(c: &Common, fig: &Fig5, report: &mut dyn Write) -> anyhow::Result<(
             fig.seeds.len()
         ),
         &series,
-        &figs.join("fig5_labeled_fraction.png"),
+        &figs.join(format!("fig5_labeled_fraction{sfx}.png")),
     )?;
     crate::cells::report_figures(report, &figs, fig.seconds)?;
     Ok(())
@@ -249,6 +305,7 @@ struct Shares<'a> {
     classes: ClassMap,
     train_trials: usize,
     hmm: HmmCache,
+    semi: SemiRecipe,
     pb: indicatif::ProgressBar,
     acc: Accuracies,
 }
@@ -367,11 +424,12 @@ impl Shares<'_> {
     /// biLSTM's offline predictions and their accuracy.
     fn semi_accuracy(&self, cell: &Path, model: &Path) -> anyhow::Result<f64> {
         let c = self.c;
-        let dir = cell.join("ss");
-        semi_model(model, &dir, c, c.quick)?;
-        let ss_embed = cell.join("ss-embed");
+        let sfx = self.semi.suffix();
+        let dir = cell.join(format!("ss{sfx}"));
+        semi_model(model, &dir, c, self.semi)?;
+        let ss_embed = cell.join(format!("ss-embed{sfx}"));
         embedded(&ss_embed, &dir, &c.root, c.cache.as_deref())?;
-        let pred = cell.join("pred-ss");
+        let pred = cell.join(format!("pred-ss{sfx}"));
         once(&pred, |tmp| {
             let (_, test) = load_split(
                 &ss_embed,
@@ -391,7 +449,10 @@ impl Shares<'_> {
                 .collect::<anyhow::Result<_>>()?;
             write_predictions(tmp, &test, &p, &self.classes)
         })?;
-        Ok(once_json(&cell.join("ss.json"), || Ok(score_dir(&pred, self.ds)?))?.accuracy)
+        Ok(once_json(&cell.join(format!("ss{sfx}.json")), || {
+            Ok(score_dir(&pred, self.ds)?)
+        })?
+        .accuracy)
     }
 
     fn put(&mut self, m: &'static str, fi: usize, n: usize, a: f64) {
@@ -411,10 +472,15 @@ pub fn markdown(f: &Fig5) -> String {
         return String::new();
     };
     let mut s = format!(
-        "Fig. 5: test frame accuracy against labelled training trials (of {}), mean over {} seed(s){}.\n\n| method |",
+        "Fig. 5: test frame accuracy against labelled training trials (of {}), mean over {} seed(s){}{}.\n\n| method |",
         f.train_trials,
         f.seeds.len(),
-        if f.quick { ", --quick" } else { "" }
+        if f.quick { ", --quick" } else { "" },
+        if f.semi == SemiRecipe::default() {
+            String::new()
+        } else {
+            format!(", semi-supervised recipe {}", &f.semi.suffix()[1..])
+        }
     );
     for p in first {
         s.push_str(&format!(
@@ -430,7 +496,11 @@ pub fn markdown(f: &Fig5) -> String {
         if let Some(pts) = f.methods.get(m) {
             s.push_str(&format!("| {m} |"));
             for p in pts {
-                s.push_str(&format!(" {:.3} |", p.mean));
+                if p.accuracy.len() > 1 {
+                    s.push_str(&format!(" {:.3} ± {:.3} |", p.mean, p.std));
+                } else {
+                    s.push_str(&format!(" {:.3} |", p.mean));
+                }
             }
             s.push('\n');
         }

@@ -252,6 +252,12 @@ pub struct SegmenterConfig {
     pub steps: usize,
     /// Adam learning rate.
     pub lr: f64,
+    /// Standard deviation of Gaussian noise added to each embedding coordinate of the
+    /// training windows (the embeddings are unit vectors; their coordinates spread by
+    /// about 0.1); 0 = none. The training trials' embeddings come from the network that
+    /// was fitted on them, so they are cleaner than any test trial's: the noise keeps the
+    /// biLSTM from trusting them more than test embeddings deserve.
+    pub input_noise: f64,
 }
 
 impl Default for SegmenterConfig {
@@ -262,6 +268,7 @@ impl Default for SegmenterConfig {
             batch: 64,
             steps: 1500,
             lr: 1e-3,
+            input_noise: 0.0,
         }
     }
 }
@@ -278,6 +285,9 @@ pub struct SemiConfig {
     pub top_k: usize,
     /// Embedding epochs per round (fine-tuning the previous round's embedding).
     pub epochs: usize,
+    /// Also train each round's segmenter on the kept pseudo-labels of the unlabelled
+    /// trials (self-training). The paper trains it on the labelled trials only (false).
+    pub segmenter_pseudo: bool,
 }
 
 impl Default for SemiConfig {
@@ -287,6 +297,7 @@ impl Default for SemiConfig {
             tolerance: 0.02,
             top_k: 300,
             epochs: 6,
+            segmenter_pseudo: false,
         }
     }
 }
@@ -551,12 +562,14 @@ window = 64                  # frames per window (the paper: 64 = 21.3 s at 3 fp
 batch = 64                   # windows per batch (the paper: 64)
 steps = 1500                 # Adam steps
 lr = 0.001
+input_noise = 0.0            # Gaussian noise (std per coordinate) on the training embeddings
 
 [semi]                       # the semi-supervised rounds (m2v train --stage semi)
 max_rounds = 3               # most rounds of pseudo-labelling + retraining
 tolerance = 0.02             # stop when fewer pseudo-labels than this fraction change
 top_k = 300                  # pseudo-labelled frames kept per surgeme (the most confident)
 epochs = 6                   # embedding epochs per round, from the previous round's weights
+segmenter_pseudo = false     # also train each round's segmenter on the kept pseudo-labels
 
 [pose]                       # pose imitation (m2v train --stage pose)
 per_surgeon = false          # one network per surgeon (M2V-per) or one for all (M2V-all)
@@ -760,6 +773,7 @@ impl EmbedConfig {
             return bad("model.small_channels must be >= 1".into());
         }
         pos("segmenter.lr", self.segmenter.lr)?;
+        nonneg("segmenter.input_noise", self.segmenter.input_noise)?;
         pos("pose.lr", self.pose.lr)?;
         nonneg("pose.noise_variance", self.pose.noise_variance)?;
         nonneg("semi.tolerance", self.semi.tolerance)?;

@@ -117,9 +117,33 @@ fn fit_segmenter(
     train: &[TrialSeq],
     test: &[TrialSeq],
 ) -> Result<(crate::segmenter::Segmenter, f64)> {
+    fit_segmenter_on(req, m, &truth_targets(train), test)
+}
+
+/// The labelled trials' truth and, for the unlabelled ones, their kept pseudo-labels
+/// (`None` where a frame was not kept).
+fn truth_and_pseudo_targets<'a>(
+    seqs: &'a [TrialSeq],
+    pseudo: &BTreeMap<String, Vec<Option<usize>>>,
+) -> Targets<'a> {
+    let mut t = truth_targets(seqs);
+    t.extend(
+        seqs.iter()
+            .filter(|s| !s.labelled)
+            .filter_map(|s| pseudo.get(&s.trial).map(|p| (s, p.clone()))),
+    );
+    t
+}
+
+fn fit_segmenter_on(
+    req: &StageRequest,
+    m: &checkpoint::ModelToml,
+    targets: &Targets<'_>,
+    test: &[TrialSeq],
+) -> Result<(crate::segmenter::Segmenter, f64)> {
     let pb = bar(req.progress, "segmenter");
     let seg = train_segmenter(
-        &truth_targets(train),
+        targets,
         m.classes.len(),
         &req.config.segmenter,
         m.training.seed,
@@ -308,6 +332,7 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
         treq.progress = req.progress;
         treq.init_from = Some(net_dir.clone());
         treq.labelled = Some(labelled.clone());
+        let seg_pseudo = req.config.semi.segmenter_pseudo.then(|| pseudo.clone());
         treq.pseudo = pseudo;
         train_embedding(&treq)?;
         let (_, n2) = checkpoint::load_embedding(&out, device())?;
@@ -315,7 +340,10 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
         net_dir = out.clone();
         let train = embed_set(&net, &ctx.train, user_of(&ctx.ds))?;
         let test = embed_set(&net, &ctx.test, user_of(&ctx.ds))?;
-        let (s2, acc) = fit_segmenter(req, &ctx.m, &train, &test)?;
+        let (s2, acc) = match &seg_pseudo {
+            Some(p) => fit_segmenter_on(req, &ctx.m, &truth_and_pseudo_targets(&train, p), &test)?,
+            None => fit_segmenter(req, &ctx.m, &train, &test)?,
+        };
         seg = s2;
         seg.save(&out.join(SEGMENTER_FILE))?;
         final_acc = acc;
@@ -454,4 +482,51 @@ pub fn stage_pose(req: &StageRequest) -> Result<PoseReport> {
     };
     write_json(&req.dir.join("pose.json"), &report)?;
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::{Kind, Tensor};
+
+    fn seq(trial: &str, truth: Vec<usize>, labelled: bool) -> TrialSeq {
+        let n = truth.len();
+        let x = || Tensor::zeros([n as i64, 2], (Kind::Float, tch::Device::Cpu));
+        TrialSeq {
+            trial: trial.into(),
+            user: 'B',
+            views: [x(), x(), x()],
+            truth,
+            labelled,
+            poses: vec![[[0.0; 8]; 2]; n],
+            source: (0..n).collect(),
+        }
+    }
+
+    #[test]
+    fn self_training_targets_are_the_truth_of_labelled_trials_and_the_kept_pseudo_labels() {
+        let seqs = [
+            seq("L", vec![1, 2, 3], true),
+            seq("U", vec![4, 4, 4], false),
+            seq("V", vec![5, 5], false),
+        ];
+        // V has no pseudo-labels (no frame kept): it contributes nothing
+        let pseudo = BTreeMap::from([("U".to_owned(), vec![Some(7), None, Some(4)])]);
+        let t = truth_and_pseudo_targets(&seqs, &pseudo);
+        let got: Vec<(&str, Vec<Option<usize>>)> = t
+            .iter()
+            .map(|(s, l)| (s.trial.as_str(), l.clone()))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                ("L", vec![Some(1), Some(2), Some(3)]),
+                ("U", vec![Some(7), None, Some(4)]),
+            ]
+        );
+        // the paper's targets never read an unlabelled trial's truth
+        let t = truth_targets(&seqs);
+        assert_eq!(t.len(), 1);
+        assert_eq!(t[0].0.trial, "L");
+    }
 }

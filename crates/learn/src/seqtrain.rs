@@ -72,7 +72,10 @@ pub fn train_segmenter(
                 }
             }));
         }
-        let x = Tensor::f_stack(&xs, 0)?;
+        let mut x = Tensor::f_stack(&xs, 0)?;
+        if cfg.input_noise > 0.0 {
+            x = x.f_add(&x.f_randn_like()?.f_mul_scalar(cfg.input_noise)?)?;
+        }
         let y = Tensor::f_from_slice(&ys)?.f_to_device(seg.vs.device())?;
         let logits = seg.logits(&x)?;
         let loss = logits
@@ -113,5 +116,78 @@ pub fn accuracy(labels: &[Vec<FrameLabel>], seqs: &[TrialSeq]) -> f64 {
         0.0
     } else {
         right as f64 / total as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two classes that a biLSTM separates by the sign of the first coordinate.
+    fn seqs() -> Vec<TrialSeq> {
+        (0..3)
+            .map(|k| {
+                let n = 40;
+                let truth: Vec<usize> = (0..n).map(|i| usize::from(i >= n / 2)).collect();
+                let x: Vec<f32> = truth
+                    .iter()
+                    .flat_map(|&c| [if c == 0 { -0.5 } else { 0.5 }, 0.1 * k as f32])
+                    .collect();
+                let t = Tensor::from_slice(&x).reshape([n as i64, 2]);
+                TrialSeq {
+                    trial: format!("T{k}"),
+                    user: 'B',
+                    views: [t.shallow_clone(), t.shallow_clone(), t],
+                    truth,
+                    labelled: true,
+                    poses: vec![[[0.0; 8]; 2]; n],
+                    source: (0..n).collect(),
+                }
+            })
+            .collect()
+    }
+
+    fn weights(seg: &Segmenter) -> Vec<f32> {
+        let w = seg
+            .vs
+            .variables()
+            .remove("out.weight")
+            .expect("out.weight")
+            .flatten(0, -1);
+        Vec::<f32>::try_from(&w).expect("f32 weights")
+    }
+
+    #[test]
+    fn input_noise_is_seeded_and_changes_training_only_when_asked_for() {
+        let s = seqs();
+        let targets: Targets<'_> = s
+            .iter()
+            .map(|q| (q, q.truth.iter().map(|&c| Some(c)).collect()))
+            .collect();
+        let pb = indicatif::ProgressBar::hidden();
+        let cfg = |noise: f64| SegmenterConfig {
+            hidden: 4,
+            window: 16,
+            batch: 4,
+            steps: 30,
+            lr: 1e-2,
+            input_noise: noise,
+        };
+        let train = |noise: f64| {
+            let seg = train_segmenter(&targets, 2, &cfg(noise), 7, &pb).expect("trains");
+            let acc = accuracy(
+                &label_all(&seg, &s, crate::embed::CameraPolicy::Fused).expect("labels"),
+                &s,
+            );
+            (weights(&seg), acc)
+        };
+        let (clean, clean_acc) = train(0.0);
+        let (noisy, noisy_acc) = train(0.1);
+        assert_eq!(noisy, train(0.1).0, "the noise is drawn from the seed");
+        assert_ne!(clean, noisy, "the noise reached the training windows");
+        assert!(
+            clean_acc > 0.9 && noisy_acc > 0.9,
+            "{clean_acc} {noisy_acc}"
+        );
     }
 }

@@ -57,6 +57,17 @@ pub struct Args {
     /// biLSTM optimiser steps (64 windows of 64 frames each).
     #[arg(long, default_value_t = 1500, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     rnn_steps: usize,
+    /// biLSTM window in frames (64 = 21.3 s at 3 fps, the paper's); offline, each frame
+    /// is labelled from the window centred on it.
+    #[arg(long, default_value_t = 64, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=4096))]
+    rnn_window: usize,
+    /// biLSTM hidden units per direction (the paper's 256).
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(i64).range(1..=4096))]
+    rnn_hidden: i64,
+    /// Gaussian noise (standard deviation per coordinate) on the biLSTM's training
+    /// embeddings; 0 = none.
+    #[arg(long, default_value_t = 0.0, value_parser = super::experiment::nonneg_f64)]
+    rnn_noise: f64,
     /// Seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -73,6 +84,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         k: args.k,
         rnn: m2v_learn::config::SegmenterConfig {
             steps: args.rnn_steps,
+            window: args.rnn_window,
+            hidden: args.rnn_hidden,
+            input_noise: args.rnn_noise,
             ..m2v_learn::config::SegmenterConfig::default()
         },
         seed: args.seed,

@@ -92,9 +92,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             }
         },
         Which::LabeledFraction(a) => {
+            let semi = m2v_experiment::fraction::SemiRecipe {
+                rounds: a.semi_rounds,
+                epochs: a.semi_epochs,
+                segmenter_pseudo: a.semi_pseudo_segmenter,
+            };
             m2v_experiment::fraction::run(
                 &a.common.settings(),
                 a.fractions.as_deref(),
+                semi,
                 &mut stdout,
             )?;
         }
@@ -139,6 +145,18 @@ pub struct Common {
     /// biLSTM optimiser steps, instead of the size's (400 with --quick, 1500 without).
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub rnn_steps: Option<usize>,
+    /// Gaussian noise (standard deviation per coordinate) on the biLSTM's training
+    /// embeddings, instead of none (`[segmenter] input_noise`).
+    #[arg(long, value_parser = nonneg_f64)]
+    pub rnn_noise: Option<f64>,
+}
+
+/// A finite number >= 0.
+pub(crate) fn nonneg_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s:?}: expected a finite number >= 0")),
+    }
 }
 
 impl Common {
@@ -153,6 +171,7 @@ impl Common {
             cache: self.cache.clone(),
             quick_epochs: self.quick_epochs,
             rnn_steps: self.rnn_steps,
+            rnn_noise: self.rnn_noise,
             commit: env!("M2V_GIT_COMMIT").into(),
             split: m2v_learn::config::Split::Paper,
             paper: self.paper,
@@ -198,6 +217,17 @@ pub struct FractionArgs {
     /// commas (default: 1,0.25,0.5,all with --quick; 1,0.1,0.25,0.5,0.75,all without).
     #[arg(long, value_delimiter = ',')]
     fractions: Option<Vec<Labelled>>,
+    /// Semi-supervised rounds, instead of the size's (1 with --quick, 3 without).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
+    semi_rounds: Option<usize>,
+    /// Embedding epochs per semi-supervised round, instead of the size's (1 with --quick,
+    /// 6 without).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
+    semi_epochs: Option<usize>,
+    /// Each round's biLSTM also trains on the kept pseudo-labels of the unlabelled trials
+    /// (self-training); the paper's trains on the labelled trials only.
+    #[arg(long)]
+    semi_pseudo_segmenter: bool,
 }
 
 /// Arguments of `m2v experiment pose`.
