@@ -683,6 +683,39 @@ impl EmbedConfig {
             return bad("train.epochs = 0: nothing to train".into());
         }
         // upper bounds: what a run can do at all, checked before anything is allocated
+        let at_most = |name: &str, v: f64, max: f64, why: &str| -> Result<()> {
+            if v <= max {
+                Ok(())
+            } else {
+                bad(format!("{name} = {v}: must be at most {max} ({why})"))
+            }
+        };
+        at_most(
+            "data.fps",
+            self.data.fps,
+            1000.0,
+            "frames per second of video",
+        )?;
+        for (name, v) in [
+            ("train.lr", self.train.lr),
+            ("segmenter.lr", self.segmenter.lr),
+            ("pose.lr", self.pose.lr),
+        ] {
+            at_most(name, v, 10.0, "a learning rate this large only diverges")?;
+        }
+        for (name, v) in [
+            ("augment.brightness", self.augment.brightness),
+            ("augment.contrast", self.augment.contrast),
+            ("augment.saturation", self.augment.saturation),
+        ] {
+            at_most(name, v, 1.0, "the factor 1 +- this must not turn negative")?;
+        }
+        at_most(
+            "segmenter.input_noise",
+            self.segmenter.input_noise,
+            1.0,
+            "the embeddings are unit vectors",
+        )?;
         let side = crate::checkpoint::MAX_INPUT_SIDE;
         let (w, h) = (self.model.size.width, self.model.size.height);
         if !(crate::checkpoint::MIN_INPUT_SIDE..=side).contains(&w)
@@ -879,6 +912,23 @@ mod tests {
         assert!(e.to_string().contains("at least one"), "{e}");
         let e = EmbedConfig::from_toml("[data]\nsplit = \"loso:9\"\n", "c.toml").unwrap_err();
         assert!(e.to_string().contains("loso"), "{e}");
+        // absurd sizes are refused by name before anything trains
+        for (toml, name) in [
+            (
+                "[train]\nlr = 1e9\n",
+                "train.lr = 1000000000: must be at most 10",
+            ),
+            ("[augment]\nbrightness = 1e9\n", "augment.brightness"),
+            ("[data]\nfps = 1e9\n", "data.fps"),
+            ("[segmenter]\ninput_noise = 2.0\n", "segmenter.input_noise"),
+            ("[segmenter]\ninput_noise = -0.1\n", "segmenter.input_noise"),
+            ("[pose]\nlr = inf\n", "pose.lr"),
+        ] {
+            let e = EmbedConfig::from_toml(toml, "c.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(name) && e.contains("c.toml"), "{toml}: {e}");
+        }
     }
 
     #[test]
