@@ -32,6 +32,7 @@ const ZERO_OK: &[&str] = &[
     "--wait-for-subscribers",
     "--seed",
     "--domain-id",
+    "--rnn-noise",
 ];
 
 fn help(path: &[String]) -> String {

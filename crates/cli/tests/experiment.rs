@@ -120,11 +120,11 @@ fn table1_cells_resume_and_refuse_other_settings() {
     z.extend(["--rnn-noise", "0.2"]);
     let (ok, _, err) = m2v(&z);
     assert!(!ok && err.contains("other settings"), "{err}");
-    let n = z.len();
-    z[n - 1] = "-1";
+    z.truncate(z.len() - 2);
+    z.push("--rnn-noise=-1");
     let (ok, _, err) = m2v(&z);
     assert!(
-        !ok && err.contains("--rnn-noise") && err.contains("finite number >= 0"),
+        !ok && err.contains("--rnn-noise") && err.contains("a number in [0, 1]"),
         "{err}"
     );
     // a row that does not exist is named

@@ -114,7 +114,8 @@ impl Common {
         if self.paper {
             v["paper"] = true.into();
         }
-        if let Some(z) = self.rnn_noise {
+        // no noise is the default recipe: an OUT made without the flag resumes with 0
+        if let Some(z) = self.rnn_noise.filter(|&z| z > 0.0) {
             v["rnn_noise"] = z.into();
         }
         v

@@ -21,7 +21,9 @@
 //! `table1`, whose svTCN and M2V cells are the 100 % points here):
 //! `cells/svtcn/seed<S>/` (embedding, `pred-<model>-f<F>`), `cells/m2v-f<F>/seed<S>/`
 //! (`model`, `embed`, `pred-*`, `ss/` the semi-supervised model; `cells/m2v/` at 100 %),
-//! `fig5.json`, `fig5.md`, `figures/fig5_labeled_fraction.png`.
+//! `fig5.json`, `fig5.md`, `figures/fig5_labeled_fraction.png`; another recipe of the
+//! semi-supervised rounds ([`SemiRecipe`]) adds `ss<suffix>/`, `fig5<suffix>.*` and
+//! `fig5_labeled_fraction<suffix>.png` beside them.
 
 use crate::cells::{
     Common, cells_bar, embedded, mean_std, once, once_json, trained_model, write_result,
@@ -97,6 +99,18 @@ impl SemiRecipe {
         config.segmenter_pseudo = self.segmenter_pseudo;
     }
 
+    /// The same recipe with the changes that are the size's own defaults dropped, so
+    /// that `--semi-rounds 1` with `quick` is the default recipe, with its cells.
+    pub fn canonical(self, quick: bool) -> Self {
+        let mut base = m2v_learn::config::SemiConfig::default();
+        Self::default().apply(&mut base, quick);
+        Self {
+            rounds: self.rounds.filter(|&r| r != base.max_rounds),
+            epochs: self.epochs.filter(|&e| e != base.epochs),
+            segmenter_pseudo: self.segmenter_pseudo,
+        }
+    }
+
     /// The suffix of this recipe's cells: empty for the size's own, else e.g. `-r3-e2-pseudo`.
     pub fn suffix(&self) -> String {
         let mut s = String::new();
@@ -163,9 +177,8 @@ fn semi_model(model: &Path, dir: &Path, c: &Common, semi: SemiRecipe) -> anyhow:
                 .with_context(|| format!("copying {}", model.join(f).display()))?;
         }
         let mut config = read_model(model)?.training.config;
-        if c.quick {
-            config.segmenter = c.seq_options(0).rnn;
-        }
+        // the biLSTM recipe of triplet-rnn (the size's, --rnn-steps, --rnn-noise)
+        config.segmenter = c.seq_options(0).rnn;
         semi.apply(&mut config.semi, c.quick);
         let req = StageRequest {
             dir: tmp.to_owned(),
@@ -208,6 +221,7 @@ pub fn run(
     report: &mut dyn Write,
 ) -> anyhow::Result<Fig5> {
     let t0 = std::time::Instant::now();
+    let semi = semi.canonical(c.quick);
     let ds = c.dataset()?;
     let seeds = c.seed_list(5);
     let fractions = fractions

@@ -54,6 +54,10 @@ pub fn train_segmenter(
             let len = w.min(n);
             let start = rng.random_range(0..=(n - len));
             let mut x = view.f_narrow(0, start as i64, len as i64)?;
+            if cfg.input_noise > 0.0 {
+                // on the frames only, not on the padding of a short trial
+                x = x.f_add(&x.f_randn_like()?.f_mul_scalar(cfg.input_noise)?)?;
+            }
             if len < w {
                 x = Tensor::f_cat(
                     &[
@@ -72,10 +76,7 @@ pub fn train_segmenter(
                 }
             }));
         }
-        let mut x = Tensor::f_stack(&xs, 0)?;
-        if cfg.input_noise > 0.0 {
-            x = x.f_add(&x.f_randn_like()?.f_mul_scalar(cfg.input_noise)?)?;
-        }
+        let x = Tensor::f_stack(&xs, 0)?;
         let y = Tensor::f_from_slice(&ys)?.f_to_device(seg.vs.device())?;
         let logits = seg.logits(&x)?;
         let loss = logits

@@ -78,6 +78,17 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Clap value parser: the standard deviation of Gaussian noise on unit-vector
+/// embeddings, in [0, 1] (`[segmenter] input_noise`).
+pub fn embedding_noise(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "{s:?}: must be a number in [0, 1] (the embeddings are unit vectors)"
+        )),
+    }
+}
+
 /// Clap value parser: a frame rate in (0, 240] frames per second.
 pub fn frame_rate(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {

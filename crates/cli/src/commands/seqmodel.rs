@@ -66,7 +66,7 @@ pub struct Args {
     rnn_hidden: i64,
     /// Gaussian noise (standard deviation per coordinate) on the biLSTM's training
     /// embeddings; 0 = none.
-    #[arg(long, default_value_t = 0.0, value_parser = super::experiment::nonneg_f64)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::embedding_noise)]
     rnn_noise: f64,
     /// Seed.
     #[arg(long, default_value_t = 0)]

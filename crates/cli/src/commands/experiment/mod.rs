@@ -147,16 +147,8 @@ pub struct Common {
     pub rnn_steps: Option<usize>,
     /// Gaussian noise (standard deviation per coordinate) on the biLSTM's training
     /// embeddings, instead of none (`[segmenter] input_noise`).
-    #[arg(long, value_parser = nonneg_f64)]
+    #[arg(long, value_parser = crate::commands::embedding_noise)]
     pub rnn_noise: Option<f64>,
-}
-
-/// A finite number >= 0.
-pub(crate) fn nonneg_f64(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("{s:?}: expected a finite number >= 0")),
-    }
 }
 
 impl Common {
