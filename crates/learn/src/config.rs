@@ -697,13 +697,6 @@ impl EmbedConfig {
             "frames per second of video",
         )?;
         for (name, v) in [
-            ("train.lr", self.train.lr),
-            ("segmenter.lr", self.segmenter.lr),
-            ("pose.lr", self.pose.lr),
-        ] {
-            at_most(name, v, 10.0, "a learning rate this large only diverges")?;
-        }
-        for (name, v) in [
             ("augment.brightness", self.augment.brightness),
             ("augment.contrast", self.augment.contrast),
             ("augment.saturation", self.augment.saturation),
@@ -914,10 +907,7 @@ mod tests {
         assert!(e.to_string().contains("loso"), "{e}");
         // absurd sizes are refused by name before anything trains
         for (toml, name) in [
-            (
-                "[train]\nlr = 1e9\n",
-                "train.lr = 1000000000: must be at most 10",
-            ),
+            ("[augment]\ncontrast = 1.5\n", "augment.contrast"),
             ("[augment]\nbrightness = 1e9\n", "augment.brightness"),
             ("[data]\nfps = 1e9\n", "data.fps"),
             ("[segmenter]\ninput_noise = 2.0\n", "segmenter.input_noise"),
