@@ -172,7 +172,7 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     is_png(&pose.join("figures/fig4_pose.png"));
 
     let fr = tmp.path().join("fraction");
-    let text = m2v_ok(&[
+    let fraction: Vec<&str> = vec![
         "experiment",
         "labeled-fraction",
         "--root",
@@ -188,7 +188,8 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
         "40",
         "--fractions",
         "1,all",
-    ]);
+    ];
+    let text = m2v_ok(&fraction);
     assert!(text.contains("| triplet-rnn-ss |"), "{text}");
     let f = json(&fr.join("fig5.json"));
     for m in [
@@ -214,26 +215,9 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     // another semi-supervised recipe in the same OUT: the supervised cells are reused,
     // its own cells and figure sit beside the first recipe's, which stay as they were
     let before = std::fs::read_to_string(fr.join("fig5.json")).unwrap();
-    let text = m2v_ok(&[
-        "experiment",
-        "labeled-fraction",
-        "--root",
-        r,
-        "--out",
-        fr.to_str().unwrap(),
-        "--cache",
-        c,
-        "--quick",
-        "--quick-epochs",
-        "1",
-        "--rnn-steps",
-        "40",
-        "--fractions",
-        "1,all",
-        "--semi-rounds",
-        "2",
-        "--semi-pseudo-segmenter",
-    ]);
+    let mut recipe = fraction.clone();
+    recipe.extend(["--semi-rounds", "2", "--semi-pseudo-segmenter"]);
+    let text = m2v_ok(&recipe);
     assert!(text.contains("semi-supervised recipe r2-pseudo"), "{text}");
     assert_eq!(
         std::fs::read_to_string(fr.join("fig5.json")).unwrap(),
