@@ -127,6 +127,37 @@ fn table1_cells_resume_and_refuse_other_settings() {
         !ok && err.contains("--rnn-noise") && err.contains("a number in [0, 1]"),
         "{err}"
     );
+    // so is another embedding (--embed-set); settings it may not make are named
+    let mut e = a.clone();
+    e.extend(["--embed-set", "loss.mining=random"]);
+    let (ok, _, err) = m2v(&e);
+    assert!(!ok && err.contains("other settings"), "{err}");
+    for (set, says) in [
+        ("loss.minning=random", "minning"),
+        ("loss.kind=npairs", "the experiment sets those per cell"),
+        ("augment.brightness=5", "augment.brightness"),
+        ("mining", "expected KEY=VALUE"),
+    ] {
+        let mut e = a.clone();
+        e.extend(["--embed-set", set]);
+        let (ok, _, err) = m2v(&e);
+        assert!(!ok && err.contains(says), "{set}: {err}");
+    }
+    // ... and in an OUT of its own, it is every trained cell's, recorded as such
+    let out_e = tmp.path().join("t1-random");
+    let mut e = a.clone();
+    let i = e.iter().position(|s| *s == out.to_str().unwrap()).unwrap();
+    e[i] = out_e.to_str().unwrap();
+    let i = e.iter().position(|s| *s == "ipca,images,m2v").unwrap();
+    e[i] = "m2v";
+    let i = e.iter().position(|s| *s == "knn,hmm,hsmm,crf,rnn").unwrap();
+    e[i] = "knn";
+    e.extend(["--embed-set", "loss.mining=random"]);
+    m2v_ok(&e);
+    let x = json(&out_e.join("experiment.json"));
+    assert_eq!(x["embed_set"]["loss.mining"], "\"random\"", "{x}");
+    let cfg = std::fs::read_to_string(out_e.join("cells/m2v/seed0/model/config.toml")).unwrap();
+    assert!(cfg.contains("mining = \"random\""), "{cfg}");
     // a row that does not exist is named
     let mut c = a.clone();
     let i = c.iter().position(|s| *s == "ipca,images,m2v").unwrap();

@@ -313,8 +313,15 @@ pub fn build(
     Ok(header)
 }
 
+/// What [`check_free_space`] keeps free beside a write of `bytes`: as much again
+/// as the write, at least 64 MiB and at most 1 GiB, so a big cache never fills the
+/// disk and a small one is not refused on a nearly full disk that holds it easily.
+pub fn spare_for(bytes: u64) -> u64 {
+    bytes.clamp(64 << 20, 1 << 30)
+}
+
 /// Refuses to write `bytes` next to `out` when its file system has less free space
-/// (with 1 GiB to spare), naming both figures.
+/// than that plus [`spare_for`], naming both figures.
 pub fn check_free_space(out: &Path, bytes: u64) -> Result<(), DataError> {
     let dir = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -324,16 +331,17 @@ pub fn check_free_space(out: &Path, bytes: u64) -> Result<(), DataError> {
         return Ok(()); // not knowable here: the write itself will tell
     };
     let free = st.f_bavail.saturating_mul(st.f_frsize);
-    const SPARE: u64 = 1 << 30;
-    if bytes.saturating_add(SPARE) > free {
+    let spare = spare_for(bytes);
+    if bytes.saturating_add(spare) > free {
         let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
         return Err(DataError::Layout {
             path: out.display().to_string(),
             detail: format!(
-                "this frame cache needs {:.2} GiB, but {} has {:.2} GiB free (1 GiB is kept spare): free space, or choose a smaller --size or another cache directory",
+                "this frame cache needs {:.2} GiB, but {} has {:.2} GiB free ({:.2} GiB is kept spare): free space, or choose a smaller --size or another cache directory",
                 gib(bytes),
                 dir.display(),
-                gib(free)
+                gib(free),
+                gib(spare)
             ),
         });
     }
@@ -534,4 +542,27 @@ pub fn build_dir(
         Err(_) => std::fs::write(&mapping, text).map_err(io_err(&mapping))?,
     }
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_spare_grows_with_the_write_between_64_mib_and_1_gib() {
+        assert_eq!(spare_for(0), 64 << 20);
+        assert_eq!(spare_for(100 << 20), 100 << 20);
+        assert_eq!(spare_for(40 << 30), 1 << 30);
+    }
+
+    #[test]
+    fn a_small_write_passes_and_one_beyond_the_disk_is_refused_with_both_figures() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("t.m2vc");
+        check_free_space(&out, 4096).unwrap();
+        let err = check_free_space(&out, u64::MAX / 2)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("t.m2vc") && err.contains("GiB free"), "{err}");
+    }
 }

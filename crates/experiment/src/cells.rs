@@ -43,6 +43,9 @@ pub struct Common {
     /// Gaussian noise on the biLSTM's training embeddings (`[segmenter] input_noise`),
     /// instead of none.
     pub rnn_noise: Option<f64>,
+    /// Settings written over every trained embedding's configuration (`--embed-set
+    /// KEY=VALUE`, e.g. `loss.mining = "random"`): one change at a time, for ablations.
+    pub embed_set: Vec<(String, toml::Value)>,
     /// The commit the running program was built from, recorded in the model directories
     /// the experiments train.
     pub commit: String,
@@ -54,14 +57,26 @@ pub struct Common {
     pub split: Split,
 }
 
+/// The tables of the embedding's configuration that `--embed-set` may write.
+pub const EMBED_SET_TABLES: [&str; 5] = ["data", "model", "loss", "train", "augment"];
+/// The keys the experiments set per cell, which `--embed-set` may not.
+pub const EMBED_SET_OWNED: [&str; 5] = [
+    "data.split",
+    "data.labelled",
+    "loss.kind",
+    "train.seed",
+    "model.weights",
+];
+
 impl Common {
     /// The seeds.
     pub fn seed_list(&self, full: u64) -> Vec<u64> {
         (0..self.seeds.unwrap_or(if self.quick { 1 } else { full })).collect()
     }
 
-    /// The embedding configuration of this size for `loss` and `seed`.
-    pub fn embed_config(&self, loss: LossKind, seed: u64) -> EmbedConfig {
+    /// The embedding configuration of this size for `loss` and `seed`, with
+    /// [`Common::embed_set`] written over it.
+    pub fn embed_config(&self, loss: LossKind, seed: u64) -> anyhow::Result<EmbedConfig> {
         let mut c = if self.paper {
             EmbedConfig::paper()
         } else if self.quick {
@@ -71,6 +86,17 @@ impl Common {
         } else {
             EmbedConfig::default()
         };
+        for (key, _) in &self.embed_set {
+            let table = key.split('.').next().unwrap_or_default();
+            if !EMBED_SET_TABLES.contains(&table) || EMBED_SET_OWNED.contains(&key.as_str()) {
+                anyhow::bail!(
+                    "--embed-set {key}: only the embedding's own settings can be set ([{}], except {}: the experiment sets those per cell)",
+                    EMBED_SET_TABLES.join("], ["),
+                    EMBED_SET_OWNED.join(", ")
+                );
+            }
+        }
+        c = c.with_settings(&self.embed_set, "--embed-set")?;
         c.loss.kind = loss;
         c.train.seed = seed;
         c.data.split = self.split.name();
@@ -80,7 +106,7 @@ impl Common {
         if let Some(d) = &self.cache {
             c.data.cache_dir = Some(d.clone());
         }
-        c
+        Ok(c)
     }
 
     /// The sequence models' settings of this size (and `rnn_steps`, `rnn_noise`).
@@ -118,6 +144,15 @@ impl Common {
         if let Some(z) = self.rnn_noise.filter(|&z| z > 0.0) {
             v["rnn_noise"] = z.into();
         }
+        // none is the default recipe, left implicit as the split is
+        if !self.embed_set.is_empty() {
+            let set: serde_json::Map<String, serde_json::Value> = self
+                .embed_set
+                .iter()
+                .map(|(k, v)| (k.clone(), v.to_string().into()))
+                .collect();
+            v["embed_set"] = set.into();
+        }
         v
     }
 
@@ -130,7 +165,7 @@ impl Common {
         const TRAIN_IMAGES_S: f64 = 500.0;
         /// The same network forward only.
         const EMBED_IMAGES_S: f64 = 2000.0;
-        let cfg = self.embed_config(LossKind::Triplet, 0);
+        let cfg = self.embed_config(LossKind::Triplet, 0)?;
         let (train, _) = self.split_trials(ds)?;
         // images per trial: both cameras, at the model's rate (each trial read once)
         let mut images = std::collections::BTreeMap::new();

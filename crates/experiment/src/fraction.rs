@@ -335,7 +335,7 @@ impl Shares<'_> {
         let full_cell = c.out.join("cells").join("m2v").join(format!("seed{seed}"));
         self.pb
             .set_message(format!("triplet, all labelled, seed {seed}"));
-        let mut full_cfg = c.embed_config(LossKind::Triplet, seed);
+        let mut full_cfg = c.embed_config(LossKind::Triplet, seed)?;
         full_cfg.data.labelled = Labelled::All;
         trained_model(&full_cell.join("model"), &c.root, &full_cfg, &c.commit)?;
         let full_steps = steps_per_epoch(&full_cell.join("model"))?;
@@ -369,7 +369,7 @@ impl Shares<'_> {
         std::fs::create_dir_all(&cell)?;
         self.pb
             .set_message(format!("triplet, {f} labelled, seed {seed}"));
-        let mut cfg = c.embed_config(LossKind::Triplet, seed);
+        let mut cfg = c.embed_config(LossKind::Triplet, seed)?;
         cfg.data.labelled = f;
         if f != Labelled::All {
             cfg.train.steps_per_epoch = full_steps;

@@ -118,7 +118,7 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
     let _lock = c.open_out()?;
     let cells = c.out.join("cells");
     let pb = cells_bar(2 + 6, "pose  ");
-    let cfg = c.embed_config(LossKind::Triplet, 0);
+    let cfg = c.embed_config(LossKind::Triplet, 0)?;
     let m2v = match model {
         Some(m) => m.to_owned(),
         None => {

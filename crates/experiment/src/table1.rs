@@ -357,7 +357,7 @@ pub fn row_embedding(row: Row, seed: u64, c: &Common, ds: &Dataset) -> anyhow::R
     std::fs::create_dir_all(&cell).with_context(|| format!("creating {}", cell.display()))?;
     let embed = cell.join("embed");
     let model = cell.join("model");
-    let base = c.embed_config(row.loss().unwrap_or(LossKind::Triplet), seed);
+    let base = c.embed_config(row.loss().unwrap_or(LossKind::Triplet), seed)?;
     match row {
         Row::Ipca => {
             let size = (base.model.size.width, base.model.size.height);

@@ -628,6 +628,55 @@ impl EmbedConfig {
         c
     }
 
+    /// This configuration with `set`'s `(KEY, VALUE)` pairs written over it, each KEY a
+    /// dotted path into the TOML tables (`loss.mining`, `augment.brightness`), then
+    /// validated; `source` names the settings in errors (`--embed-set`). An unknown key
+    /// or a value of the wrong type is refused by name, as in a config file.
+    pub fn with_settings(&self, set: &[(String, toml::Value)], source: &str) -> Result<Self> {
+        if set.is_empty() {
+            return Ok(self.clone());
+        }
+        let bad = |detail: String| LearnError::Config {
+            file: source.into(),
+            detail,
+        };
+        let mut root = toml::Table::try_from(self).map_err(|e| bad(e.to_string()))?;
+        for (key, value) in set {
+            let parts: Vec<&str> = key.split('.').collect();
+            if parts.iter().any(|p| p.is_empty()) {
+                return Err(bad(format!(
+                    "{key:?}: expected a dotted key such as loss.mining"
+                )));
+            }
+            let (last, tables) = parts.split_last().unwrap_or((&"", &[]));
+            let mut table = &mut root;
+            for (i, part) in tables.iter().enumerate() {
+                let entry = table
+                    .entry(part.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                table = match entry {
+                    toml::Value::Table(t) => t,
+                    _ => {
+                        return Err(bad(format!(
+                            "{key}: {} is a value, not a table",
+                            parts[..=i].join(".")
+                        )));
+                    }
+                };
+            }
+            table.insert(last.to_string(), value.clone());
+            // each key checked as it is set, so an error names the one at fault
+            toml::Value::Table(root.clone())
+                .try_into::<Self>()
+                .map_err(|e: toml::de::Error| bad(format!("{key} = {value}: {}", e.message())))?;
+        }
+        let c = toml::Value::Table(root)
+            .try_into::<Self>()
+            .map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
+        c.validate(source)?;
+        Ok(c)
+    }
+
     /// The configuration as TOML.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
@@ -876,6 +925,49 @@ mod tests {
             panic!("{e}");
         });
         assert_eq!(c, EmbedConfig::default());
+    }
+
+    #[test]
+    fn settings_write_over_the_config_and_are_refused_by_key() {
+        let set = |k: &str, v: toml::Value| vec![(k.to_string(), v)];
+        let q = EmbedConfig::quick();
+        let c = q
+            .with_settings(&set("loss.mining", "random".into()), "--embed-set")
+            .unwrap();
+        assert_eq!(c.loss.mining, Mining::Random);
+        assert_eq!(
+            EmbedConfig {
+                loss: q.loss.clone(),
+                ..c.clone()
+            },
+            q
+        );
+        let c = q
+            .with_settings(&set("augment.brightness", 0.4.into()), "--embed-set")
+            .unwrap();
+        assert_eq!(c.augment.brightness, 0.4);
+        let c = q
+            .with_settings(&set("model.size", "160x120".into()), "--embed-set")
+            .unwrap();
+        assert_eq!(c.model.size, Size::new(160, 120));
+        for (k, v, says) in [
+            ("loss.minning", toml::Value::from("random"), "minning"),
+            ("loss.mining", "hardest".into(), "loss.mining"),
+            ("model.head_fc", "wide".into(), "model.head_fc"),
+            ("augment.brightness", 5.0.into(), "augment.brightness"),
+            (
+                "loss.mining.kind",
+                "random".into(),
+                "loss.mining is a value",
+            ),
+            ("loss..mining", "random".into(), "dotted key"),
+        ] {
+            let e = q
+                .with_settings(&set(k, v), "--embed-set")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("--embed-set") && e.contains(says), "{k}: {e}");
+        }
     }
 
     #[test]

@@ -89,6 +89,27 @@ pub fn embedding_noise(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Clap value parser: `KEY=VALUE`, the VALUE a TOML value (`0.4`, `true`, `"random"`)
+/// or, when it reads as none, a bare string (`loss.mining=random`).
+pub fn toml_setting(s: &str) -> Result<(String, toml::Value), String> {
+    let (key, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("{s:?}: expected KEY=VALUE, e.g. loss.mining=random"))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(format!("{s:?}: no KEY before the '='"));
+    }
+    let value = value.trim();
+    let parsed = format!("v = {value}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"));
+    Ok((
+        key.to_string(),
+        parsed.unwrap_or_else(|| toml::Value::String(value.to_string())),
+    ))
+}
+
 /// Clap value parser: a frame rate in (0, 240] frames per second.
 pub fn frame_rate(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {

@@ -55,6 +55,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "--paper trains the paper's Inception-v3 from its ImageNet weights: give them with --weights FILE (safetensors by torchvision name; `python scripts/export_torchvision.py --weights DEFAULT --out inception_v3_imagenet.safetensors` writes them where torchvision can download them)"
         );
     }
+    // the settings are checked before anything is read or trained
+    common
+        .settings()
+        .embed_config(m2v_learn::config::LossKind::Triplet, 0)?;
     if let Which::Table1(a) = &args.which
         && a.common.paper
     {
@@ -149,6 +153,12 @@ pub struct Common {
     /// embeddings, instead of none (`[segmenter] input_noise`).
     #[arg(long, value_parser = crate::commands::embedding_noise)]
     pub rnn_noise: Option<f64>,
+    /// A setting written over every trained embedding's configuration, as KEY=VALUE with
+    /// KEY a dotted path into the config file's tables (`--embed-set loss.mining=random
+    /// --embed-set augment.brightness=0.4`); repeatable. For ablations: one change at a
+    /// time, each in its own OUT (experiment.json records them).
+    #[arg(long = "embed-set", value_name = "KEY=VALUE", value_parser = crate::commands::toml_setting)]
+    pub embed_set: Vec<(String, toml::Value)>,
 }
 
 impl Common {
@@ -164,6 +174,7 @@ impl Common {
             quick_epochs: self.quick_epochs,
             rnn_steps: self.rnn_steps,
             rnn_noise: self.rnn_noise,
+            embed_set: self.embed_set.clone(),
             commit: env!("M2V_GIT_COMMIT").into(),
             split: m2v_learn::config::Split::Paper,
             paper: self.paper,
