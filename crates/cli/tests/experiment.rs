@@ -257,6 +257,10 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     let g = json(&fr.join("fig5-r2-pseudo.json"));
     assert_eq!(g["semi"]["rounds"], 2);
     assert_eq!(g["semi"]["segmenter_pseudo"], true);
+    // ... and the [semi] table it ran with: the size's (1 epoch per round), changed
+    assert_eq!(g["semi_config"]["max_rounds"], 2);
+    assert_eq!(g["semi_config"]["epochs"], 1);
+    assert_eq!(g["semi_config"]["segmenter_pseudo"], true);
     assert_eq!(g["methods"]["triplet-rnn"], f["methods"]["triplet-rnn"]);
     let semi = json(&fr.join("cells/m2v-f1/seed0/ss-r2-pseudo/semi.json"));
     let rounds = semi["rounds"].as_array().unwrap();

@@ -132,9 +132,13 @@ impl SemiRecipe {
 pub struct Fig5 {
     /// Settings.
     pub quick: bool,
-    /// The semi-supervised rounds' recipe.
+    /// The semi-supervised rounds' recipe (the changes asked for).
     #[serde(default)]
     pub semi: SemiRecipe,
+    /// The `[semi]` table the rounds ran with: the size's, with the recipe applied
+    /// (absent in files written before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub semi_config: Option<m2v_learn::config::SemiConfig>,
     /// Seeds.
     pub seeds: Vec<u64>,
     /// Training trials.
@@ -243,9 +247,12 @@ pub fn run(
         shares.seed(seed, &fractions)?;
     }
     shares.pb.finish_and_clear();
+    let mut semi_config = m2v_learn::config::SemiConfig::default();
+    semi.apply(&mut semi_config, c.quick);
     let fig = Fig5 {
         quick: c.quick,
         semi,
+        semi_config: Some(semi_config),
         seeds,
         train_trials: train_names.len(),
         methods: points(&shares.acc, &fractions, train_names.len()),

@@ -938,7 +938,7 @@ mod tests {
         assert_eq!(
             EmbedConfig {
                 loss: q.loss.clone(),
-                ..c.clone()
+                ..c
             },
             q
         );
