@@ -234,11 +234,18 @@ fn train_info_embed_round_trip() {
             column(&tb, "gesture"),
             "{extra:?}: trial and bag labels"
         );
-        assert_eq!(
-            column(&ta, "e0"),
-            column(&tb, "e0"),
-            "{extra:?}: the same embeddings"
-        );
+        // the same pixels give the same embeddings, up to the last printed digit:
+        // libtorch's CPU kernels may sum in another order from run to run (one run
+        // printed -0.271270 and -0.271271 for the same frame)
+        let (ea, eb) = (column(&ta, "e0"), column(&tb, "e0"));
+        assert_eq!(ea.len(), eb.len(), "{extra:?}: the same embeddings");
+        for (i, (a, b)) in ea.iter().zip(&eb).enumerate() {
+            let (x, y): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-5,
+                "{extra:?}: the same embeddings, frame {i}: {a} vs {b}"
+            );
+        }
         let text = std::fs::read_to_string(&ta).unwrap();
         let head = text.lines().next().unwrap();
         assert!(
