@@ -115,11 +115,22 @@ fn table1_cells_resume_and_refuse_other_settings() {
     let b: Vec<&str> = a2.iter().map(String::as_str).collect();
     let (ok, _, err) = m2v(&b);
     assert!(!ok && err.contains("other settings"), "{err}");
-    // so is another biLSTM recipe (its cells would differ), and noise must be >= 0
+    // so is another biLSTM recipe (its cells would differ), and noise must be >= 0;
+    // the recipe's own noise (0.2) is the same settings
     let mut z = a.clone();
-    z.extend(["--rnn-noise", "0.2"]);
+    z.extend(["--rnn-noise", "0.1"]);
     let (ok, _, err) = m2v(&z);
     assert!(!ok && err.contains("other settings"), "{err}");
+    let x = json(&out.join("experiment.json"));
+    assert_eq!(x["rnn"]["input_noise"], 0.2, "{x}");
+    let mut same = a.clone();
+    let i = same
+        .iter()
+        .position(|s| *s == "knn,hmm,hsmm,crf,rnn")
+        .unwrap();
+    same[i] = "knn";
+    same.extend(["--rnn-noise", "0.2"]);
+    m2v_ok(&same);
     z.truncate(z.len() - 2);
     z.push("--rnn-noise=-1");
     let (ok, _, err) = m2v(&z);

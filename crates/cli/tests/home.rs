@@ -32,7 +32,18 @@ fn run(exe: &Path, args: &[&str], cwd: &Path, home: Option<&Path>) -> (bool, Str
     if let Some(h) = home {
         c.env("M2V_HOME", h);
     }
-    let out = c.output().unwrap();
+    // a file this process just wrote (the copied m2v) can be briefly busy: a parallel
+    // test's fork holds its write descriptor until that child execs (ETXTBSY)
+    let mut tries = 0;
+    let out = loop {
+        match c.output() {
+            Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy && tries < 50 => {
+                tries += 1;
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            r => break r.unwrap(),
+        }
+    };
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stdout).into_owned(),

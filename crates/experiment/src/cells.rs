@@ -38,10 +38,10 @@ pub struct Common {
     pub cache: Option<PathBuf>,
     /// Embedding epochs with `quick`.
     pub quick_epochs: usize,
-    /// biLSTM optimiser steps, instead of the size's (400 with `quick`, 1500 without).
+    /// biLSTM optimiser steps, instead of the size's (1000; 1500 with `paper`).
     pub rnn_steps: Option<usize>,
     /// Gaussian noise on the biLSTM's training embeddings (`[segmenter] input_noise`),
-    /// instead of none.
+    /// instead of the recipe's 0.2 (0 with `paper`).
     pub rnn_noise: Option<f64>,
     /// Settings written over every trained embedding's configuration (`--embed-set
     /// KEY=VALUE`, e.g. `loss.mining = "random"`): one change at a time, for ablations.
@@ -115,6 +115,10 @@ impl Common {
         if let Some(n) = self.rnn_steps {
             o.rnn.steps = n;
         }
+        if self.paper {
+            // the paper's biLSTM: 1500 steps on the embeddings as they are
+            o.rnn = EmbedConfig::paper().segmenter;
+        }
         if let Some(z) = self.rnn_noise {
             o.rnn.input_noise = z;
         }
@@ -140,10 +144,16 @@ impl Common {
         if self.paper {
             v["paper"] = true.into();
         }
-        // no noise is the default recipe: an OUT made without the flag resumes with 0
-        if let Some(z) = self.rnn_noise.filter(|&z| z > 0.0) {
-            v["rnn_noise"] = z.into();
-        }
+        // the biLSTM's recipe as the cells get it (the size's, --rnn-steps, --rnn-noise):
+        // an OUT made under another (before 1000 steps with input noise 0.2 were the
+        // recipe) is refused, so no table mixes cells of two recipes
+        let rnn = self.seq_options(0).rnn;
+        v["rnn"] = serde_json::json!({
+            "steps": rnn.steps,
+            "batch": rnn.batch,
+            "window": rnn.window,
+            "input_noise": rnn.input_noise,
+        });
         // none is the default recipe, left implicit as the split is
         if !self.embed_set.is_empty() {
             let set: serde_json::Map<String, serde_json::Value> = self

@@ -133,11 +133,9 @@ pub fn seq_options(quick: bool, seed: u64) -> SeqOptions {
             max_duration: 45,
             epochs: 30,
             k: 1,
-            rnn: SegmenterConfig {
-                steps: 400,
-                batch: 32,
-                ..SegmenterConfig::default()
-            },
+            // the library's recipe (1000 steps of 64 windows, input noise 0.2): 400 steps
+            // of 32 without noise gave 2.6-3.5 points less (RESULTS.md)
+            rnn: SegmenterConfig::default(),
             seed,
         }
     } else {

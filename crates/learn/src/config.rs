@@ -248,15 +248,18 @@ pub struct SegmenterConfig {
     pub window: usize,
     /// Windows per batch (the paper: 64).
     pub batch: usize,
-    /// Optimiser steps.
+    /// Optimiser steps (ours: 1000; with the input noise, 1500 gave about a point less on
+    /// both embeddings tried, RESULTS.md).
     pub steps: usize,
     /// Adam learning rate.
     pub lr: f64,
     /// Standard deviation of Gaussian noise added to each embedding coordinate of the
     /// training windows (the embeddings are unit vectors; their coordinates spread by
-    /// about 0.1); 0 = none. The training trials' embeddings come from the network that
+    /// about 0.18); 0 = none. The training trials' embeddings come from the network that
     /// was fitted on them, so they are cleaner than any test trial's: the noise keeps the
-    /// biLSTM from trusting them more than test embeddings deserve.
+    /// biLSTM from trusting them more than test embeddings deserve. Our recipe: 0.2, which
+    /// bought 1.7-2.0 points of test accuracy on each embedding it was tried on
+    /// (RESULTS.md); the paper's ([`EmbedConfig::paper`]) has none.
     pub input_noise: f64,
 }
 
@@ -266,9 +269,9 @@ impl Default for SegmenterConfig {
             hidden: 256,
             window: 64,
             batch: 64,
-            steps: 1500,
+            steps: 1000,
             lr: 1e-3,
-            input_noise: 0.0,
+            input_noise: 0.2,
         }
     }
 }
@@ -560,9 +563,9 @@ saturation = 0.2
 hidden = 256                 # LSTM units per direction (the paper: 256)
 window = 64                  # frames per window (the paper: 64 = 21.3 s at 3 fps)
 batch = 64                   # windows per batch (the paper: 64)
-steps = 1500                 # Adam steps
+steps = 1000                 # Adam steps
 lr = 0.001
-input_noise = 0.0            # Gaussian noise (std per coordinate) on the training embeddings
+input_noise = 0.2            # Gaussian noise (std per coordinate) on the training embeddings (the paper: 0)
 
 [semi]                       # the semi-supervised rounds (m2v train --stage semi)
 max_rounds = 3               # most rounds of pseudo-labelling + retraining
@@ -599,8 +602,9 @@ impl EmbedConfig {
 
     /// The paper's size (Sec. IV-A, `configs/embed-paper-inception.toml`): Inception-v3 up
     /// to Mixed_5d at 320x240, two 512-deep convolutions, spatial softmax, FC 2048, 32-D;
-    /// triplets with random negatives, batch 128, 30 epochs at 3e-4. Meant for a GPU, with
-    /// the ImageNet weights in `model.weights`.
+    /// triplets with random negatives, batch 128, 30 epochs at 3e-4; the biLSTM 1500 steps
+    /// on the embeddings as they are (no input noise). Meant for a GPU, with the ImageNet weights in
+    /// `model.weights`.
     pub fn paper() -> Self {
         let mut c = Self::default();
         c.model.backbone = Backbone::InceptionV3;
@@ -611,6 +615,8 @@ impl EmbedConfig {
         c.train.batch = 128;
         c.train.epochs = 30;
         c.train.lr = 3e-4;
+        c.segmenter.steps = 1500;
+        c.segmenter.input_noise = 0.0;
         c
     }
 

@@ -55,7 +55,7 @@ pub struct Args {
     #[arg(long, default_value_t = 45, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
     max_duration: usize,
     /// biLSTM optimiser steps (64 windows of 64 frames each).
-    #[arg(long, default_value_t = 1500, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    #[arg(long, default_value_t = 1000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     rnn_steps: usize,
     /// biLSTM window in frames (64 = 21.3 s at 3 fps, the paper's); offline, each frame
     /// is labelled from the window centred on it.
@@ -65,8 +65,8 @@ pub struct Args {
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(i64).range(1..=4096))]
     rnn_hidden: i64,
     /// Gaussian noise (standard deviation per coordinate) on the biLSTM's training
-    /// embeddings; 0 = none.
-    #[arg(long, default_value_t = 0.0, value_parser = super::embedding_noise)]
+    /// embeddings; 0 = none (the paper's). Our recipe's 0.2 is the default.
+    #[arg(long, default_value_t = 0.2, value_parser = super::embedding_noise)]
     rnn_noise: f64,
     /// Seed.
     #[arg(long, default_value_t = 0)]

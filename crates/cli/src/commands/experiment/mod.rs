@@ -146,11 +146,12 @@ pub struct Common {
     /// Embedding epochs with --quick.
     #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub quick_epochs: usize,
-    /// biLSTM optimiser steps, instead of the size's (400 with --quick, 1500 without).
+    /// biLSTM optimiser steps, instead of the size's (1000; 1500 with --paper).
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub rnn_steps: Option<usize>,
     /// Gaussian noise (standard deviation per coordinate) on the biLSTM's training
-    /// embeddings, instead of none (`[segmenter] input_noise`).
+    /// embeddings, instead of the recipe's 0.2 (0 with --paper; `[segmenter]
+    /// input_noise`). An OUT made before the noise was the recipe resumes with 0.
     #[arg(long, value_parser = crate::commands::embedding_noise)]
     pub rnn_noise: Option<f64>,
     /// A setting written over every trained embedding's configuration, as KEY=VALUE with
