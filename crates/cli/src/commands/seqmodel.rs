@@ -54,9 +54,12 @@ pub struct Args {
     /// HSMM longest segment of one state, in frames (45 = 15 s at 3 fps).
     #[arg(long, default_value_t = 45, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
     max_duration: usize,
-    /// biLSTM optimiser steps (64 windows of 64 frames each).
+    /// biLSTM optimiser steps (each of --rnn-batch windows).
     #[arg(long, default_value_t = 1000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     rnn_steps: usize,
+    /// biLSTM windows per optimiser step (the paper's 64).
+    #[arg(long, default_value_t = 64, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
+    rnn_batch: usize,
     /// biLSTM window in frames (64 = 21.3 s at 3 fps, the paper's); offline, each frame
     /// is labelled from the window centred on it.
     #[arg(long, default_value_t = 64, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=4096))]
@@ -84,6 +87,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         k: args.k,
         rnn: m2v_learn::config::SegmenterConfig {
             steps: args.rnn_steps,
+            batch: args.rnn_batch,
             window: args.rnn_window,
             hidden: args.rnn_hidden,
             input_noise: args.rnn_noise,
