@@ -20,6 +20,14 @@ fn is_png(p: &Path) {
     );
 }
 
+/// `args` with the column list of the first Table I run replaced by `columns`.
+fn with_columns<'a>(args: &[&'a str], columns: &'a str) -> Vec<&'a str> {
+    let mut v = args.to_vec();
+    let i = v.iter().position(|s| *s == "knn,hmm,hsmm,crf,rnn").unwrap();
+    v[i] = columns;
+    v
+}
+
 fn json(p: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
@@ -100,12 +108,7 @@ fn table1_cells_resume_and_refuse_other_settings() {
     assert_eq!(t["cells"], t2["cells"]);
 
     // a run of one column over the same OUT keeps every cell in the table (nothing lost)
-    let mut one = a.clone();
-    let i = one
-        .iter()
-        .position(|s| *s == "knn,hmm,hsmm,crf,rnn")
-        .unwrap();
-    one[i] = "hmm";
+    let one = with_columns(&a, "hmm");
     let text = m2v_ok(&one);
     let t3 = json(&out.join("table1.json"));
     assert_eq!(t["cells"], t3["cells"], "{text}");
@@ -123,12 +126,7 @@ fn table1_cells_resume_and_refuse_other_settings() {
     assert!(!ok && err.contains("other settings"), "{err}");
     let x = json(&out.join("experiment.json"));
     assert_eq!(x["rnn"]["input_noise"], 0.2, "{x}");
-    let mut same = a.clone();
-    let i = same
-        .iter()
-        .position(|s| *s == "knn,hmm,hsmm,crf,rnn")
-        .unwrap();
-    same[i] = "knn";
+    let mut same = with_columns(&a, "knn");
     same.extend(["--rnn-noise", "0.2"]);
     m2v_ok(&same);
     z.truncate(z.len() - 2);

@@ -112,12 +112,13 @@ impl Common {
     /// The sequence models' settings of this size (and `rnn_steps`, `rnn_noise`).
     pub fn seq_options(&self, seed: u64) -> crate::seqmodel::SeqOptions {
         let mut o = crate::table1::seq_options(self.quick, seed);
+        if self.paper {
+            // the paper's biLSTM: 1500 steps on the embeddings as they are (the flags
+            // below still apply over it)
+            o.rnn = EmbedConfig::paper().segmenter;
+        }
         if let Some(n) = self.rnn_steps {
             o.rnn.steps = n;
-        }
-        if self.paper {
-            // the paper's biLSTM: 1500 steps on the embeddings as they are
-            o.rnn = EmbedConfig::paper().segmenter;
         }
         if let Some(z) = self.rnn_noise {
             o.rnn.input_noise = z;

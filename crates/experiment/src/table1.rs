@@ -134,7 +134,7 @@ pub fn seq_options(quick: bool, seed: u64) -> SeqOptions {
             epochs: 30,
             k: 1,
             // the library's recipe (1000 steps of 64 windows, input noise 0.2): 400 steps
-            // of 32 without noise gave 2.6-3.5 points less (RESULTS.md)
+            // of 32 without noise gave 0.4-1.9 points less on each of 4 seeds (RESULTS.md)
             rnn: SegmenterConfig::default(),
             seed,
         }

@@ -257,9 +257,9 @@ pub struct SegmenterConfig {
     /// training windows (the embeddings are unit vectors; their coordinates spread by
     /// about 0.18); 0 = none. The training trials' embeddings come from the network that
     /// was fitted on them, so they are cleaner than any test trial's: the noise keeps the
-    /// biLSTM from trusting them more than test embeddings deserve. Our recipe: 0.2, which
-    /// bought 1.7-2.0 points of test accuracy on each embedding it was tried on
-    /// (RESULTS.md); the paper's ([`EmbedConfig::paper`]) has none.
+    /// biLSTM from trusting them more than test embeddings deserve. Our recipe: 0.2 with
+    /// 1000 steps, which beat 400 steps of 32 windows without noise on each of Table I's 4
+    /// seeds, by 0.4-1.9 points (RESULTS.md); the paper's ([`EmbedConfig::paper`]) has none.
     pub input_noise: f64,
 }
 

@@ -151,7 +151,7 @@ pub struct Common {
     pub rnn_steps: Option<usize>,
     /// Gaussian noise (standard deviation per coordinate) on the biLSTM's training
     /// embeddings, instead of the recipe's 0.2 (0 with --paper; `[segmenter]
-    /// input_noise`). An OUT made before the noise was the recipe resumes with 0.
+    /// input_noise`). An OUT made under another recipe is refused.
     #[arg(long, value_parser = crate::commands::embedding_noise)]
     pub rnn_noise: Option<f64>,
     /// A setting written over every trained embedding's configuration, as KEY=VALUE with
