@@ -320,6 +320,43 @@ fn train_info_embed_round_trip() {
         ),
         "{err}"
     );
+
+    // the segmenter retrained under another recipe: model.toml records that recipe
+    let cfg2 = tmp.path().join("tiny-causal.toml");
+    std::fs::write(
+        &cfg2,
+        TINY.replace(
+            "steps = 10\n[pose]",
+            "steps = 5\ncausal_weight = 0.5\n[pose]",
+        ),
+    )
+    .unwrap();
+    let (ok, out, err) = m2v(&[
+        "train",
+        "--root",
+        r,
+        "--out",
+        mo,
+        "--config",
+        cfg2.to_str().unwrap(),
+        "--cache",
+        ca,
+        "--stage",
+        "segmenter",
+    ]);
+    assert!(
+        ok && out.contains("segmenter: test frame accuracy"),
+        "{out}{err}"
+    );
+    let (ok, out, _) = m2v(&["model", "info", mo, "--json"]);
+    assert!(ok);
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let seg = &j["training"]["config"]["segmenter"];
+    assert_eq!(
+        (seg["steps"].as_u64(), seg["causal_weight"].as_f64()),
+        (Some(5), Some(0.5)),
+        "{seg}"
+    );
 }
 
 #[test]

@@ -28,7 +28,7 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
         tmp.path().join("cache").to_str().unwrap(),
     ]);
     let e = emb.to_str().unwrap();
-    for (kind, extra) in [
+    for (i, (kind, extra)) in [
         ("hmm", vec!["--states", "6", "--iters", "5"]),
         ("crf", vec!["--epochs", "3"]),
         ("knn", vec!["--k", "3"]),
@@ -46,8 +46,23 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
             ],
         ),
         ("rnn", vec!["--rnn-steps", "20"]),
-    ] {
-        let out = tmp.path().join(kind);
+        // the segmenter node's policy, trained with the causal weight
+        (
+            "rnn",
+            vec![
+                "--rnn-steps",
+                "20",
+                "--rnn-causal-weight",
+                "1",
+                "--policy",
+                "online",
+            ],
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let out = tmp.path().join(format!("{kind}{i}"));
         let mut a = vec![
             "seqmodel",
             "--kind",
@@ -65,7 +80,7 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
             text.contains("on 2 training trials -> 2 test trials"),
             "{text}"
         );
-        let json = tmp.path().join(format!("{kind}.json"));
+        let json = tmp.path().join(format!("{kind}{i}.json"));
         m2v_ok(&[
             "eval",
             "--pred",
@@ -83,6 +98,29 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
         // the output is never overwritten
         let (ok, _, err) = m2v(&a);
         assert!(!ok && err.contains("already exists"), "{err}");
+    }
+    // the labelling policy is the biLSTM's; a look-ahead needs the online policy
+    for (extra, why) in [
+        (
+            vec!["--kind", "knn", "--policy", "online"],
+            "apply to --kind rnn",
+        ),
+        (
+            vec!["--kind", "rnn", "--look-ahead", "3"],
+            "--look-ahead applies to --policy online",
+        ),
+        (
+            vec!["--kind", "rnn", "--policy", "centred"],
+            "expected offline or online",
+        ),
+    ] {
+        let mut a = vec!["seqmodel", "--embed", e, "--root", r, "--out"];
+        let out = tmp.path().join("refused");
+        a.push(out.to_str().unwrap());
+        a.extend(extra);
+        let (ok, _, err) = m2v(&a);
+        assert!(!ok && err.contains(why), "{err}");
+        assert!(!out.exists());
     }
     // embeddings of only some trials: a clear error
     let (ok, _, err) = m2v(&[

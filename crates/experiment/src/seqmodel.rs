@@ -12,7 +12,8 @@
 //!   features standardised by the training frames' mean and deviation;
 //! - `knn`: frame-wise k-NN ([`SeqOptions::k`]) in the embedding space (`m2v_learn::knn`);
 //! - `rnn`: the paper's biLSTM (Sec. III-B) trained on these embeddings
-//!   (`m2v_learn::seqtrain`, [`SeqOptions::rnn`]), offline labelling policy.
+//!   (`m2v_learn::seqtrain`, [`SeqOptions::rnn`]), offline labelling policy, or online
+//!   with a look-ahead ([`SeqOptions::rnn_look_ahead`]).
 //!
 //! The CSVs carry `frame,time_s,gesture,surgeme,confidence` (confidence 1: these
 //! models give labels, not calibrated probabilities).
@@ -27,7 +28,7 @@ use m2v_data::layout::Dataset;
 use m2v_eval::crf::{Crf, CrfTrain};
 use m2v_eval::hmm::{GaussianHmm, fit_state_map};
 use m2v_eval::hsmm::GaussianHsmm;
-use m2v_learn::policy::label_offline;
+use m2v_learn::policy::{label_offline, label_online};
 use m2v_learn::seqtrain::{Targets, train_segmenter};
 use m2v_learn::sequences::TrialSeq;
 use nalgebra::DMatrix;
@@ -78,6 +79,9 @@ pub struct SeqOptions {
     pub k: usize,
     /// biLSTM training.
     pub rnn: m2v_learn::config::SegmenterConfig,
+    /// The biLSTM's labelling policy: `None` offline (the paper's), `Some(L)` online with
+    /// look-ahead `L` (0 = causal), as the segmenter node labels.
+    pub rnn_look_ahead: Option<usize>,
     /// Seed.
     pub seed: u64,
 }
@@ -319,10 +323,12 @@ pub fn fit_predict(
             )?;
             test.iter()
                 .map(|s| {
-                    Ok(label_offline(&seg, &to_tensor(&s.x))?
-                        .into_iter()
-                        .map(|l| l.class)
-                        .collect())
+                    let x = to_tensor(&s.x);
+                    let labels = match o.rnn_look_ahead {
+                        None => label_offline(&seg, &x)?,
+                        Some(l) => label_online(&seg, &x, l)?,
+                    };
+                    Ok(labels.into_iter().map(|l| l.class).collect())
                 })
                 .collect::<anyhow::Result<_>>()?
         }

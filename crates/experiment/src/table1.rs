@@ -134,8 +134,14 @@ pub fn seq_options(quick: bool, seed: u64) -> SeqOptions {
             epochs: 30,
             k: 1,
             // the library's recipe (1000 steps of 64 windows, input noise 0.2): 400 steps
-            // of 32 without noise gave 0.4-1.9 points less on each of 4 seeds (RESULTS.md)
-            rnn: SegmenterConfig::default(),
+            // of 32 without noise gave 0.4-1.9 points less on each of 4 seeds (RESULTS.md);
+            // Table I scores the offline policy, and its cells were measured without the
+            // causal weight (which is for the online policy)
+            rnn: SegmenterConfig {
+                causal_weight: 0.0,
+                ..SegmenterConfig::default()
+            },
+            rnn_look_ahead: None,
             seed,
         }
     } else {
@@ -146,7 +152,11 @@ pub fn seq_options(quick: bool, seed: u64) -> SeqOptions {
             max_duration: 60,
             epochs: 30,
             k: 1,
-            rnn: SegmenterConfig::default(),
+            rnn: SegmenterConfig {
+                causal_weight: 0.0,
+                ..SegmenterConfig::default()
+            },
+            rnn_look_ahead: None,
             seed,
         }
     }

@@ -261,6 +261,13 @@ pub struct SegmenterConfig {
     /// 1000 steps, which beat 400 steps of 32 windows without noise on each of Table I's 4
     /// seeds, by 0.4-1.9 points (RESULTS.md); the paper's ([`EmbedConfig::paper`]) has none.
     pub input_noise: f64,
+    /// Extra weight of the loss at each training window's last frame, the position the
+    /// online causal policy (look-ahead 0, the segmenter node's default) reads, where the
+    /// backward LSTM has seen one frame: loss = mean over the window's frames +
+    /// `causal_weight` x the last frames' mean; 0 = none (the paper's). Ours: 1.0, which
+    /// raised online causal accuracy on each of 3 seeds by 0.5-0.8 points (shipped
+    /// model's embedding, RESULTS.md) and left the offline policy's within a point.
+    pub causal_weight: f64,
 }
 
 impl Default for SegmenterConfig {
@@ -272,6 +279,7 @@ impl Default for SegmenterConfig {
             steps: 1000,
             lr: 1e-3,
             input_noise: 0.2,
+            causal_weight: 1.0,
         }
     }
 }
@@ -566,6 +574,7 @@ batch = 64                   # windows per batch (the paper: 64)
 steps = 1000                 # Adam steps
 lr = 0.001
 input_noise = 0.2            # Gaussian noise (std per coordinate) on the training embeddings (the paper: 0)
+causal_weight = 1.0          # extra loss weight on each window's last frame (online causal's); the paper: 0
 
 [semi]                       # the semi-supervised rounds (m2v train --stage semi)
 max_rounds = 3               # most rounds of pseudo-labelling + retraining
@@ -603,7 +612,7 @@ impl EmbedConfig {
     /// The paper's size (Sec. IV-A, `configs/embed-paper-inception.toml`): Inception-v3 up
     /// to Mixed_5d at 320x240, two 512-deep convolutions, spatial softmax, FC 2048, 32-D;
     /// triplets with random negatives, batch 128, 30 epochs at 3e-4; the biLSTM 1500 steps
-    /// on the embeddings as they are (no input noise). Meant for a GPU, with the ImageNet weights in
+    /// on the embeddings as they are (no input noise, no causal weight). Meant for a GPU, with the ImageNet weights in
     /// `model.weights`.
     pub fn paper() -> Self {
         let mut c = Self::default();
@@ -617,6 +626,7 @@ impl EmbedConfig {
         c.train.lr = 3e-4;
         c.segmenter.steps = 1500;
         c.segmenter.input_noise = 0.0;
+        c.segmenter.causal_weight = 0.0;
         c
     }
 
@@ -855,6 +865,7 @@ impl EmbedConfig {
         }
         pos("segmenter.lr", self.segmenter.lr)?;
         nonneg("segmenter.input_noise", self.segmenter.input_noise)?;
+        nonneg("segmenter.causal_weight", self.segmenter.causal_weight)?;
         pos("pose.lr", self.pose.lr)?;
         nonneg("pose.noise_variance", self.pose.noise_variance)?;
         nonneg("semi.tolerance", self.semi.tolerance)?;

@@ -154,12 +154,17 @@ fn fit_segmenter_on(
     Ok((seg, acc))
 }
 
+/// Writes the segmenter part; `model.toml`'s record of the training configuration takes
+/// the `[segmenter]` settings it was trained with (a `--stage segmenter` run with another
+/// config than the embedding's must not leave the embedding's recipe on record).
 fn save_segmenter(
     dir: &Path,
     m: &mut checkpoint::ModelToml,
     seg: &crate::segmenter::Segmenter,
     acc: f64,
+    cfg: &crate::config::SegmenterConfig,
 ) -> Result<()> {
+    m.training.config.segmenter = cfg.clone();
     let sha = checkpoint::write_part(dir, SEGMENTER_FILE, |p| seg.save(p))?;
     m.segmenter = Some(SegmenterPart {
         file: SEGMENTER_FILE.into(),
@@ -188,7 +193,7 @@ pub fn stage_segmenter(req: &StageRequest) -> Result<SegmenterReport> {
         seconds: t0.elapsed().as_secs_f64(),
     };
     let mut m = ctx.m.clone();
-    save_segmenter(&req.dir, &mut m, &seg, acc)?;
+    save_segmenter(&req.dir, &mut m, &seg, acc, &req.config.segmenter)?;
     ctx.m = m;
     write_json(&req.dir.join("segmenter.json"), &report)?;
     Ok(report)
@@ -386,7 +391,7 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     }
     let mut m = ctx.m.clone();
     m.embed.sha256 = checkpoint::write_part(&req.dir, checkpoint::EMBED_FILE, |p| net.save(p))?;
-    save_segmenter(&req.dir, &mut m, &seg, final_acc)?;
+    save_segmenter(&req.dir, &mut m, &seg, final_acc, &req.config.segmenter)?;
     let report = SemiReport {
         supervised_test_accuracy: supervised,
         rounds,

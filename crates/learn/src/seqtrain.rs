@@ -1,6 +1,10 @@
 //! Training and scoring the biLSTM segmenter (paper Sec. III-B): random 64-frame windows
 //! of the labelled trials' embedded sequences (every view), cross-entropy over every
-//! frame of the window (padding of short trials ignored), Adam.
+//! frame of the window (padding of short trials ignored), Adam. With
+//! [`SegmenterConfig::causal_weight`] > 0 the loss adds that weight times the
+//! cross-entropy at each window's last frame: the one position that the online causal
+//! policy ([`crate::policy::Online`], look-ahead 0) reads, where the backward LSTM has
+//! seen a single frame.
 
 use crate::config::SegmenterConfig;
 use crate::error::{LearnError, Result};
@@ -47,6 +51,8 @@ pub fn train_segmenter(
     for step in 0..cfg.steps {
         let mut xs = Vec::with_capacity(cfg.batch);
         let mut ys: Vec<i64> = Vec::with_capacity(cfg.batch * w);
+        // the label at each window's last frame, and that frame's flat index in `ys`
+        let mut last: Vec<(i64, i64)> = Vec::with_capacity(cfg.batch);
         for _ in 0..cfg.batch {
             let (s, t) = usable[rng.random_range(0..usable.len())];
             let view = &s.views[rng.random_range(0..3)];
@@ -68,6 +74,10 @@ pub fn train_segmenter(
                 )?;
             }
             xs.push(x);
+            last.push((
+                (xs.len() - 1) as i64 * w as i64 + len as i64 - 1,
+                t[start + len - 1].map_or(-100, |c| c as i64),
+            ));
             ys.extend((0..w).map(|k| {
                 if k < len {
                     t[start + k].map_or(-100, |c| c as i64)
@@ -78,10 +88,18 @@ pub fn train_segmenter(
         }
         let x = Tensor::f_stack(&xs, 0)?;
         let y = Tensor::f_from_slice(&ys)?.f_to_device(seg.vs.device())?;
-        let logits = seg.logits(&x)?;
-        let loss = logits
-            .f_reshape([-1, classes as i64])?
-            .f_cross_entropy_loss::<Tensor>(&y, None, tch::Reduction::Mean, -100, 0.0)?;
+        let logits = seg.logits(&x)?.f_reshape([-1, classes as i64])?;
+        let mut loss =
+            logits.f_cross_entropy_loss::<Tensor>(&y, None, tch::Reduction::Mean, -100, 0.0)?;
+        if cfg.causal_weight > 0.0 && last.iter().any(|&(_, c)| c >= 0) {
+            let (rows, labels): (Vec<i64>, Vec<i64>) = last.into_iter().unzip();
+            let rows = Tensor::f_from_slice(&rows)?.f_to_device(seg.vs.device())?;
+            let labels = Tensor::f_from_slice(&labels)?.f_to_device(seg.vs.device())?;
+            let at_end = logits
+                .f_index_select(0, &rows)?
+                .f_cross_entropy_loss::<Tensor>(&labels, None, tch::Reduction::Mean, -100, 0.0)?;
+            loss = loss.f_add(&at_end.f_mul_scalar(cfg.causal_weight)?)?;
+        }
         let v = opt.minimise(&loss, cfg.lr, step, cfg.steps, "segmenter")?;
         progress.inc(1);
         if step % 50 == 0 {
@@ -158,8 +176,14 @@ mod tests {
         Vec::<f32>::try_from(&w).expect("f32 weights")
     }
 
+    /// libtorch's generator is one per process: tests that seed it run one at a time.
+    static TORCH_SEED: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
     #[test]
     fn input_noise_is_seeded_and_changes_training_only_when_asked_for() {
+        let _one = TORCH_SEED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let s = seqs();
         let targets: Targets<'_> = s
             .iter()
@@ -173,6 +197,7 @@ mod tests {
             steps: 30,
             lr: 1e-2,
             input_noise: noise,
+            causal_weight: 0.0,
         };
         let train = |noise: f64| {
             let seg = train_segmenter(&targets, 2, &cfg(noise), 7, &pb).expect("trains");
@@ -189,6 +214,62 @@ mod tests {
         assert!(
             clean_acc > 0.9 && noisy_acc > 0.9,
             "{clean_acc} {noisy_acc}"
+        );
+    }
+
+    #[test]
+    fn causal_weight_changes_training_only_when_asked_for() {
+        let _one = TORCH_SEED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let s = seqs();
+        let all_labelled: Targets<'_> = s
+            .iter()
+            .map(|q| (q, q.truth.iter().map(|&c| Some(c)).collect()))
+            .collect();
+        let pb = indicatif::ProgressBar::hidden();
+        let train = |w: f64, targets: &Targets<'_>| {
+            let cfg = SegmenterConfig {
+                hidden: 4,
+                window: 16,
+                batch: 4,
+                steps: 30,
+                lr: 1e-2,
+                input_noise: 0.0,
+                causal_weight: w,
+            };
+            weights(&train_segmenter(targets, 2, &cfg, 7, &pb).expect("trains"))
+        };
+        let plain = train(0.0, &all_labelled);
+        let causal = train(2.0, &all_labelled);
+        assert_eq!(causal, train(2.0, &all_labelled), "seeded");
+        assert_ne!(plain, causal, "the last frames' loss counted");
+        // windows of a 16-frame trial are the whole trial: with its last frame unlabelled
+        // the causal term is empty and training is the plain one
+        let short: Vec<TrialSeq> = s
+            .iter()
+            .map(|q| TrialSeq {
+                trial: q.trial.clone(),
+                user: q.user,
+                views: [0, 1, 2].map(|v| q.views[v].narrow(0, 12, 16)),
+                truth: q.truth[12..28].to_vec(),
+                labelled: true,
+                poses: q.poses[12..28].to_vec(),
+                source: q.source[12..28].to_vec(),
+            })
+            .collect();
+        let no_end: Targets<'_> = short
+            .iter()
+            .map(|q| {
+                let mut t: Vec<Option<usize>> = q.truth.iter().map(|&c| Some(c)).collect();
+                t[15] = None;
+                (q, t)
+            })
+            .collect();
+        assert_eq!(
+            train(0.0, &no_end),
+            train(2.0, &no_end),
+            "only the windows' last frames carry the extra loss"
         );
     }
 }

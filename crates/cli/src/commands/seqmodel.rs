@@ -12,7 +12,8 @@
 //!   features standardised by the training frames' mean and deviation;
 //! - `knn`: frame-wise k-NN (`--k`, 5) in the embedding space (`m2v_learn::knn`);
 //! - `rnn`: the paper's biLSTM (Sec. III-B) trained on these embeddings
-//!   (`m2v_learn::seqtrain`, `--rnn-steps`), offline labelling policy.
+//!   (`m2v_learn::seqtrain`, `--rnn-steps`), offline labelling policy, or online with
+//!   `--policy online --look-ahead L` as the segmenter node labels.
 //!
 //! The CSVs carry `frame,time_s,gesture,surgeme,confidence` (confidence 1: these
 //! models give labels, not calibrated probabilities). The models are
@@ -71,6 +72,17 @@ pub struct Args {
     /// embeddings; 0 = none (the paper's). Our recipe's 0.2 is the default.
     #[arg(long, default_value_t = 0.2, value_parser = super::embedding_noise)]
     rnn_noise: f64,
+    /// Extra loss weight on each biLSTM training window's last frame (the position the
+    /// online causal policy reads); 0 = none (the paper's).
+    #[arg(long, default_value_t = 0.0, value_parser = super::non_negative)]
+    rnn_causal_weight: f64,
+    /// The biLSTM's labelling policy: offline (the paper's: the window centred on each
+    /// frame) | online.
+    #[arg(long, default_value = "offline")]
+    policy: String,
+    /// Online look-ahead in frames, 0 (causal) ..= 63 (with --policy online).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=63))]
+    look_ahead: Option<u64>,
     /// Seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -78,6 +90,15 @@ pub struct Args {
 
 /// Runs `m2v seqmodel`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    let rnn_look_ahead = match (args.policy.as_str(), args.look_ahead) {
+        ("offline", None) => None,
+        ("offline", Some(_)) => anyhow::bail!("--look-ahead applies to --policy online"),
+        ("online", l) => Some(l.unwrap_or(0) as usize),
+        (p, _) => anyhow::bail!("--policy {p:?}: expected offline or online"),
+    };
+    if args.kind != Kind::Rnn && (rnn_look_ahead.is_some() || args.rnn_causal_weight > 0.0) {
+        anyhow::bail!("--policy online and --rnn-causal-weight apply to --kind rnn");
+    }
     let opts = SeqOptions {
         states: args.states,
         iters: args.iters,
@@ -91,8 +112,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             window: args.rnn_window,
             hidden: args.rnn_hidden,
             input_noise: args.rnn_noise,
+            causal_weight: args.rnn_causal_weight,
             ..m2v_learn::config::SegmenterConfig::default()
         },
+        rnn_look_ahead,
         seed: args.seed,
     };
     let s = fit_predict_write(args.kind, &args.embed, &args.root, &args.out, &opts)?;
