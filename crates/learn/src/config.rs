@@ -266,7 +266,7 @@ pub struct SegmenterConfig {
     /// backward LSTM has seen one frame: loss = mean over the window's frames +
     /// `causal_weight` x the last frames' mean; 0 = none (the paper's). Ours: 1.0, which
     /// raised online causal accuracy on each of 3 seeds by 0.5-0.8 points (shipped
-    /// model's embedding, RESULTS.md) and left the offline policy's within a point.
+    /// model's embedding, RESULTS.md) and moved the offline policy's by +0.3 to -0.9.
     pub causal_weight: f64,
 }
 
