@@ -51,7 +51,7 @@ pub fn train_segmenter(
     for step in 0..cfg.steps {
         let mut xs = Vec::with_capacity(cfg.batch);
         let mut ys: Vec<i64> = Vec::with_capacity(cfg.batch * w);
-        // the label at each window's last frame, and that frame's flat index in `ys`
+        // each window's last frame: its flat index in `ys`, and its label
         let mut last: Vec<(i64, i64)> = Vec::with_capacity(cfg.batch);
         for _ in 0..cfg.batch {
             let (s, t) = usable[rng.random_range(0..usable.len())];
