@@ -70,6 +70,22 @@ pub fn positive(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--policy offline|online` with `--look-ahead L` (online only; 0 = causal when absent):
+/// how `m2v predict` and `m2v seqmodel` label frames.
+#[cfg(feature = "learn")]
+pub fn labelling_policy(
+    policy: &str,
+    look_ahead: Option<u64>,
+) -> anyhow::Result<m2v_learn::predict::Policy> {
+    use m2v_learn::predict::Policy;
+    Ok(match (policy, look_ahead) {
+        ("offline", None) => Policy::Offline,
+        ("offline", Some(_)) => anyhow::bail!("--look-ahead applies to --policy online"),
+        ("online", l) => Policy::Online(l.unwrap_or(0) as usize),
+        (p, _) => anyhow::bail!("--policy {p:?}: expected offline or online"),
+    })
+}
+
 /// Clap value parser: a finite number >= 0.
 pub fn non_negative(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {

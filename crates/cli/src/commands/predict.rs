@@ -54,18 +54,9 @@ pub struct Args {
     cache: Option<PathBuf>,
 }
 
-fn policy(args: &Args) -> anyhow::Result<Policy> {
-    Ok(match (args.policy.as_str(), args.look_ahead) {
-        ("offline", None) => Policy::Offline,
-        ("offline", Some(_)) => bail!("--look-ahead applies to --policy online"),
-        ("online", l) => Policy::Online(l.unwrap_or(0) as usize),
-        (p, _) => bail!("--policy {p:?}: expected offline or online"),
-    })
-}
-
 /// Runs `m2v predict`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let policy = policy(args)?;
+    let policy = super::labelling_policy(&args.policy, args.look_ahead)?;
     if !(args.source_fps.is_finite() && args.source_fps > 0.0) {
         bail!(
             "--source-fps {}: must be a finite number > 0",

@@ -90,11 +90,9 @@ pub struct Args {
 
 /// Runs `m2v seqmodel`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let rnn_look_ahead = match (args.policy.as_str(), args.look_ahead) {
-        ("offline", None) => None,
-        ("offline", Some(_)) => anyhow::bail!("--look-ahead applies to --policy online"),
-        ("online", l) => Some(l.unwrap_or(0) as usize),
-        (p, _) => anyhow::bail!("--policy {p:?}: expected offline or online"),
+    let rnn_look_ahead = match super::labelling_policy(&args.policy, args.look_ahead)? {
+        m2v_learn::predict::Policy::Offline => None,
+        m2v_learn::predict::Policy::Online(l) => Some(l),
     };
     if args.kind != Kind::Rnn && (rnn_look_ahead.is_some() || args.rnn_causal_weight > 0.0) {
         anyhow::bail!("--policy online and --rnn-causal-weight apply to --kind rnn");
