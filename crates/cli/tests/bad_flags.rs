@@ -1,7 +1,9 @@
 //! Every numeric flag of every subcommand refuses NaN, infinities and negatives (and zero
 //! where zero makes no sense) at parse time: a clean clap error within 5 s, never a panic,
 //! a hang or a run on a nonsense value. The subcommands and flags are read from `--help`,
-//! so a new flag is covered the day it is added.
+//! so a new flag is covered the day it is added. Absurd values in a `--config` file or a
+//! model.toml end the run cleanly too, naming the key and writing nothing (one field per
+//! section here; every field in-process in `crates/learn/tests/absurd_fields.rs`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -258,12 +260,25 @@ fn with_value(text: &str, i: usize, value: &str) -> String {
 
 const ABSURD: [&str; 5] = ["nan", "inf", "-1", "0", "1000000000"];
 
+/// The first numeric field of every section: every field at every absurd value goes
+/// through the same parser in-process (`crates/learn/tests/absurd_fields.rs`, in
+/// milliseconds); here each section's field shows the binary's side of it, a clean
+/// exit naming the key and nothing written (each `m2v` start costs libtorch's half
+/// second, and all of them took minutes).
+fn one_per_section(fields: Vec<(usize, String, String)>) -> Vec<(usize, String, String)> {
+    let mut seen = std::collections::BTreeSet::new();
+    fields
+        .into_iter()
+        .filter(|(_, section, _)| seen.insert(section.clone()))
+        .collect()
+}
+
 #[test]
-fn every_numeric_config_field_at_absurd_values_fails_cleanly_and_writes_nothing() {
+fn absurd_config_fields_fail_train_cleanly_and_write_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let text = common::m2v_ok(&["train", "--show-default-config"]);
-    let fields = numeric_fields(&text);
-    assert!(fields.len() > 20, "{fields:?}");
+    let fields = one_per_section(numeric_fields(&text));
+    assert!(fields.len() >= 6, "{fields:?}");
     let cfg = tmp.path().join("c.toml");
     let out = tmp.path().join("out");
     let mut accepted = Vec::new();
@@ -294,7 +309,10 @@ fn every_numeric_config_field_at_absurd_values_fails_cleanly_and_writes_nothing(
                     "{section}.{key} = {v} was accepted: {err}"
                 );
             } else {
-                assert!(err.contains(key.as_str()), "{section}.{key} = {v}: {err}");
+                assert!(
+                    err.contains(key.as_str()) && err.contains(cfg.to_str().unwrap()),
+                    "{section}.{key} = {v}: {err}"
+                );
             }
         }
     }
@@ -302,20 +320,25 @@ fn every_numeric_config_field_at_absurd_values_fails_cleanly_and_writes_nothing(
 }
 
 #[test]
-fn every_numeric_model_toml_field_at_absurd_values_is_refused_by_model_info() {
+fn absurd_model_toml_fields_are_refused_by_model_info() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = common::copy_shipped_model(&tmp.path().join("m"));
     let toml = dir.join("model.toml");
     let text = std::fs::read_to_string(&toml).unwrap();
+    let fields = one_per_section(numeric_fields(&text));
+    assert!(fields.len() >= 6, "{fields:?}");
     let mut accepted = Vec::new();
-    for (i, section, key) in numeric_fields(&text) {
+    for (i, section, key) in fields {
         for v in ABSURD {
             std::fs::write(&toml, with_value(&text, i, v)).unwrap();
             let (code, err) = run_to_end(&["model", "info", dir.to_str().unwrap()]);
             if code == 0 {
                 accepted.push(format!("{section}.{key} = {v}"));
             } else {
-                assert!(err.contains(key.as_str()), "{section}.{key} = {v}: {err}");
+                assert!(
+                    err.contains(key.as_str()) && err.contains("model.toml"),
+                    "{section}.{key} = {v}: {err}"
+                );
             }
         }
     }

@@ -28,6 +28,20 @@ fn with_columns<'a>(args: &[&'a str], columns: &'a str) -> Vec<&'a str> {
     v
 }
 
+/// Every trained embedding of these tests at the smallest size that still trains (32x24
+/// frames, a narrow backbone and head): the tests check what the experiments write and
+/// resume, not what they score, and at the `--quick` size the convolutions took minutes.
+const TINY: [&str; 8] = [
+    "--embed-set",
+    "model.size=32x24",
+    "--embed-set",
+    "model.head_channels=16",
+    "--embed-set",
+    "model.head_fc=32",
+    "--embed-set",
+    "model.small_channels=[8,8,16,16,16]",
+];
+
 fn json(p: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
@@ -53,14 +67,16 @@ fn table1_cells_resume_and_refuse_other_settings() {
             "--quick-epochs",
             epochs,
             "--rnn-steps",
-            "40",
+            "4",
             "--rows",
             "ipca,images,m2v",
             "--columns",
             "knn,hmm,hsmm,crf,rnn",
         ]
-        .map(String::from)
-        .to_vec()
+        .iter()
+        .chain(TINY.iter())
+        .map(|s| (*s).to_owned())
+        .collect()
     };
     let a1 = args("1");
     let a: Vec<&str> = a1.iter().map(String::as_str).collect();
@@ -184,22 +200,34 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     let r = root.to_str().unwrap();
     let c = cache.to_str().unwrap();
     let pose = tmp.path().join("pose");
-    let text = m2v_ok(&[
-        "experiment",
-        "pose",
-        "--root",
-        r,
-        "--out",
-        pose.to_str().unwrap(),
-        "--cache",
-        c,
-        "--quick",
-        "--quick-epochs",
-        "1",
-        "--rnn-steps",
-        "40",
-    ]);
+    let pose_args = |steps: &'static str| -> Vec<String> {
+        [
+            "experiment",
+            "pose",
+            "--root",
+            r,
+            "--out",
+            pose.to_str().unwrap(),
+            "--cache",
+            c,
+            "--quick",
+            "--quick-epochs",
+            "1",
+            "--rnn-steps",
+            "4",
+            "--pose-steps",
+            steps,
+        ]
+        .iter()
+        .chain(TINY.iter())
+        .map(|s| (*s).to_owned())
+        .collect()
+    };
+    let p50 = pose_args("50");
+    let text = m2v_ok(&p50.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(text.contains("| **M2V - Per** | 0.15 |"), "{text}");
+    let x = json(&pose.join("experiment.json"));
+    assert_eq!(x["pose_steps"], 50, "{x}");
     let t = json(&pose.join("table2.json"));
     for row in ["images-all", "m2v-all", "m2v-per"] {
         let cells = t["rows"][row].as_array().unwrap();
@@ -210,6 +238,10 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
         }
     }
     is_png(&pose.join("figures/fig4_pose.png"));
+    // its cells were trained with 50 steps: another budget in the same OUT is refused
+    let p60 = pose_args("60");
+    let (ok, _, err) = m2v(&p60.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!ok && err.contains("other settings"), "{err}");
 
     let fr = tmp.path().join("fraction");
     let fraction: Vec<&str> = vec![
@@ -225,10 +257,11 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
         "--quick-epochs",
         "1",
         "--rnn-steps",
-        "40",
+        "4",
         "--fractions",
         "1,all",
     ];
+    let fraction = [&fraction[..], &TINY[..]].concat();
     let text = m2v_ok(&fraction);
     assert!(text.contains("| triplet-rnn-ss |"), "{text}");
     let f = json(&fr.join("fig5.json"));
@@ -287,27 +320,33 @@ fn table1_louo_runs_a_fold_per_surgeon_and_averages_over_folds() {
     let root = tmp.path().join("syn");
     common::synth(&root, 2, 2, "160x120", 32);
     let out = tmp.path().join("louo");
-    let text = m2v_ok(&[
-        "experiment",
-        "table1",
-        "--protocol",
-        "louo",
-        "--root",
-        root.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--cache",
-        tmp.path().join("cache").to_str().unwrap(),
-        "--quick",
-        "--quick-epochs",
-        "1",
-        "--rnn-steps",
-        "20",
-        "--rows",
-        "m2v",
-        "--columns",
-        "knn,rnn",
-    ]);
+    let text = m2v_ok(
+        &[
+            "experiment",
+            "table1",
+            "--protocol",
+            "louo",
+            "--root",
+            root.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--cache",
+            tmp.path().join("cache").to_str().unwrap(),
+            "--quick",
+            "--quick-epochs",
+            "1",
+            "--rnn-steps",
+            "4",
+            "--rows",
+            "m2v",
+            "--columns",
+            "knn,rnn",
+        ]
+        .iter()
+        .chain(TINY.iter())
+        .copied()
+        .collect::<Vec<_>>(),
+    );
     assert!(
         text.contains("Table I under LOUO: 2 folds")
             && text.contains("| TCN (video), published | 0.817 | 86.6 | 0.910 |"),

@@ -45,13 +45,13 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
                 "20",
             ],
         ),
-        ("rnn", vec!["--rnn-steps", "20"]),
+        ("rnn", vec!["--rnn-steps", "4"]),
         // the segmenter node's policy, trained with the causal weight
         (
             "rnn",
             vec![
                 "--rnn-steps",
-                "20",
+                "4",
                 "--rnn-causal-weight",
                 "1",
                 "--policy",

@@ -55,6 +55,9 @@ pub struct Common {
     /// The train/test split every cell of this OUT uses (the paper's, or one fold of
     /// LOUO/LOSO: `table1 --protocol louo` runs each fold in its own OUT).
     pub split: Split,
+    /// Adam steps of Table II's pose networks, instead of the size's (1500 with `quick`,
+    /// `[pose] steps` otherwise).
+    pub pose_steps: Option<usize>,
 }
 
 /// The tables of the embedding's configuration that `--embed-set` may write.
@@ -144,6 +147,11 @@ impl Common {
         }
         if self.paper {
             v["paper"] = true.into();
+        }
+        // the pose networks' budget, when not the size's: left implicit as well, so that
+        // an OUT of the sizes' budgets is every experiment's
+        if let Some(n) = self.pose_steps {
+            v["pose_steps"] = n.into();
         }
         // the biLSTM's recipe as the cells get it (the size's, --rnn-steps, --rnn-noise):
         // an OUT made under another (before 1000 steps with input noise 0.2 were the

@@ -147,6 +147,9 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
                     config.pose.steps = 1500;
                     config.pose.noise_passes = 1;
                 }
+                if let Some(n) = c.pose_steps {
+                    config.pose.steps = n;
+                }
                 if *emb == "m2v" {
                     copy_embedding(source, tmp)?;
                     stage_pose(&StageRequest {

@@ -109,7 +109,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             )?;
         }
         Which::Pose(a) => {
-            m2v_experiment::pose::run(&a.common.settings(), a.model.as_deref(), &mut stdout)?;
+            let c = m2v_experiment::cells::Common {
+                pose_steps: a.pose_steps,
+                ..a.common.settings()
+            };
+            m2v_experiment::pose::run(&c, a.model.as_deref(), &mut stdout)?;
         }
     }
     Ok(())
@@ -179,6 +183,7 @@ impl Common {
             commit: env!("M2V_GIT_COMMIT").into(),
             split: m2v_learn::config::Split::Paper,
             paper: self.paper,
+            pose_steps: None,
         }
     }
 }
@@ -242,4 +247,9 @@ pub struct PoseArgs {
     /// A trained Motion2Vec model directory to decode from, instead of training one.
     #[arg(long)]
     model: Option<PathBuf>,
+    /// Adam steps of each pose network, instead of the size's (1500 with --quick, `[pose]
+    /// steps` = 3000 otherwise). experiment.json records it: an OUT made with other steps
+    /// is refused.
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pose_steps: Option<usize>,
 }
