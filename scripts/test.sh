@@ -15,12 +15,21 @@ cargo clippy --workspace --all-targets --quiet -- -D warnings
 step "cargo build"
 cargo build --workspace --quiet
 step "cargo build -p m2v --no-default-features (bag, kin, msgs, data, synth, eval without libtorch)"
-cargo build -p m2v --no-default-features --quiet --target-dir "${CARGO_TARGET_DIR:-$PWD/target}/no-torch"
-if ldd "${CARGO_TARGET_DIR:-$PWD/target}/no-torch/debug/m2v" | grep -q 'libtorch'; then
+# in the same target dir: the dependencies both builds share are built once (cargo keeps
+# each feature set's artifacts apart); only target/debug/m2v is the torch-free one until
+# the next `cargo build` links the full one there again
+debug="${CARGO_TARGET_DIR:-$PWD/target}/debug"
+cargo build -p m2v --no-default-features --quiet
+if ldd "$debug/m2v" | grep -q 'libtorch'; then
   echo "the --no-default-features m2v links libtorch" >&2
   exit 1
 fi
-"${CARGO_TARGET_DIR:-$PWD/target}/no-torch/debug/m2v" msgs list >/dev/null
+"$debug/m2v" msgs list >/dev/null
+cargo build --workspace --quiet
+if ! ldd "$debug/m2v" | grep -q 'libtorch'; then
+  echo "cargo build --workspace left the torch-free m2v in $debug" >&2
+  exit 1
+fi
 step "cargo test"
 cargo test --workspace
 step "python interop checks"
