@@ -32,6 +32,10 @@ pub struct Common {
     pub quick: bool,
     /// Seeds to average over (default: 1 with `quick`, the paper's 4 without).
     pub seeds: Option<u64>,
+    /// The first seed (seeds run `first_seed..first_seed + seeds`), so that more seeds
+    /// can be added to a cell in another OUT, or on another machine, without rerunning
+    /// the first ones.
+    pub first_seed: u64,
     /// Backbone weights (safetensors by torchvision name) for the paper size.
     pub weights: Option<PathBuf>,
     /// Frame cache directory.
@@ -74,7 +78,8 @@ pub const EMBED_SET_OWNED: [&str; 5] = [
 impl Common {
     /// The seeds.
     pub fn seed_list(&self, full: u64) -> Vec<u64> {
-        (0..self.seeds.unwrap_or(if self.quick { 1 } else { full })).collect()
+        let n = self.seeds.unwrap_or(if self.quick { 1 } else { full });
+        (self.first_seed..self.first_seed + n).collect()
     }
 
     /// The embedding configuration of this size for `loss` and `seed`, with
@@ -459,4 +464,46 @@ pub fn mean_std(v: &[f64]) -> (f64, f64) {
     let m = v.iter().sum::<f64>() / v.len() as f64;
     let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64;
     (m, var.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn common(quick: bool, seeds: Option<u64>, first_seed: u64) -> Common {
+        Common {
+            root: PathBuf::from("root"),
+            out: PathBuf::from("out"),
+            quick,
+            seeds,
+            first_seed,
+            weights: None,
+            cache: None,
+            quick_epochs: 2,
+            rnn_steps: None,
+            rnn_noise: None,
+            embed_set: Vec::new(),
+            commit: "test".into(),
+            paper: false,
+            split: Split::Paper,
+            pose_steps: None,
+        }
+    }
+
+    #[test]
+    fn seeds_start_at_the_first_seed() {
+        assert_eq!(common(true, None, 0).seed_list(4), vec![0]);
+        assert_eq!(common(false, None, 0).seed_list(4), vec![0, 1, 2, 3]);
+        assert_eq!(common(true, Some(2), 2).seed_list(4), vec![2, 3]);
+        assert_eq!(common(false, None, 5).seed_list(4), vec![5, 6, 7, 8]);
+        // each seed's embedding is trained with that seed
+        let c = common(true, Some(2), 2);
+        let seeds: Vec<u64> = c
+            .seed_list(4)
+            .into_iter()
+            .map(|s| c.embed_config(LossKind::Triplet, s).map(|e| e.train.seed))
+            .collect::<anyhow::Result<_>>()
+            .unwrap();
+        assert_eq!(seeds, vec![2, 3]);
+    }
 }

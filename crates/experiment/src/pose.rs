@@ -8,9 +8,9 @@
 //! Fig. 4 (`figures/fig4_pose.png`): decoded against ground-truth positions of the first
 //! test trial, images-all and M2V-all without noise.
 //!
-//! Layout of OUT (shared with `table1`, whose seed-0 M2V and Images models these are):
-//! `cells/m2v/seed0/model` (the embedding, trained unless [`run`] is given a model),
-//! `cells/images/seed0/model`, `cells/<row>-noise<v>/` (a copy of the embedding with its
+//! Layout of OUT (shared with `table1`, whose first-seed M2V and Images models these are;
+//! seed 0 unless `--first-seed`): `cells/m2v/seed0/model` (the embedding, trained unless
+//! [`run`] is given a model), `cells/images/seed0/model`, `cells/<row>-noise<v>/` (a copy of the embedding with its
 //! pose networks, `pose.json`), `table2.json`, `table2.md`, `figures/`.
 
 use crate::cells::{Common, cells_bar, once, trained_model, untrained_model, write_result};
@@ -118,18 +118,20 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
     let _lock = c.open_out()?;
     let cells = c.out.join("cells");
     let pb = cells_bar(2 + 6, "pose  ");
-    let cfg = c.embed_config(LossKind::Triplet, 0)?;
+    // one seed: the first (0 unless --first-seed)
+    let seed = c.first_seed;
+    let cfg = c.embed_config(LossKind::Triplet, seed)?;
     let m2v = match model {
         Some(m) => m.to_owned(),
         None => {
             pb.set_message("M2V embedding");
-            let dir = cells.join("m2v/seed0/model");
+            let dir = cells.join(format!("m2v/seed{seed}/model"));
             trained_model(&dir, &c.root, &cfg, &c.commit)?;
             dir
         }
     };
     pb.inc(1);
-    let images = cells.join("images/seed0/model");
+    let images = cells.join(format!("images/seed{seed}/model"));
     untrained_model(&images, &c.root, &cfg, &c.commit)?;
     pb.inc(1);
     let mut rows = BTreeMap::new();

@@ -472,13 +472,17 @@ pub fn run(
     let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
     let table = cells_table(c, &ds, &rows, &columns)?;
     let figs = write_result(&c.out, "table1", &table, &markdown(&table), report)?;
-    // the figures show M2V (or the last row run) with seed 0
+    // the figures show M2V (or the last row run) with the first seed (0 unless --first-seed)
     let shown = if rows.contains(&Row::M2v) {
         Row::M2v
     } else {
         rows.last().copied().unwrap_or(Row::M2v)
     };
-    let cell = c.out.join("cells").join(shown.name()).join("seed0");
+    let cell = c
+        .out
+        .join("cells")
+        .join(shown.name())
+        .join(format!("seed{}", c.first_seed));
     crate::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
         .context("drawing the figures")?;
     crate::cells::report_figures(report, &figs, table.seconds)?;

@@ -141,6 +141,11 @@ pub struct Common {
     /// Seeds to average over (default: 1 with --quick, the paper's 4 without).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=16))]
     pub seeds: Option<u64>,
+    /// The first seed: `--seeds N --first-seed K` runs seeds K..K+N-1, to add seeds to
+    /// a cell run elsewhere without rerunning the first ones (each seed's cells are its
+    /// own, so an OUT may also hold seeds of several runs).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=1000))]
+    pub first_seed: u64,
     /// Backbone weights (safetensors by torchvision name) for the paper size.
     #[arg(long)]
     pub weights: Option<PathBuf>,
@@ -174,6 +179,7 @@ impl Common {
             out: self.out.clone(),
             quick: self.quick,
             seeds: self.seeds,
+            first_seed: self.first_seed,
             weights: self.weights.clone(),
             cache: self.cache.clone(),
             quick_epochs: self.quick_epochs,
