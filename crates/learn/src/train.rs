@@ -177,6 +177,18 @@ pub fn knn1(
     Ok(knn::accuracy(&pred, &truth))
 }
 
+/// The share of the commonest label in `truth` when a classifier's `accuracy` on it is no
+/// better than always naming that label (an embedding that did not learn), else `None`.
+pub fn not_learned(accuracy: f64, truth: &[usize]) -> Option<f64> {
+    let mut counts = std::collections::BTreeMap::<usize, usize>::new();
+    for &t in truth {
+        *counts.entry(t).or_default() += 1;
+    }
+    let top = counts.values().copied().max()?;
+    let share = top as f64 / truth.len() as f64;
+    (accuracy <= share).then_some(share)
+}
+
 /// The loss of one batch, or `None` when the batch holds no usable tuple.
 fn batch_loss(
     cfg: &EmbedConfig,
@@ -753,6 +765,16 @@ impl<'a> Run<'a> {
         let query = self.sets.test.all_frames();
         let s = &self.sets;
         let acc = knn1(&self.net, &s.train, &self.labelled_refs, &s.test, &query)?;
+        let truth: Vec<usize> = query
+            .iter()
+            .map(|&(v, i)| s.test.videos[v].truth[i])
+            .collect();
+        if let Some(share) = not_learned(acc, &truth) {
+            log::warn!(
+                "{}: the embedding did not learn: its 1-NN test accuracy {acc:.3} is no better than always naming the commonest surgeme ({share:.3} of the test frames); train it again with another train.seed or more epochs (metrics.jsonl has the loss per epoch)",
+                out.display()
+            );
+        }
         let report = EmbedReport {
             model_id: m.id,
             epochs,
@@ -846,4 +868,19 @@ pub fn write_untrained(req: &TrainRequest) -> Result<()> {
     };
     checkpoint::write_model(out, &net, &ClassMap::suturing(), cfg.data.fps, info)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::not_learned;
+
+    #[test]
+    fn an_embedding_no_better_than_the_commonest_surgeme_did_not_learn() {
+        // 3 of 5 frames are surgeme 2: always naming it scores 0.6
+        let truth = [2, 2, 1, 2, 0];
+        assert_eq!(not_learned(0.5, &truth), Some(0.6));
+        assert_eq!(not_learned(0.6, &truth), Some(0.6));
+        assert_eq!(not_learned(0.8, &truth), None);
+        assert_eq!(not_learned(0.0, &[]), None);
+    }
 }
