@@ -35,6 +35,7 @@ const ZERO_OK: &[&str] = &[
     "--seed",
     "--domain-id",
     "--rnn-noise",
+    "--first-seed",
 ];
 
 fn help(path: &[String]) -> String {
