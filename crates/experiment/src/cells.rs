@@ -82,6 +82,14 @@ impl Common {
         (self.first_seed..self.first_seed + n).collect()
     }
 
+    /// The directory of one cell: `OUT/cells/<name>/seed<S>`.
+    pub fn cell_dir(&self, name: &str, seed: u64) -> PathBuf {
+        self.out
+            .join("cells")
+            .join(name)
+            .join(format!("seed{seed}"))
+    }
+
     /// The embedding configuration of this size for `loss` and `seed`, with
     /// [`Common::embed_set`] written over it.
     pub fn embed_config(&self, loss: LossKind, seed: u64) -> anyhow::Result<EmbedConfig> {

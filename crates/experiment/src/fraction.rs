@@ -339,7 +339,7 @@ impl Shares<'_> {
         self.pb.set_message(format!("svTCN seed {seed}"));
         let svtcn = row_embedding(Row::Svtcn, seed, c, self.ds)?;
         self.pb.inc(1);
-        let full_cell = c.out.join("cells").join("m2v").join(format!("seed{seed}"));
+        let full_cell = c.cell_dir("m2v", seed);
         self.pb
             .set_message(format!("triplet, all labelled, seed {seed}"));
         let mut full_cfg = c.embed_config(LossKind::Triplet, seed)?;
@@ -364,15 +364,12 @@ impl Shares<'_> {
     ) -> anyhow::Result<()> {
         let c = self.c;
         // with every trial labelled, the triplet embedding is Table I's M2V row
-        let cell = c
-            .out
-            .join("cells")
-            .join(if f == Labelled::All {
-                "m2v".to_owned()
-            } else {
-                format!("m2v-f{}", tag(f))
-            })
-            .join(format!("seed{seed}"));
+        let name = if f == Labelled::All {
+            "m2v".to_owned()
+        } else {
+            format!("m2v-f{}", tag(f))
+        };
+        let cell = c.cell_dir(&name, seed);
         std::fs::create_dir_all(&cell)?;
         self.pb
             .set_message(format!("triplet, {f} labelled, seed {seed}"));

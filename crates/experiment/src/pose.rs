@@ -10,8 +10,9 @@
 //!
 //! Layout of OUT (shared with `table1`, whose first-seed M2V and Images models these are;
 //! seed 0 unless `--first-seed`): `cells/m2v/seed0/model` (the embedding, trained unless
-//! [`run`] is given a model), `cells/images/seed0/model`, `cells/<row>-noise<v>/` (a copy of the embedding with its
-//! pose networks, `pose.json`), `table2.json`, `table2.md`, `figures/`.
+//! [`run`] is given a model), `cells/images/seed0/model`, `cells/<row>-noise<v>/` (a copy
+//! of the embedding with its pose networks, `pose.json`), `table2.json`, `table2.md`,
+//! `figures/`.
 
 use crate::cells::{Common, cells_bar, once, trained_model, untrained_model, write_result};
 use crate::seqmodel::{Seq, load, load_split, to_tensor};
@@ -125,13 +126,13 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
         Some(m) => m.to_owned(),
         None => {
             pb.set_message("M2V embedding");
-            let dir = cells.join(format!("m2v/seed{seed}/model"));
+            let dir = c.cell_dir("m2v", seed).join("model");
             trained_model(&dir, &c.root, &cfg, &c.commit)?;
             dir
         }
     };
     pb.inc(1);
-    let images = cells.join(format!("images/seed{seed}/model"));
+    let images = c.cell_dir("images", seed).join("model");
     untrained_model(&images, &c.root, &cfg, &c.commit)?;
     pb.inc(1);
     let mut rows = BTreeMap::new();

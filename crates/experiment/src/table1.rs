@@ -357,11 +357,7 @@ pub fn backbone_features(
 
 /// The embedding directory of a row and seed, made once (training it first).
 pub fn row_embedding(row: Row, seed: u64, c: &Common, ds: &Dataset) -> anyhow::Result<PathBuf> {
-    let cell = c
-        .out
-        .join("cells")
-        .join(row.name())
-        .join(format!("seed{seed}"));
+    let cell = c.cell_dir(row.name(), seed);
     std::fs::create_dir_all(&cell).with_context(|| format!("creating {}", cell.display()))?;
     let embed = cell.join("embed");
     let model = cell.join("model");
@@ -478,11 +474,7 @@ pub fn run(
     } else {
         rows.last().copied().unwrap_or(Row::M2v)
     };
-    let cell = c
-        .out
-        .join("cells")
-        .join(shown.name())
-        .join(format!("seed{}", c.first_seed));
+    let cell = c.cell_dir(shown.name(), c.first_seed);
     crate::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
         .context("drawing the figures")?;
     crate::cells::report_figures(report, &figs, table.seconds)?;
@@ -551,10 +543,7 @@ fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> anyh
                     continue;
                 }
                 let json = c
-                    .out
-                    .join("cells")
-                    .join(row.name())
-                    .join(format!("seed{seed}"))
+                    .cell_dir(row.name(), seed)
                     .join(format!("{}.json", kind.name()));
                 if json.is_file() {
                     let text = std::fs::read_to_string(&json)

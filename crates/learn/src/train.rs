@@ -165,16 +165,13 @@ pub fn knn1(
 ) -> Result<f64> {
     let r = embed_frames(net, train, reference, 64)?;
     let q = embed_frames(net, test, query, 64)?;
-    let labels: Vec<usize> = reference
-        .iter()
-        .map(|&(v, i)| train.videos[v].truth[i])
-        .collect();
-    let truth: Vec<usize> = query
-        .iter()
-        .map(|&(v, i)| test.videos[v].truth[i])
-        .collect();
-    let pred = knn::knn_predict(&r, &labels, &q, 1)?;
-    Ok(knn::accuracy(&pred, &truth))
+    let pred = knn::knn_predict(&r, &labels_of(train, reference), &q, 1)?;
+    Ok(knn::accuracy(&pred, &labels_of(test, query)))
+}
+
+/// The true label of each frame `refs` of `set`.
+fn labels_of(set: &FrameSet, refs: &[FrameRef]) -> Vec<usize> {
+    refs.iter().map(|&(v, i)| set.videos[v].truth[i]).collect()
 }
 
 /// The share of the commonest label in `truth` when a classifier's `accuracy` on it is no
@@ -765,11 +762,7 @@ impl<'a> Run<'a> {
         let query = self.sets.test.all_frames();
         let s = &self.sets;
         let acc = knn1(&self.net, &s.train, &self.labelled_refs, &s.test, &query)?;
-        let truth: Vec<usize> = query
-            .iter()
-            .map(|&(v, i)| s.test.videos[v].truth[i])
-            .collect();
-        if let Some(share) = not_learned(acc, &truth) {
+        if let Some(share) = not_learned(acc, &labels_of(&s.test, &query)) {
             log::warn!(
                 "{}: the embedding did not learn: its 1-NN test accuracy {acc:.3} is no better than always naming the commonest surgeme ({share:.3} of the test frames); train it again with another train.seed or more epochs (metrics.jsonl has the loss per epoch)",
                 out.display()
