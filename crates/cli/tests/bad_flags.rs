@@ -36,6 +36,8 @@ const ZERO_OK: &[&str] = &[
     "--domain-id",
     "--rnn-noise",
     "--first-seed",
+    "--semi-epochs",
+    "--semi-min-confidence",
 ];
 
 fn help(path: &[String]) -> String {

@@ -309,6 +309,36 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     assert!((1..=2).contains(&rounds.len()), "{semi}");
     assert!(rounds[0]["kept_frames"].as_u64().unwrap() > 0, "{semi}");
     is_png(&fr.join("figures/fig5_labeled_fraction-r2-pseudo.png"));
+
+    // self-training of the biLSTM alone: the rounds keep the embedding
+    let mut st = fraction.clone();
+    st.extend(["--semi-epochs", "0"]);
+    let (ok, _, err) = m2v(&st);
+    assert!(!ok && err.contains("--semi-pseudo-segmenter"), "{err}");
+    st.extend([
+        "--semi-pseudo-segmenter",
+        "--semi-min-confidence",
+        "0.05",
+        "--semi-top-k",
+        "1000000",
+    ]);
+    let text = m2v_ok(&st);
+    assert!(
+        text.contains("semi-supervised recipe e0-pseudo-k1000000-c0.05"),
+        "{text}"
+    );
+    let g = json(&fr.join("fig5-e0-pseudo-k1000000-c0.05.json"));
+    assert_eq!(g["semi_config"]["epochs"], 0);
+    assert_eq!(g["semi_config"]["min_confidence"], 0.05);
+    assert_eq!(g["semi_config"]["top_k"], 1_000_000);
+    let cell = fr.join("cells/m2v-f1/seed0");
+    assert_eq!(
+        std::fs::read(cell.join("ss-e0-pseudo-k1000000-c0.05/embed.safetensors")).unwrap(),
+        std::fs::read(cell.join("model/embed.safetensors")).unwrap(),
+        "the embedding changed"
+    );
+    let semi = json(&cell.join("ss-e0-pseudo-k1000000-c0.05/semi.json"));
+    assert_eq!(semi["rounds"].as_array().unwrap().len(), 1, "{semi}");
 }
 
 /// Issue 24: Table I under LOUO, the protocol of the JIGSAWS literature: one fold per

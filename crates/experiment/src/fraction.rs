@@ -81,6 +81,13 @@ pub struct SemiRecipe {
     /// Each round's segmenter also trains on the kept pseudo-labels (`[semi]
     /// segmenter_pseudo`; the paper's trains on the labelled trials only).
     pub segmenter_pseudo: bool,
+    /// The probability a pseudo-label needs to be kept (`[semi] min_confidence`), instead
+    /// of the size's (0: the top-k alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_confidence: Option<f64>,
+    /// Pseudo-labels kept per surgeme (`[semi] top_k`), instead of the size's 300.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_k: Option<usize>,
 }
 
 impl SemiRecipe {
@@ -97,6 +104,12 @@ impl SemiRecipe {
             config.epochs = e;
         }
         config.segmenter_pseudo = self.segmenter_pseudo;
+        if let Some(c) = self.min_confidence {
+            config.min_confidence = c;
+        }
+        if let Some(k) = self.top_k {
+            config.top_k = k;
+        }
     }
 
     /// The same recipe with the changes that are the size's own defaults dropped, so
@@ -108,10 +121,13 @@ impl SemiRecipe {
             rounds: self.rounds.filter(|&r| r != base.max_rounds),
             epochs: self.epochs.filter(|&e| e != base.epochs),
             segmenter_pseudo: self.segmenter_pseudo,
+            min_confidence: self.min_confidence.filter(|&c| c != base.min_confidence),
+            top_k: self.top_k.filter(|&k| k != base.top_k),
         }
     }
 
-    /// The suffix of this recipe's cells: empty for the size's own, else e.g. `-r3-e2-pseudo`.
+    /// The suffix of this recipe's cells: empty for the size's own, else e.g.
+    /// `-r3-e2-pseudo` or `-e0-pseudo-k1000000-c0.9`.
     pub fn suffix(&self) -> String {
         let mut s = String::new();
         if let Some(r) = self.rounds {
@@ -122,6 +138,12 @@ impl SemiRecipe {
         }
         if self.segmenter_pseudo {
             s.push_str("-pseudo");
+        }
+        if let Some(k) = self.top_k {
+            s.push_str(&format!("-k{k}"));
+        }
+        if let Some(c) = self.min_confidence {
+            s.push_str(&format!("-c{c}"));
         }
         s
     }

@@ -294,11 +294,16 @@ pub struct SemiConfig {
     pub tolerance: f64,
     /// Pseudo-labelled frames kept per surgeme: the most confident.
     pub top_k: usize,
-    /// Embedding epochs per round (fine-tuning the previous round's embedding).
+    /// Embedding epochs per round (fine-tuning the previous round's embedding); 0 keeps
+    /// the embedding, so that a round only pseudo-labels and retrains the segmenter on
+    /// them (self-training of the biLSTM alone; needs `segmenter_pseudo`).
     pub epochs: usize,
     /// Also train each round's segmenter on the kept pseudo-labels of the unlabelled
     /// trials (self-training). The paper trains it on the labelled trials only (false).
     pub segmenter_pseudo: bool,
+    /// Keep a pseudo-label only where the segmenter's probability of it is at least this
+    /// (within the `top_k` per surgeme); 0 = the top-k alone (the paper's).
+    pub min_confidence: f64,
 }
 
 impl Default for SemiConfig {
@@ -309,6 +314,7 @@ impl Default for SemiConfig {
             top_k: 300,
             epochs: 6,
             segmenter_pseudo: false,
+            min_confidence: 0.0,
         }
     }
 }
@@ -580,8 +586,9 @@ causal_weight = 1.0          # extra loss weight on each window's last frame (on
 max_rounds = 3               # most rounds of pseudo-labelling + retraining
 tolerance = 0.02             # stop when fewer pseudo-labels than this fraction change
 top_k = 300                  # pseudo-labelled frames kept per surgeme (the most confident)
-epochs = 6                   # embedding epochs per round, from the previous round's weights
+epochs = 6                   # embedding epochs per round, from the previous round's weights (0: keep it)
 segmenter_pseudo = false     # also train each round's segmenter on the kept pseudo-labels
+min_confidence = 0.0         # keep a pseudo-label only at this probability or more (0: top_k alone)
 
 [pose]                       # pose imitation (m2v train --stage pose)
 per_surgeon = false          # one network per surgeon (M2V-per) or one for all (M2V-all)
@@ -879,8 +886,17 @@ impl EmbedConfig {
         if self.pose.steps < 1 || self.pose.batch < 1 || self.pose.noise_passes < 1 {
             return bad("pose.steps, batch and noise_passes must be >= 1".into());
         }
-        if self.semi.max_rounds < 1 || self.semi.top_k < 1 || self.semi.epochs < 1 {
-            return bad("semi.max_rounds, top_k and epochs must be >= 1".into());
+        if self.semi.max_rounds < 1 || self.semi.top_k < 1 {
+            return bad("semi.max_rounds and top_k must be >= 1".into());
+        }
+        if self.semi.epochs == 0 && !self.semi.segmenter_pseudo {
+            return bad("semi.epochs = 0 keeps the embedding, and with semi.segmenter_pseudo = false the segmenter would retrain on the same labels each round: set segmenter_pseudo = true, or epochs >= 1".into());
+        }
+        let c = self.semi.min_confidence;
+        if !(0.0..=1.0).contains(&c) {
+            return bad(format!(
+                "semi.min_confidence = {c}: a probability, between 0 and 1"
+            ));
         }
         parse_split(&self.data.split).map_err(|detail| LearnError::Config {
             file: file.into(),

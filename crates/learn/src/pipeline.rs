@@ -229,49 +229,69 @@ pub struct SemiReport {
     pub seconds: f64,
 }
 
-/// Pseudo-labels of unlabelled sequences: for each surgeme, the `top_k` most confident
-/// frames predicted as it; returns (per trial labels, all predictions, kept count).
 /// Pseudo-labels by trial, every frame's prediction by sequence, frames kept.
 type Pseudo = (BTreeMap<String, Vec<Option<usize>>>, Vec<Vec<usize>>, usize);
 
+/// Pseudo-labels of unlabelled sequences (Sec. III-C): every frame's offline label, and of
+/// those the ones [`keep_pseudo`] keeps.
 fn pseudo_labels(
     seg: &crate::segmenter::Segmenter,
     unl: &[&TrialSeq],
-    top_k: usize,
+    semi: &crate::config::SemiConfig,
 ) -> Result<Pseudo> {
-    let mut preds = Vec::new();
-    let mut cands: BTreeMap<usize, Vec<(f32, usize, usize)>> = BTreeMap::new();
-    for (si, s) in unl.iter().enumerate() {
-        let labels = crate::policy::label_offline(seg, s.view(CameraPolicy::Fused))?;
-        for (i, l) in labels.iter().enumerate() {
-            cands
-                .entry(l.class)
-                .or_default()
-                .push((l.confidence, si, i));
-        }
-        preds.push(labels.iter().map(|l| l.class).collect::<Vec<_>>());
+    let mut labels = Vec::with_capacity(unl.len());
+    for s in unl {
+        let l = crate::policy::label_offline(seg, s.view(CameraPolicy::Fused))?;
+        labels.push(
+            l.iter()
+                .map(|l| (l.class, l.confidence))
+                .collect::<Vec<_>>(),
+        );
     }
-    let mut map: BTreeMap<String, Vec<Option<usize>>> = unl
+    let kept = keep_pseudo(&labels, semi.top_k, semi.min_confidence);
+    let n = kept.iter().flatten().filter(|k| k.is_some()).count();
+    let map = unl.iter().map(|s| s.trial.clone()).zip(kept).collect();
+    let preds = labels
         .iter()
-        .map(|s| (s.trial.clone(), vec![None; s.len()]))
+        .map(|l| l.iter().map(|&(c, _)| c).collect())
         .collect();
-    let mut kept = 0;
-    for (c, mut v) in cands {
-        v.sort_by(|a, b| b.0.total_cmp(&a.0));
-        for &(_, si, i) in v.iter().take(top_k) {
-            if let Some(t) = map.get_mut(&unl[si].trial) {
-                t[i] = Some(c);
-                kept += 1;
+    Ok((map, preds, n))
+}
+
+/// The pseudo-labels kept of each sequence's (class, probability) per frame: for each
+/// surgeme, the `top_k` most probable frames predicted as it, of those only the ones at
+/// `min_confidence` or more; `None` elsewhere.
+fn keep_pseudo(
+    labels: &[Vec<(usize, f32)>],
+    top_k: usize,
+    min_confidence: f64,
+) -> Vec<Vec<Option<usize>>> {
+    // compared in the probabilities' own precision, so that a floor of 0.7 keeps 0.7f32
+    let floor = min_confidence as f32;
+    let mut cands: BTreeMap<usize, Vec<(f32, usize, usize)>> = BTreeMap::new();
+    for (si, l) in labels.iter().enumerate() {
+        for (i, &(c, p)) in l.iter().enumerate() {
+            if p >= floor {
+                cands.entry(c).or_default().push((p, si, i));
             }
         }
     }
-    Ok((map, preds, kept))
+    let mut kept: Vec<Vec<Option<usize>>> = labels.iter().map(|l| vec![None; l.len()]).collect();
+    for (c, mut v) in cands {
+        v.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for &(_, si, i) in v.iter().take(top_k) {
+            kept[si][i] = Some(c);
+        }
+    }
+    kept
 }
 
 /// The semi-supervised rounds (Sec. III-C): pseudo-label the unlabelled training trials
 /// with the segmenter, keep the top-k per surgeme, retrain the embedding on labelled +
 /// pseudo-labelled frames (from the previous weights), retrain the segmenter, repeat
-/// until fewer than `tolerance` of the pseudo-labels change or `max_rounds`.
+/// until fewer than `tolerance` of the pseudo-labels change or `max_rounds`. With
+/// `epochs = 0` the embedding stays and each round retrains the segmenter alone, on the
+/// labelled trials and the kept pseudo-labels (self-training).
 pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     let t0 = std::time::Instant::now();
     let ctx = open_ctx(req)?;
@@ -299,10 +319,16 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     let mut prev: Option<Vec<Vec<usize>>> = None;
     let mut final_acc = supervised;
     let mut log = Vec::new();
+    let keep_embedding = req.config.semi.epochs == 0;
+    let mut train = embed_set(&net, &ctx.train, user_of(&ctx.ds))?;
+    let mut test = if keep_embedding {
+        embed_set(&net, &ctx.test, user_of(&ctx.ds))?
+    } else {
+        Vec::new()
+    };
     for round in 1..=req.config.semi.max_rounds {
-        let train = embed_set(&net, &ctx.train, user_of(&ctx.ds))?;
         let unl: Vec<&TrialSeq> = train.iter().filter(|s| !s.labelled).collect();
-        let (pseudo, preds, kept) = pseudo_labels(&seg, &unl, req.config.semi.top_k)?;
+        let (pseudo, preds, kept) = pseudo_labels(&seg, &unl, &req.config.semi)?;
         let total: usize = unl.iter().map(|s| s.len()).sum();
         let agree: usize = unl
             .iter()
@@ -329,22 +355,27 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
                 diff as f64 / total.max(1) as f64
             }
         };
-        // retrain the embedding from the current weights on labelled + pseudo-labelled frames
         let out = semi_dir.join(format!("round{round}"));
-        let mut cfg = ctx.m.training.config.clone();
-        cfg.train.epochs = req.config.semi.epochs;
-        let mut treq = TrainRequest::new(req.root.clone(), out.clone(), cfg, req.commit.clone());
-        treq.progress = req.progress;
-        treq.init_from = Some(net_dir.clone());
-        treq.labelled = Some(labelled.clone());
         let seg_pseudo = req.config.semi.segmenter_pseudo.then(|| pseudo.clone());
-        treq.pseudo = pseudo;
-        train_embedding(&treq)?;
-        let (_, n2) = checkpoint::load_embedding(&out, device())?;
-        net = n2;
-        net_dir = out.clone();
-        let train = embed_set(&net, &ctx.train, user_of(&ctx.ds))?;
-        let test = embed_set(&net, &ctx.test, user_of(&ctx.ds))?;
+        if keep_embedding {
+            std::fs::create_dir_all(&out).map_err(io_err(&out))?;
+        } else {
+            // retrain the embedding from the current weights on labelled + pseudo-labelled frames
+            let mut cfg = ctx.m.training.config.clone();
+            cfg.train.epochs = req.config.semi.epochs;
+            let mut treq =
+                TrainRequest::new(req.root.clone(), out.clone(), cfg, req.commit.clone());
+            treq.progress = req.progress;
+            treq.init_from = Some(net_dir.clone());
+            treq.labelled = Some(labelled.clone());
+            treq.pseudo = pseudo;
+            train_embedding(&treq)?;
+            let (_, n2) = checkpoint::load_embedding(&out, device())?;
+            net = n2;
+            net_dir = out.clone();
+            train = embed_set(&net, &ctx.train, user_of(&ctx.ds))?;
+            test = embed_set(&net, &ctx.test, user_of(&ctx.ds))?;
+        }
         let (s2, acc) = match &seg_pseudo {
             Some(p) => fit_segmenter_on(req, &ctx.m, &truth_and_pseudo_targets(&train, p), &test)?,
             None => fit_segmenter(req, &ctx.m, &train, &test)?,
@@ -390,7 +421,9 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
         std::fs::copy(req.dir.join(f), keep.join(f)).map_err(io_err(&keep))?;
     }
     let mut m = ctx.m.clone();
-    m.embed.sha256 = checkpoint::write_part(&req.dir, checkpoint::EMBED_FILE, |p| net.save(p))?;
+    if !keep_embedding {
+        m.embed.sha256 = checkpoint::write_part(&req.dir, checkpoint::EMBED_FILE, |p| net.save(p))?;
+    }
     save_segmenter(&req.dir, &mut m, &seg, final_acc, &req.config.segmenter)?;
     let report = SemiReport {
         supervised_test_accuracy: supervised,
@@ -506,6 +539,30 @@ mod tests {
             poses: vec![[[0.0; 8]; 2]; n],
             source: (0..n).collect(),
         }
+    }
+
+    #[test]
+    fn pseudo_labels_kept_are_the_top_k_per_surgeme_at_the_confidence_floor() {
+        // two sequences; surgeme 0 has four candidates, surgeme 1 two
+        let labels = vec![
+            vec![(0, 0.9), (0, 0.5), (1, 0.95)],
+            vec![(0, 0.7), (1, 0.4), (0, 0.99)],
+        ];
+        // top 2 per surgeme, no floor: 0.99 and 0.9 of surgeme 0, both of surgeme 1
+        assert_eq!(
+            keep_pseudo(&labels, 2, 0.0),
+            vec![vec![Some(0), None, Some(1)], vec![None, Some(1), Some(0)]]
+        );
+        // a floor of 0.6 drops surgeme 1's 0.4, and the top 2 of surgeme 0 stay
+        assert_eq!(
+            keep_pseudo(&labels, 2, 0.6),
+            vec![vec![Some(0), None, Some(1)], vec![None, None, Some(0)]]
+        );
+        // the floor alone: every frame at 0.7 or more
+        assert_eq!(
+            keep_pseudo(&labels, 100, 0.7),
+            vec![vec![Some(0), None, Some(1)], vec![Some(0), None, Some(0)]]
+        );
     }
 
     #[test]

@@ -100,6 +100,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 rounds: a.semi_rounds,
                 epochs: a.semi_epochs,
                 segmenter_pseudo: a.semi_pseudo_segmenter,
+                min_confidence: a.semi_min_confidence,
+                top_k: a.semi_top_k,
             };
             m2v_experiment::fraction::run(
                 &a.common.settings(),
@@ -236,13 +238,37 @@ pub struct FractionArgs {
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
     semi_rounds: Option<usize>,
     /// Embedding epochs per semi-supervised round, instead of the size's (1 with --quick,
-    /// 6 without).
-    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
+    /// 6 without); 0 keeps the embedding, so each round retrains the biLSTM alone on the
+    /// pseudo-labels (needs --semi-pseudo-segmenter).
+    #[arg(
+        long,
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1000),
+        requires_if("0", "semi_pseudo_segmenter")
+    )]
     semi_epochs: Option<usize>,
     /// Each round's biLSTM also trains on the kept pseudo-labels of the unlabelled trials
     /// (self-training); the paper's trains on the labelled trials only.
     #[arg(long)]
     semi_pseudo_segmenter: bool,
+    /// Keep a pseudo-label only where the biLSTM's probability of it is at least this
+    /// (within the top 300 per surgeme); default 0, the top 300 alone.
+    #[arg(long, value_parser = probability)]
+    semi_min_confidence: Option<f64>,
+    /// Pseudo-labels kept per surgeme, the most probable, instead of 300 (the same count
+    /// for every surgeme); a count above the unlabelled frames, with
+    /// --semi-min-confidence, keeps every frame over the floor, in the surgemes' own
+    /// proportions.
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000_000))]
+    semi_top_k: Option<usize>,
+}
+
+/// A probability in [0, 1].
+fn probability(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        Ok(p) => Err(format!("{p} is not a probability (0 to 1)")),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// Arguments of `m2v experiment pose`.
