@@ -229,8 +229,8 @@ pub struct SemiReport {
     pub seconds: f64,
 }
 
-/// Pseudo-labels by trial, every frame's prediction by sequence, frames kept.
-type Pseudo = (BTreeMap<String, Vec<Option<usize>>>, Vec<Vec<usize>>, usize);
+/// Pseudo-labels by trial, every frame's prediction by sequence.
+type Pseudo = (BTreeMap<String, Vec<Option<usize>>>, Vec<Vec<usize>>);
 
 /// Pseudo-labels of unlabelled sequences (Sec. III-C): every frame's offline label, and of
 /// those the ones [`keep_pseudo`] keeps.
@@ -249,13 +249,12 @@ fn pseudo_labels(
         );
     }
     let kept = keep_pseudo(&labels, semi.top_k, semi.min_confidence);
-    let n = kept.iter().flatten().filter(|k| k.is_some()).count();
     let map = unl.iter().map(|s| s.trial.clone()).zip(kept).collect();
     let preds = labels
         .iter()
         .map(|l| l.iter().map(|&(c, _)| c).collect())
         .collect();
-    Ok((map, preds, n))
+    Ok((map, preds))
 }
 
 /// The pseudo-labels kept of each sequence's (class, probability) per frame: for each
@@ -328,7 +327,7 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     };
     for round in 1..=req.config.semi.max_rounds {
         let unl: Vec<&TrialSeq> = train.iter().filter(|s| !s.labelled).collect();
-        let (pseudo, preds, kept) = pseudo_labels(&seg, &unl, &req.config.semi)?;
+        let (pseudo, preds) = pseudo_labels(&seg, &unl, &req.config.semi)?;
         let total: usize = unl.iter().map(|s| s.len()).sum();
         let agree: usize = unl
             .iter()
@@ -387,7 +386,7 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
             round,
             pseudo_agreement: agree as f64 / total.max(1) as f64,
             kept_agreement: kept_right as f64 / kept_n.max(1) as f64,
-            kept_frames: kept,
+            kept_frames: kept_n,
             changed,
             test_accuracy: acc,
         };

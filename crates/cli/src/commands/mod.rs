@@ -94,8 +94,19 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Clap value parser: a probability in [0, 1] (`[semi] min_confidence`).
+#[cfg(feature = "learn")]
+pub fn probability(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        Ok(p) => Err(format!("{p} is not a probability (0 to 1)")),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// Clap value parser: the standard deviation of Gaussian noise on unit-vector
 /// embeddings, in [0, 1] (`[segmenter] input_noise`).
+#[cfg(feature = "learn")]
 pub fn embedding_noise(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && (0.0..=1.0).contains(&v) => Ok(v),
@@ -107,6 +118,7 @@ pub fn embedding_noise(s: &str) -> Result<f64, String> {
 
 /// Clap value parser: `KEY=VALUE`, the VALUE a TOML value (`0.4`, `true`, `"random"`)
 /// or, when it reads as none, a bare string (`loss.mining=random`).
+#[cfg(feature = "learn")]
 pub fn toml_setting(s: &str) -> Result<(String, toml::Value), String> {
     let (key, value) = s
         .split_once('=')

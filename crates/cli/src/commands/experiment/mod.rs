@@ -251,8 +251,8 @@ pub struct FractionArgs {
     #[arg(long)]
     semi_pseudo_segmenter: bool,
     /// Keep a pseudo-label only where the biLSTM's probability of it is at least this
-    /// (within the top 300 per surgeme); default 0, the top 300 alone.
-    #[arg(long, value_parser = probability)]
+    /// (within the --semi-top-k per surgeme); default 0, the top-k alone.
+    #[arg(long, value_parser = crate::commands::probability)]
     semi_min_confidence: Option<f64>,
     /// Pseudo-labels kept per surgeme, the most probable, instead of 300 (the same count
     /// for every surgeme); a count above the unlabelled frames, with
@@ -260,15 +260,6 @@ pub struct FractionArgs {
     /// proportions.
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000_000))]
     semi_top_k: Option<usize>,
-}
-
-/// A probability in [0, 1].
-fn probability(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
-        Ok(p) => Err(format!("{p} is not a probability (0 to 1)")),
-        Err(e) => Err(e.to_string()),
-    }
 }
 
 /// Arguments of `m2v experiment pose`.
