@@ -381,3 +381,63 @@ fn bad_flags_and_stages_are_refused_with_the_reason() {
     let (ok, _, err) = m2v(&["model", "info", "/nonexistent"]);
     assert!(!ok && err.contains("not a model directory"), "{err}");
 }
+
+/// The semi-supervised stage's line: offline and online causal accuracy before and after
+/// the rounds, as `semi.json` records them.
+#[test]
+fn train_with_unlabelled_trials_reports_the_rounds_offline_and_online() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    common::synth(&root, 2, 2, "64x48", 2020);
+    let cfg = tmp.path().join("tiny.toml");
+    let semi = "[semi]\nmax_rounds = 1\nepochs = 0\nsegmenter_pseudo = true\ntop_k = 1000000\n";
+    std::fs::write(&cfg, TINY.replace("[pose]", &format!("{semi}[pose]"))).unwrap();
+    let model = tmp.path().join("model");
+    let cache = tmp.path().join("cache");
+    let (ok, out, err) = m2v(&[
+        "train",
+        "--root",
+        root.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+        "--labelled",
+        "1",
+        "--stage",
+        "embed",
+    ]);
+    assert!(ok, "{err}");
+    for stage in ["segmenter", "semi"] {
+        let (ok, o, err) = m2v(&[
+            "train",
+            "--root",
+            root.to_str().unwrap(),
+            "--out",
+            model.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+            "--cache",
+            cache.to_str().unwrap(),
+            "--stage",
+            stage,
+        ]);
+        assert!(ok, "{stage}: {err}\n{out}");
+        if stage == "semi" {
+            let j: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(model.join("semi.json")).unwrap())
+                    .unwrap();
+            let f = |k: &str| format!("{:.3}", j[k].as_f64().unwrap());
+            let want = format!(
+                "semi-supervised: test frame accuracy {} -> {} in 1 rounds, online causal {} -> {} (",
+                f("supervised_test_accuracy"),
+                f("final_test_accuracy"),
+                f("supervised_test_accuracy_online_causal"),
+                f("final_test_accuracy_online_causal"),
+            );
+            assert!(o.starts_with(&want), "{o}\nwanted: {want}");
+        }
+    }
+}

@@ -339,6 +339,18 @@ fn pose_and_labeled_fraction_write_their_tables_and_figures() {
     );
     let semi = json(&cell.join("ss-e0-pseudo-k1000000-c0.05/semi.json"));
     assert_eq!(semi["rounds"].as_array().unwrap().len(), 1, "{semi}");
+    // the online causal figures: before the rounds, the supervised biLSTM's own
+    assert_eq!(
+        semi["supervised_test_accuracy_online_causal"],
+        json(&cell.join("ss-e0-pseudo-k1000000-c0.05/segmenter.json"))["test_accuracy_online_causal"],
+        "{semi}"
+    );
+    let online = semi["final_test_accuracy_online_causal"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&online), "{semi}");
+    assert_eq!(
+        semi["rounds"][0]["test_accuracy_online_causal"].as_f64(),
+        Some(online)
+    );
 }
 
 /// Issue 24: Table I under LOUO, the protocol of the JIGSAWS literature: one fold per

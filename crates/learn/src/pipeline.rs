@@ -182,13 +182,9 @@ pub fn stage_segmenter(req: &StageRequest) -> Result<SegmenterReport> {
     let train = embed_set(&ctx.net, &ctx.train, user_of(&ctx.ds))?;
     let test = embed_set(&ctx.net, &ctx.test, user_of(&ctx.ds))?;
     let (seg, acc) = fit_segmenter(req, &ctx.m, &train, &test)?;
-    let online: Vec<_> = test
-        .iter()
-        .map(|s| label_online(&seg, s.view(CameraPolicy::Fused), 0))
-        .collect::<Result<_>>()?;
     let report = SegmenterReport {
         test_accuracy: acc,
-        test_accuracy_online_causal: accuracy(&online, &test),
+        test_accuracy_online_causal: online_causal_accuracy(&seg, &test)?,
         labelled_trials: train.iter().filter(|s| s.labelled).count(),
         seconds: t0.elapsed().as_secs_f64(),
     };
@@ -197,6 +193,16 @@ pub fn stage_segmenter(req: &StageRequest) -> Result<SegmenterReport> {
     ctx.m = m;
     write_json(&req.dir.join("segmenter.json"), &report)?;
     Ok(report)
+}
+
+/// Frame accuracy of the online causal policy (look-ahead 0, fused cameras): what the
+/// segmenter node labels live.
+fn online_causal_accuracy(seg: &crate::segmenter::Segmenter, test: &[TrialSeq]) -> Result<f64> {
+    let online: Vec<_> = test
+        .iter()
+        .map(|s| label_online(seg, s.view(CameraPolicy::Fused), 0))
+        .collect::<Result<_>>()?;
+    Ok(accuracy(&online, test))
 }
 
 /// One semi-supervised round's figures.
@@ -214,6 +220,8 @@ pub struct SemiRound {
     pub changed: f64,
     /// Test accuracy of the biLSTM after the round (offline, fused).
     pub test_accuracy: f64,
+    /// ... online causal (look-ahead 0, fused).
+    pub test_accuracy_online_causal: f64,
 }
 
 /// The semi-supervised stage's figures.
@@ -221,10 +229,14 @@ pub struct SemiRound {
 pub struct SemiReport {
     /// Test accuracy before the rounds (supervised only, the same labelled trials).
     pub supervised_test_accuracy: f64,
+    /// ... online causal (look-ahead 0).
+    pub supervised_test_accuracy_online_causal: f64,
     /// The rounds.
     pub rounds: Vec<SemiRound>,
     /// Test accuracy after the last round.
     pub final_test_accuracy: f64,
+    /// ... online causal (look-ahead 0).
+    pub final_test_accuracy_online_causal: f64,
     /// Seconds.
     pub seconds: f64,
 }
@@ -320,11 +332,9 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     let mut log = Vec::new();
     let keep_embedding = req.config.semi.epochs == 0;
     let mut train = embed_set(&net, &ctx.train, user_of(&ctx.ds))?;
-    let mut test = if keep_embedding {
-        embed_set(&net, &ctx.test, user_of(&ctx.ds))?
-    } else {
-        Vec::new()
-    };
+    let mut test = embed_set(&net, &ctx.test, user_of(&ctx.ds))?;
+    let supervised_online = online_causal_accuracy(&seg, &test)?;
+    let mut final_online = supervised_online;
     for round in 1..=req.config.semi.max_rounds {
         let unl: Vec<&TrialSeq> = train.iter().filter(|s| !s.labelled).collect();
         let (pseudo, preds) = pseudo_labels(&seg, &unl, &req.config.semi)?;
@@ -382,6 +392,7 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
         seg = s2;
         seg.save(&out.join(SEGMENTER_FILE))?;
         final_acc = acc;
+        final_online = online_causal_accuracy(&seg, &test)?;
         let r = SemiRound {
             round,
             pseudo_agreement: agree as f64 / total.max(1) as f64,
@@ -389,13 +400,14 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
             kept_frames: kept_n,
             changed,
             test_accuracy: acc,
+            test_accuracy_online_causal: final_online,
         };
         log.push(serde_json::to_string(&r).unwrap_or_default());
         std::fs::write(req.dir.join("semi.jsonl"), log.join("\n") + "\n")
             .map_err(io_err(&req.dir))?;
         if req.progress {
             eprintln!(
-                "semi round {round}: pseudo-labels {:.3} right ({} kept, {:.3} right), {:.1} % changed, test accuracy {acc:.3}",
+                "semi round {round}: pseudo-labels {:.3} right ({} kept, {:.3} right), {:.1} % changed, test accuracy {acc:.3} (online causal {final_online:.3})",
                 r.pseudo_agreement,
                 r.kept_frames,
                 r.kept_agreement,
@@ -426,8 +438,10 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     save_segmenter(&req.dir, &mut m, &seg, final_acc, &req.config.segmenter)?;
     let report = SemiReport {
         supervised_test_accuracy: supervised,
+        supervised_test_accuracy_online_causal: supervised_online,
         rounds,
         final_test_accuracy: final_acc,
+        final_test_accuracy_online_causal: final_online,
         seconds: t0.elapsed().as_secs_f64(),
     };
     write_json(&req.dir.join("semi.json"), &report)?;

@@ -86,6 +86,12 @@ pub fn train_segmenter(
                 }
             }));
         }
+        if ys.iter().all(|&c| c < 0) {
+            // no window of the batch covers a kept frame (sparse pseudo-labels): the mean
+            // over no target is 0/0, so the step is skipped rather than taken on a NaN
+            progress.inc(1);
+            continue;
+        }
         let x = Tensor::f_stack(&xs, 0)?;
         let y = Tensor::f_from_slice(&ys)?.f_to_device(seg.vs.device())?;
         let logits = seg.logits(&x)?.f_reshape([-1, classes as i64])?;
@@ -271,5 +277,35 @@ mod tests {
             train(2.0, &no_end),
             "only the windows' last frames carry the extra loss"
         );
+    }
+
+    #[test]
+    fn batches_without_a_target_are_skipped_not_trained_on_a_nan() {
+        let _one = TORCH_SEED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let s = seqs();
+        // one kept frame per 40-frame trial: most 8-frame windows hold no target
+        let sparse: Targets<'_> = s
+            .iter()
+            .map(|q| {
+                let mut t: Vec<Option<usize>> = vec![None; q.len()];
+                t[0] = Some(q.truth[0]);
+                (q, t)
+            })
+            .collect();
+        let cfg = SegmenterConfig {
+            hidden: 4,
+            window: 8,
+            batch: 1,
+            steps: 40,
+            lr: 1e-2,
+            input_noise: 0.0,
+            causal_weight: 1.0,
+        };
+        let pb = indicatif::ProgressBar::hidden();
+        let seg = train_segmenter(&sparse, 2, &cfg, 7, &pb).expect("trains on sparse targets");
+        assert_eq!(pb.position(), 40, "every step counted");
+        assert!(weights(&seg).iter().all(|w| w.is_finite()));
     }
 }

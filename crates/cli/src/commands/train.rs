@@ -191,10 +191,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let r = stage_semi(&sreq)
             .with_context(|| format!("semi-supervised stage in {}", out.display()))?;
         println!(
-            "semi-supervised: test frame accuracy {:.3} -> {:.3} in {} rounds ({:.0} s)",
+            "semi-supervised: test frame accuracy {:.3} -> {:.3} in {} rounds, online causal {:.3} -> {:.3} ({:.0} s)",
             r.supervised_test_accuracy,
             r.final_test_accuracy,
             r.rounds.len(),
+            r.supervised_test_accuracy_online_causal,
+            r.final_test_accuracy_online_causal,
             r.seconds
         );
     }
