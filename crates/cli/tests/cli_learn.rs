@@ -431,7 +431,7 @@ fn train_with_unlabelled_trials_reports_the_rounds_offline_and_online() {
                     .unwrap();
             let f = |k: &str| format!("{:.3}", j[k].as_f64().unwrap());
             let want = format!(
-                "semi-supervised: test frame accuracy {} -> {} in 1 rounds, online causal {} -> {} (",
+                "semi-supervised: test frame accuracy {} -> {} in 1 round, online causal {} -> {} (",
                 f("supervised_test_accuracy"),
                 f("final_test_accuracy"),
                 f("supervised_test_accuracy_online_causal"),

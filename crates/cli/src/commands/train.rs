@@ -179,8 +179,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let r = stage_segmenter(&sreq)
             .with_context(|| format!("segmenter stage in {}", out.display()))?;
         println!(
-            "segmenter: test frame accuracy {:.3} (offline policy), {:.3} (online, causal), {} labelled trials, {:.0} s",
-            r.test_accuracy, r.test_accuracy_online_causal, r.labelled_trials, r.seconds
+            "segmenter: test frame accuracy {:.3} (offline policy), {:.3} (online, causal), {} labelled trial{}, {:.0} s",
+            r.test_accuracy,
+            r.test_accuracy_online_causal,
+            r.labelled_trials,
+            plural(r.labelled_trials),
+            r.seconds
         );
     }
     let unlabelled = {
@@ -191,10 +195,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let r = stage_semi(&sreq)
             .with_context(|| format!("semi-supervised stage in {}", out.display()))?;
         println!(
-            "semi-supervised: test frame accuracy {:.3} -> {:.3} in {} rounds, online causal {:.3} -> {:.3} ({:.0} s)",
+            "semi-supervised: test frame accuracy {:.3} -> {:.3} in {} round{}, online causal {:.3} -> {:.3} ({:.0} s)",
             r.supervised_test_accuracy,
             r.final_test_accuracy,
             r.rounds.len(),
+            plural(r.rounds.len()),
             r.supervised_test_accuracy_online_causal,
             r.final_test_accuracy_online_causal,
             r.seconds
@@ -214,4 +219,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// "s" unless there is one: `1 labelled trial`, `8 labelled trials`.
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }
