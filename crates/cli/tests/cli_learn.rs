@@ -394,24 +394,8 @@ fn train_with_unlabelled_trials_reports_the_rounds_offline_and_online() {
     std::fs::write(&cfg, TINY.replace("[pose]", &format!("{semi}[pose]"))).unwrap();
     let model = tmp.path().join("model");
     let cache = tmp.path().join("cache");
-    let (ok, out, err) = m2v(&[
-        "train",
-        "--root",
-        root.to_str().unwrap(),
-        "--out",
-        model.to_str().unwrap(),
-        "--config",
-        cfg.to_str().unwrap(),
-        "--cache",
-        cache.to_str().unwrap(),
-        "--labelled",
-        "1",
-        "--stage",
-        "embed",
-    ]);
-    assert!(ok, "{err}");
-    for stage in ["segmenter", "semi"] {
-        let (ok, o, err) = m2v(&[
+    let train = |extra: &[&str]| {
+        let mut args = vec![
             "train",
             "--root",
             root.to_str().unwrap(),
@@ -421,23 +405,25 @@ fn train_with_unlabelled_trials_reports_the_rounds_offline_and_online() {
             cfg.to_str().unwrap(),
             "--cache",
             cache.to_str().unwrap(),
-            "--stage",
-            stage,
-        ]);
-        assert!(ok, "{stage}: {err}\n{out}");
-        if stage == "semi" {
-            let j: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(model.join("semi.json")).unwrap())
-                    .unwrap();
-            let f = |k: &str| format!("{:.3}", j[k].as_f64().unwrap());
-            let want = format!(
-                "semi-supervised: test frame accuracy {} -> {} in 1 round, online causal {} -> {} (",
-                f("supervised_test_accuracy"),
-                f("final_test_accuracy"),
-                f("supervised_test_accuracy_online_causal"),
-                f("final_test_accuracy_online_causal"),
-            );
-            assert!(o.starts_with(&want), "{o}\nwanted: {want}");
-        }
-    }
+        ];
+        args.extend_from_slice(extra);
+        m2v(&args)
+    };
+    let (ok, _, err) = train(&["--labelled", "1", "--stage", "embed"]);
+    assert!(ok, "{err}");
+    let (ok, o, err) = train(&["--stage", "segmenter"]);
+    assert!(ok && o.contains(", 1 labelled trial, "), "{err}\n{o}");
+    let (ok, o, err) = train(&["--stage", "semi"]);
+    assert!(ok, "{err}\n{o}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(model.join("semi.json")).unwrap()).unwrap();
+    let f = |k: &str| format!("{:.3}", j[k].as_f64().unwrap());
+    let want = format!(
+        "semi-supervised: test frame accuracy {} -> {} in 1 round, online causal {} -> {} (",
+        f("supervised_test_accuracy"),
+        f("final_test_accuracy"),
+        f("supervised_test_accuracy_online_causal"),
+        f("final_test_accuracy_online_causal"),
+    );
+    assert!(o.starts_with(&want), "{o}\nwanted: {want}");
 }
