@@ -1,5 +1,5 @@
 """numpy biLSTM (torch.nn.LSTM layout) and offline labelling variants: see run_variants.py."""
-import json, struct, sys, os, csv
+import json, struct, os, csv
 import numpy as np
 
 def load_st(path):
@@ -50,27 +50,25 @@ def centred(W, X, w=64):
     pm = {s: P[k] for k, s in enumerate(ds)}
     return np.stack([pm[starts[t]][t - starts[t]] for t in range(n)])
 
-def mean_windows(W, X, w=64, stride=1, weight=None):
+def mean_windows(W, X, w=64, stride=1):
     n = len(X); L = min(w, n)
     ss = list(range(0, n - L + 1, stride))
     if ss[-1] != n - L:
         ss.append(n - L)
     acc = np.zeros((n, W['out.bias'].shape[0]), np.float64); cnt = np.zeros((n, 1))
-    wt = np.ones(L) if weight is None else weight(L)
     for k in range(0, len(ss), 256):
         chunk = ss[k:k + 256]
         P = probs(W, np.stack([X[s:s + L] for s in chunk]))
         for j, s in enumerate(chunk):
-            acc[s:s + L] += P[j] * wt[:, None]; cnt[s:s + L] += wt[:, None]
+            acc[s:s + L] += P[j]; cnt[s:s + L] += 1
     return acc / cnt
 
 def whole(W, X):
     return probs(W, X[None])[0]
 
-CLASSES = None
-def write(pred_dir, trial, base_csv, P):
+def write(pred_dir, trial, rows, P):
+    """`m2v predict`'s CSV `rows` (header first) with its labels and probabilities replaced by P's."""
     os.makedirs(pred_dir, exist_ok=True)
-    rows = list(csv.reader(open(base_csv)))
     head = rows[0]
     pc = [i for i, h in enumerate(head) if h.startswith('p_')]
     names = [head[i][2:] for i in pc]
@@ -78,7 +76,7 @@ def write(pred_dir, trial, base_csv, P):
     assert len(rows) - 1 == len(P), (len(rows), len(P))
     with open(os.path.join(pred_dir, trial + '.csv'), 'w', newline='') as f:
         wr = csv.writer(f); wr.writerow(head)
-        for r, p in zip(rows[1:], P):
+        for r, p in zip((list(r) for r in rows[1:]), P):
             k = int(np.argmax(p))
             r[gi] = names[k]; r[si] = names[k]; r[ci] = '%.6f' % p[k]
             for j, i in enumerate(pc):

@@ -42,4 +42,4 @@ for f in sorted(glob.glob(base + '/*.csv')):
                       + mean_windows(W, X['fused'], stride=8)) / 3,
     }
     for k, P in var.items():
-        write(f'{out}/{k}', t, f, P)
+        write(f'{out}/{k}', t, rows, P)
