@@ -28,7 +28,7 @@ for pol in off on; do
   [ -d "ens-$pol-01" ] || "$py" "$here/ensemble.py" "ens-$pol-01" "pred-$pol-0" "pred-$pol-1"
   [ -d "ens-$pol-0123" ] || "$py" "$here/ensemble.py" "ens-$pol-0123" pred-$pol-{0,1,2,3}
   for d in pred-$pol-{0,1,2,3} ens-$pol-01 ens-$pol-0123; do
-    echo "$d $("$B" eval --pred "$d" --root "$R" --json "$d.json" | head -1)"
+    echo "$d $("$B" eval --pred "$d" --root "$R" --json "$d.json" | sed -n 1p)"
   done
 done
 "$py" "$here/overlap.py" "$R" pred-off-{0,1,2,3}

@@ -15,5 +15,5 @@ mkdir -p "$W"; cd "$W"
 [ -d emb3p ] || "$py" "$here/pool.py" emb3 emb15 emb3p
 for s in 0 1; do for e in emb3 emb3p; do
   [ -d "off-$e-$s" ] || "$B" seqmodel --kind rnn --embed "$e" --root "$R" --out "off-$e-$s" --rnn-causal-weight 1 --seed "$s"
-  "$B" eval --pred "off-$e-$s" --root "$R" --json "off-$e-$s.json" | head -1
+  "$B" eval --pred "off-$e-$s" --root "$R" --json "off-$e-$s.json" | sed -n 1p
 done; done
