@@ -93,6 +93,30 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         assert_eq!(v["trials"], 2, "{kind}: {v}");
+        if i == 0 {
+            // a reader that stopped reading (`m2v eval ... | head -1`) does not cost the file
+            let (reader, writer) = std::io::pipe().unwrap();
+            drop(reader);
+            let closed = tmp.path().join("closed-stdout.json");
+            let status = std::process::Command::new(common::M2V)
+                .args([
+                    "eval",
+                    "--pred",
+                    out.to_str().unwrap(),
+                    "--root",
+                    r,
+                    "--json",
+                ])
+                .arg(&closed)
+                .stdout(writer)
+                .status()
+                .unwrap();
+            assert!(!status.success(), "stdout was closed: {status}");
+            assert_eq!(
+                std::fs::read_to_string(&closed).unwrap(),
+                std::fs::read_to_string(&json).unwrap()
+            );
+        }
         let acc = v["accuracy"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&acc), "{kind}: {v}");
         // the output is never overwritten

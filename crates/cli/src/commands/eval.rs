@@ -43,6 +43,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         EvalPy::Current
     };
     let r = score_selected_as(&args.pred, &ds, &args.trials, ends)?;
+    // the file first: a reader that stops early (`| head -1`) ends us by SIGPIPE
+    if let Some(out) = &args.json {
+        super::write_new(out, &serde_json::to_string_pretty(&r)?)?;
+    }
     println!(
         "{} trials, {} frames: accuracy {:.3}  edit {:.1}  F1@10 {:.3}  F1@25 {:.3}  F1@50 {:.3}",
         r.trials, r.frames, r.accuracy, r.edit, r.f1_10, r.f1_25, r.f1_50
@@ -74,9 +78,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             p.median_angle_deg[0],
             p.median_angle_deg[1]
         );
-    }
-    if let Some(out) = &args.json {
-        super::write_new(out, &serde_json::to_string_pretty(&r)?)?;
     }
     Ok(())
 }
