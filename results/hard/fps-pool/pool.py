@@ -6,7 +6,7 @@ as the fused embedding is), then `m2v seqmodel --embed OUT` reads it:
 
     python pool.py REF HI OUT
 """
-import sys, os, glob, json, shutil
+import sys, os, glob, shutil
 import numpy as np
 
 ref, hi, out = sys.argv[1:4]
@@ -17,13 +17,15 @@ for f in sorted(glob.glob(ref + '/*_frames.npy')):
     fr = np.load(f)
     hx, hf = np.load(f'{hi}/{t}.npy'), np.load(f'{hi}/{t}_frames.npy')
     step = np.median(np.diff(fr))
-    rows = []
+    rows, pooled = [], []
     for s in fr:
-        m = np.abs(hf - s) <= step / 2 - 1e-9
+        d = np.abs(hf - s)
+        m = d <= step / 2 - 1e-9
         if not m.any():
-            m = np.abs(hf - s) == np.abs(hf - s).min()
+            m = d == d.min()
         v = hx[m].mean(0)
         rows.append(v / max(np.linalg.norm(v), 1e-12))
+        pooled.append(m.sum())
     np.save(f'{out}/{t}.npy', np.asarray(rows, dtype=np.float32))
     np.save(f'{out}/{t}_frames.npy', fr)
-    print(t, len(fr), 'rows, mean', float(np.mean([np.abs(hf - s).__le__(step / 2 - 1e-9).sum() for s in fr])), 'high-rate rows each', file=sys.stderr)
+    print(t, len(fr), 'rows, mean', float(np.mean(pooled)), 'high-rate rows each', file=sys.stderr)
