@@ -119,6 +119,38 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
         }
         let acc = v["accuracy"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&acc), "{kind}: {v}");
+        // the biLSTM's CSVs carry its class probabilities (which an ensemble averages),
+        // summing to 1, with the label their largest and its confidence that probability
+        let csv = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| p.extension().is_some_and(|x| x == "csv"))
+            .unwrap();
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let p_cols: Vec<usize> = (0..header.len())
+            .filter(|&i| header[i].starts_with("p_"))
+            .collect();
+        if kind == "rnn" {
+            assert_eq!(p_cols.len(), 11, "{kind}: {header:?}");
+            for line in lines {
+                let f: Vec<&str> = line.split(',').collect();
+                let p: Vec<f64> = p_cols.iter().map(|&i| f[i].parse().unwrap()).collect();
+                assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-4, "{line}");
+                let mut best = 0;
+                for (i, x) in p.iter().enumerate() {
+                    if *x > p[best] {
+                        best = i;
+                    }
+                }
+                assert_eq!(header[p_cols[best]], format!("p_{}", f[2]), "{line}");
+                let conf: f64 = f[4].parse().unwrap();
+                assert!((conf - p.iter().cloned().fold(0.0, f64::max)).abs() < 1e-5);
+            }
+        } else {
+            assert!(p_cols.is_empty(), "{kind}: {header:?}");
+        }
         // the output is never overwritten
         let (ok, _, err) = m2v(&a);
         assert!(!ok && err.contains("already exists"), "{err}");

@@ -103,7 +103,7 @@ impl PredictionCsv {
         )
     }
 
-    /// The five base columns only (`m2v seqmodel`).
+    /// The five base columns only (`m2v seqmodel`'s label-only models).
     pub fn create_labels(path: &Path, source_fps: f64) -> Result<Self, EvalError> {
         Self::open(path, source_fps, &BASE_COLUMNS.join(","), None)
     }

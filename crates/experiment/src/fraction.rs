@@ -28,7 +28,7 @@
 use crate::cells::{
     Common, cells_bar, embedded, mean_std, once, once_json, trained_model, write_result,
 };
-use crate::seqmodel::{HmmCache, Kind, load_split, to_tensor, write_predictions};
+use crate::seqmodel::{HmmCache, Kind, Predicted, load_split, to_tensor, write_predictions};
 use crate::table1::{Row, column_score, row_embedding};
 use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
@@ -478,13 +478,13 @@ impl Shares<'_> {
                 m2v_learn::config::Split::Paper,
             )?;
             let (_, seg) = load_segmenter(&dir, m2v_learn::train::device())?;
-            let p: Vec<Vec<usize>> = test
+            let p: Vec<Predicted> = test
                 .iter()
                 .map(|s| {
-                    Ok(m2v_learn::policy::label_offline(&seg, &to_tensor(&s.x))?
-                        .into_iter()
-                        .map(|l| l.class)
-                        .collect())
+                    Ok(Predicted::from_frames(m2v_learn::policy::label_offline(
+                        &seg,
+                        &to_tensor(&s.x),
+                    )?))
                 })
                 .collect::<anyhow::Result<_>>()?;
             write_predictions(tmp, &test, &p, &self.classes)

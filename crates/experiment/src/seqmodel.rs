@@ -15,8 +15,9 @@
 //!   (`m2v_learn::seqtrain`, [`SeqOptions::rnn`]), offline labelling policy, or online
 //!   with a look-ahead ([`SeqOptions::rnn_look_ahead`]).
 //!
-//! The CSVs carry `frame,time_s,gesture,surgeme,confidence` (confidence 1: these
-//! models give labels, not calibrated probabilities).
+//! The CSVs carry `frame,time_s,gesture,surgeme,confidence`. The biLSTM's add its
+//! class probabilities (the full layout of `m2v_eval::csv`, without poses or embedding),
+//! so that several can be averaged; the other models give labels only (confidence 1).
 //!
 //! The HMM and HSMM columns of one embedding start from the same HMM: an [`HmmCache`],
 //! owned by the caller, keeps the last one fitted (EM is deterministic, so reuse changes
@@ -135,15 +136,53 @@ pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow:
     })
 }
 
-/// Writes one trial's predictions (never over an existing file).
-pub fn write_csv(path: &Path, s: &Seq, labels: &[usize], classes: &ClassMap) -> anyhow::Result<()> {
-    let mut csv = m2v_eval::csv::PredictionCsv::create_labels(path, m2v_data::layout::SOURCE_FPS)?;
-    for (&frame, &c) in s.frames.iter().zip(labels) {
+/// One test trial's labels, and the per-class probability of every frame where the model
+/// gives them (the biLSTM).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Predicted {
+    /// Class index per frame.
+    pub labels: Vec<usize>,
+    /// Probability of every class per frame (`None`: labels only).
+    pub probs: Option<Vec<Vec<f32>>>,
+}
+
+impl From<Vec<usize>> for Predicted {
+    fn from(labels: Vec<usize>) -> Self {
+        Self {
+            labels,
+            probs: None,
+        }
+    }
+}
+
+impl Predicted {
+    /// The labels and probabilities of a labelling policy's output.
+    pub fn from_frames(frames: Vec<m2v_learn::policy::FrameLabel>) -> Self {
+        let (labels, probs) = frames.into_iter().map(|l| (l.class, l.probs)).unzip();
+        Self {
+            labels,
+            probs: Some(probs),
+        }
+    }
+}
+
+/// Writes one trial's predictions (never over an existing file): the base columns, and
+/// the class probabilities where `p` has them.
+pub fn write_csv(path: &Path, s: &Seq, p: &Predicted, classes: &ClassMap) -> anyhow::Result<()> {
+    let fps = m2v_data::layout::SOURCE_FPS;
+    let mut csv = match p.probs {
+        Some(_) => m2v_eval::csv::PredictionCsv::create_full(path, classes, fps, 0)?,
+        None => m2v_eval::csv::PredictionCsv::create_labels(path, fps)?,
+    };
+    for (i, (&frame, &c)) in s.frames.iter().zip(&p.labels).enumerate() {
+        let probs = p.probs.as_ref().and_then(|ps| ps.get(i));
         csv.write(&m2v_eval::csv::Row {
             frame,
             gesture: classes.gestures[c],
-            confidence: 1.0,
-            probabilities: &[],
+            confidence: probs
+                .and_then(|ps| ps.get(c))
+                .map_or(1.0, |&q| f64::from(q)),
+            probabilities: probs.map_or(&[][..], Vec::as_slice),
             pose: None,
             embedding: &[],
         })?;
@@ -225,7 +264,7 @@ pub fn fit_predict(
     classes: &ClassMap,
     o: &SeqOptions,
     hmm: &mut HmmCache,
-) -> anyhow::Result<Vec<Vec<usize>>> {
+) -> anyhow::Result<Vec<Predicted>> {
     let with_labels: Vec<&Seq> = train
         .iter()
         .zip(labelled)
@@ -247,8 +286,9 @@ pub fn fit_predict(
             .unzip();
         fit_state_map(&p, &l, o.states, classes.len())
     };
+    let labels_only = |ls: Vec<Vec<usize>>| ls.into_iter().map(Predicted::from).collect();
     Ok(match kind {
-        Kind::Hmm | Kind::Hsmm => {
+        Kind::Hmm | Kind::Hsmm => labels_only({
             let h = hmm.fitted(&xs, o);
             if kind == Kind::Hmm {
                 let map = state_map(xs.iter().map(|x| h.viterbi(x).1).collect());
@@ -268,7 +308,7 @@ pub fn fit_predict(
                     .map(|s| m.viterbi(&s.x).1.into_iter().map(|st| map[st]).collect())
                     .collect()
             }
-        }
+        }),
         Kind::Crf => {
             // a linear model: features standardised by the training frames' statistics
             let z = Standardise::fit(with_labels.iter().map(|s| &s.x));
@@ -284,7 +324,7 @@ pub fn fit_predict(
             };
             let hist = crf.fit(&data, &cfg);
             log::info!("CRF: NLL per frame {:?}", hist.last());
-            test.iter().map(|s| crf.viterbi(&z.apply(&s.x))).collect()
+            labels_only(test.iter().map(|s| crf.viterbi(&z.apply(&s.x))).collect())
         }
         Kind::Knn => {
             let refs: Vec<tch::Tensor> = with_labels.iter().map(|s| to_tensor(&s.x)).collect();
@@ -299,9 +339,13 @@ pub fn fit_predict(
                 o.k,
                 labels.len()
             );
-            test.iter()
-                .map(|s| m2v_learn::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k))
-                .collect::<Result<_, _>>()?
+            labels_only(
+                test.iter()
+                    .map(|s| {
+                        m2v_learn::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k)
+                    })
+                    .collect::<Result<_, _>>()?,
+            )
         }
         Kind::Rnn => {
             let seqs: Vec<TrialSeq> = train
@@ -328,7 +372,7 @@ pub fn fit_predict(
                         None => label_offline(&seg, &x)?,
                         Some(l) => label_online(&seg, &x, l)?,
                     };
-                    Ok(labels.into_iter().map(|l| l.class).collect())
+                    Ok(Predicted::from_frames(labels))
                 })
                 .collect::<anyhow::Result<_>>()?
         }
@@ -453,7 +497,7 @@ fn trial_seq(s: &Seq, labelled: bool) -> TrialSeq {
 pub fn write_predictions(
     out: &Path,
     test: &[Seq],
-    predictions: &[Vec<usize>],
+    predictions: &[Predicted],
     classes: &ClassMap,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -508,7 +552,7 @@ pub fn fit_predict_write(
     let right: usize = test
         .iter()
         .zip(&predictions)
-        .map(|(s, p)| s.y.iter().zip(p).filter(|(a, b)| a == b).count())
+        .map(|(s, p)| s.y.iter().zip(&p.labels).filter(|(a, b)| a == b).count())
         .sum();
     let frames: usize = test.iter().map(|s| s.y.len()).sum();
     Ok(Summary {

@@ -16,7 +16,8 @@
 //!   `--policy online --look-ahead L` as the segmenter node labels.
 //!
 //! The CSVs carry `frame,time_s,gesture,surgeme,confidence` (confidence 1: these
-//! models give labels, not calibrated probabilities). The models are
+//! models give labels, not calibrated probabilities), the biLSTM's its `p_<class>`
+//! columns too (docs/contracts.md). The models are
 //! [`m2v_experiment::seqmodel`]'s; this module is their arguments.
 
 use m2v_experiment::seqmodel::{Kind, SeqOptions, fit_predict_write};
