@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Issue 24, the control of folds.sh: an ensemble of biLSTMs on several embeddings each
+# trained on all 31 training trials (the 24-epoch Table I cell's, one per seed, in
+# /work/runs/ep24), so twice folds.sh K=2's embedding work for two members. Each member is
+# `m2v seqmodel --kind rnn --seed S` on seed S's embedding (Table I's recipe: it reproduces
+# the cell's labels), now with probabilities; ../ensemble/ensemble.py averages them.
+set -euo pipefail
+B=${B:-/tmp/m2v-sci}; R=${R:-/work/syn2}; E=${E:-/work/runs/ep24}; W=${W:-/work/runs/crossfit/control}
+here=$(cd "$(dirname "$0")" && pwd)
+py=${PY:-$HOME/.cache/motion2vec/venv-py/bin/python}
+mkdir -p "$W"
+score() {
+  [ -f "$1.json" ] || "$B" eval --pred "$1" --root "$R" --json "$1.json" > /dev/null
+  "$py" -c "import json,sys; v=json.load(open(sys.argv[1])); print(f\"accuracy {v['accuracy']:.3f} edit {v['edit']:.1f} F1@10 {v['f1@10']:.3f}\")" "$1.json"
+}
+for s in ${SEEDS:-0 1 2 3}; do
+  p=$W/rnn-$s
+  [ -d "$p" ] || "$B" seqmodel --kind rnn --embed "$E/cells/m2v/seed$s/embed" --root "$R" --out "$p" --seed $s 2>&1 | tail -1 >&2
+  echo "full-set embedding seed $s: $(score "$p")"
+done
+for pair in ${PAIRS:-01 23 0123}; do
+  ens=$W/ens-$pair
+  [ -d "$ens" ] || "$py" "$here/../ensemble/ensemble.py" "$ens" $(echo "$pair" | sed "s|.|$W/rnn-& |g")
+  echo "ensemble of full-set embeddings $pair: $(score "$ens")"
+done
