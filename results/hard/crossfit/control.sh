@@ -9,10 +9,8 @@ B=${B:-/tmp/m2v-sci}; R=${R:-/work/syn2}; E=${E:-/work/runs/ep24}; W=${W:-/work/
 here=$(cd "$(dirname "$0")" && pwd)
 py=${PY:-$HOME/.cache/motion2vec/venv-py/bin/python}
 mkdir -p "$W"
-score() {
-  [ -f "$1.json" ] || "$B" eval --pred "$1" --root "$R" --json "$1.json" > /dev/null
-  "$py" -c "import json,sys; v=json.load(open(sys.argv[1])); print(f\"accuracy {v['accuracy']:.3f} edit {v['edit']:.1f} F1@10 {v['f1@10']:.3f}\")" "$1.json"
-}
+# shellcheck source=score.sh
+. "$here/score.sh"
 for s in ${SEEDS:-0 1 2 3}; do
   p=$W/rnn-$s
   [ -d "$p" ] || "$B" seqmodel --kind rnn --embed "$E/cells/m2v/seed$s/embed" --root "$R" --out "$p" --seed $s 2>&1 | tail -1 >&2

@@ -48,10 +48,8 @@ mkroot() { # dir, comma list -> a root with those trials and the test trials
   done
   mv "$d.tmp" "$d"
 }
-score() { # pred dir -> its eval line (json beside it, made once)
-  [ -f "$1.json" ] || "$B" eval --pred "$1" --root "$R" --json "$1.json" > /dev/null
-  "$py" -c "import json,sys; v=json.load(open(sys.argv[1])); print(f\"accuracy {v['accuracy']:.3f} edit {v['edit']:.1f} F1@10 {v['f1@10']:.3f}\")" "$1.json"
-}
+# shellcheck source=score.sh
+. "$here/score.sh"
 cfg=$W/config.toml
 mkdir -p "$W"
 if [ -n "${EPOCHS:-}" ]; then sed "s/^epochs = .*/epochs = $EPOCHS/" "$CFG" > "$cfg"; else cp "$CFG" "$cfg"; fi
