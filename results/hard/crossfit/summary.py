@@ -1,0 +1,67 @@
+"""Issue 24: the cross-fitted recipe's figures over its seeds, from the JSON files that
+folds.sh, seeds.sh and control.sh wrote (copied here), beside the 24-epoch Table I cells
+(../epochs24). Prints a markdown table; mean ± std is numpy's population std, as RESULTS.md's
+other tables. Run: python results/hard/crossfit/summary.py [SEEDS...] (default 0 1 2 3)."""
+import json
+import os
+import sys
+
+import numpy as np
+
+here = os.path.dirname(os.path.abspath(__file__))
+
+
+def load(*parts):
+    p = os.path.join(here, *parts)
+    return json.load(open(p)) if os.path.exists(p) else None
+
+
+def fig(v, edit=True):
+    if v is None:
+        return "-"
+    return f"{v['accuracy']:.3f} / {v['edit']:.1f}" if edit else f"{v['accuracy']:.3f}"
+
+
+def mean_std(vs, bold=False):
+    vs = [v for v in vs if v is not None]
+    if not vs:
+        return "-"
+    a = np.array([v["accuracy"] for v in vs])
+    e = np.array([v["edit"] for v in vs])
+    b = "**" if bold else ""
+    return f"{b}{a.mean():.3f} ± {a.std():.3f}{b} / {e.mean():.1f} (n={len(vs)})"
+
+
+seeds = sys.argv[1:] or ["0", "1", "2", "3"]
+rows = []
+cols = {k: [] for k in ["f1", "f2", "ens", "cell", "ens_on", "cell_on"]}
+print("| seed | fold 1's model, `all` | fold 2's model, `all` | ensemble of the two | "
+      "24-epoch cell | difference | ensemble, online causal | cell, online causal |")
+print("|---|---|---|---|---|---|---|---|")
+for s in seeds:
+    f1 = load("K2", f"seed{s}", "fold1", "rnn-all.json")
+    f2 = load("K2", f"seed{s}", "fold2", "rnn-all.json")
+    ens = load("K2", f"seed{s}", "ens-all.json")
+    cell = load("..", "epochs24", f"rnn_seed{s}.json")
+    ens_on = load("K2", f"seed{s}", "ens-all-online.json")
+    cell_on = load("..", "epochs24", f"online_causal_seed{s}.json")
+    for k, v in zip(cols, [f1, f2, ens, cell, ens_on, cell_on]):
+        cols[k].append(v)
+    diff = f"{100 * (ens['accuracy'] - cell['accuracy']):+.1f}" if ens and cell else "-"
+    print(f"| {s} | {fig(f1)} | {fig(f2)} | {fig(ens)}, F1@10 {ens['f1@10']:.3f} | {fig(cell)} "
+          f"| {diff} | {fig(ens_on)} | {fig(cell_on)} |" if ens else f"| {s} | - |")
+diffs = [100 * (e["accuracy"] - c["accuracy"]) for e, c in zip(cols["ens"], cols["cell"]) if e and c]
+print(f"| mean ± std | {mean_std(cols['f1'])} | {mean_std(cols['f2'])} | {mean_std(cols['ens'], bold=True)} "
+      f"| {mean_std(cols['cell'])} | {np.mean(diffs):+.1f} | {mean_std(cols['ens_on'])} "
+      f"| {mean_std(cols['cell_on'])} |")
+print()
+print("At the same embedding work (two full-set embeddings' steps):")
+print()
+print("| seeds | cross-fit, 4 half-set members | control, 2 full-set members | "
+      "cross-fit, online causal | control, online causal |")
+print("|---|---|---|---|---|")
+for pair in ["01", "23"]:
+    print(f"| {pair[0]}+{pair[1]} | {fig(load('seeds', f'ens-K2-s{pair}-all.json'))} "
+          f"| {fig(load('control', f'ens-{pair}.json'))} "
+          f"| {fig(load('seeds', f'ens-K2-s{pair}-all-online.json'))} "
+          f"| {fig(load('control', f'ens-{pair}-online.json'))} |")
