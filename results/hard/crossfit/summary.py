@@ -55,13 +55,13 @@ print(f"| mean ± std | {mean_std(cols['f1'])} | {mean_std(cols['f2'])} | {mean_
       f"| {mean_std(cols['cell'])} | {np.mean(diffs):+.1f} | {mean_std(cols['ens_on'])} "
       f"| {mean_std(cols['cell_on'])} |")
 print()
-print("At the same embedding work (two full-set embeddings' steps):")
+print("At the same embedding work (two seeds' four half-set embeddings cost two full-set ones):")
 print()
-print("| seeds | cross-fit, 4 half-set members | control, 2 full-set members | "
+print("| seeds | cross-fit, half-set members | control, full-set members | "
       "cross-fit, online causal | control, online causal |")
 print("|---|---|---|---|---|")
-for pair in ["01", "23"]:
-    print(f"| {pair[0]}+{pair[1]} | {fig(load('seeds', f'ens-K2-s{pair}-all.json'))} "
+for pair in ["01", "23", "0123"]:
+    print(f"| {'+'.join(pair)} ({2 * len(pair)} vs {len(pair)}) | {fig(load('seeds', f'ens-K2-s{pair}-all.json'))} "
           f"| {fig(load('control', f'ens-{pair}.json'))} "
           f"| {fig(load('seeds', f'ens-K2-s{pair}-all-online.json'))} "
           f"| {fig(load('control', f'ens-{pair}-online.json'))} |")
