@@ -13,19 +13,16 @@ py=${PY:-$HOME/.cache/motion2vec/venv-py/bin/python}
 mkdir -p "$W"
 # shellcheck source=score.sh
 . "$here/score.sh"
+variants=(""); [ "${ONLINE:-0}" = 1 ] && variants+=(-online)
 for s in ${SEEDS:-0 1 2 3}; do
-  p=$W/rnn-$s
-  [ -d "$p" ] || "$B" seqmodel --kind rnn --embed "$E/cells/m2v/seed$s/embed" --root "$R" --out "$p" --seed $s 2>&1 | tail -1 >&2
-  echo "full-set embedding seed $s: $(score "$p")"
-  if [ "${ONLINE:-0}" = 1 ]; then
-    p=$W/rnn-$s-online
-    [ -d "$p" ] || "$B" seqmodel --kind rnn --embed "$E/cells/m2v/seed$s/embed" --root "$R" --out "$p" --rnn-causal-weight 1 --policy online --seed $s 2>&1 | tail -1 >&2
-    echo "full-set embedding seed $s, online causal: $(score "$p")"
-  fi
+  for v in "${variants[@]}"; do
+    p=$W/rnn-$s$v
+    [ -d "$p" ] || "$B" seqmodel --kind rnn --embed "$E/cells/m2v/seed$s/embed" --root "$R" --out "$p" ${v:+--rnn-causal-weight 1 --policy online} --seed $s 2>&1 | tail -1 >&2
+    echo "full-set embedding seed $s${v:+, online causal}: $(score "$p")"
+  done
 done
 for pair in ${PAIRS:-01 23 0123}; do
-  for v in "" ${ONLINE:+-online}; do
-    [ "${ONLINE:-0}" = 1 ] || [ -z "$v" ] || continue
+  for v in "${variants[@]}"; do
     ens=$W/ens-$pair$v
     # shellcheck disable=SC2046 # the members' paths, one word each
     [ -d "$ens" ] || "$py" "$here/../ensemble/ensemble.py" "$ens" $(echo "$pair" | sed "s|.|$W/rnn-&$v |g")

@@ -16,10 +16,8 @@ def load(*parts):
     return json.load(open(p)) if os.path.exists(p) else None
 
 
-def fig(v, edit=True):
-    if v is None:
-        return "-"
-    return f"{v['accuracy']:.3f} / {v['edit']:.1f}" if edit else f"{v['accuracy']:.3f}"
+def fig(v):
+    return "-" if v is None else f"{v['accuracy']:.3f} / {v['edit']:.1f}"
 
 
 def mean_std(vs, bold=False):
@@ -33,7 +31,6 @@ def mean_std(vs, bold=False):
 
 
 seeds = sys.argv[1:] or ["0", "1", "2", "3"]
-rows = []
 cols = {k: [] for k in ["f1", "f2", "ens", "cell", "ens_on", "cell_on"]}
 print("| seed | fold 1's model, `all` | fold 2's model, `all` | ensemble of the two | "
       "24-epoch cell | difference | ensemble, online causal | cell, online causal |")
