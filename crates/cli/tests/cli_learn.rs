@@ -427,3 +427,156 @@ fn train_with_unlabelled_trials_reports_the_rounds_offline_and_online() {
     );
     assert!(o.starts_with(&want), "{o}\nwanted: {want}");
 }
+
+/// `m2v train --crossfit 2`: two members, each a whole model directory whose embedding
+/// trained outside its fold; `m2v predict` on the ensemble gives each frame the mean of
+/// the members' class probabilities, and what reads one model refuses the ensemble
+/// naming a member.
+#[test]
+fn crossfit_trains_members_and_predict_averages_their_probabilities() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn");
+    // 3 trials per surgeon: 001 and 002 train (folds 1 and 2 of 2), 003 is the test trial
+    common::synth(&root, 2, 3, "64x48", 2020);
+    let cfg = tmp.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let (r, c) = (root.to_str().unwrap(), cfg.to_str().unwrap());
+    let cache = tmp.path().join("cache");
+    let ca = cache.to_str().unwrap();
+    let ens = tmp.path().join("ens");
+    let e = ens.to_str().unwrap();
+    let train = |extra: &[&str]| {
+        let mut a = vec![
+            "train", "--root", r, "--out", e, "--config", c, "--cache", ca,
+        ];
+        a.extend_from_slice(extra);
+        m2v(&a)
+    };
+    let (ok, out, err) = train(&["--crossfit", "2"]);
+    assert!(ok, "{err}");
+    assert!(
+        out.starts_with("member fold-1:\nembedding: model ")
+            && out.contains("\nmember fold-2:\nembedding: model ")
+            && out.matches("\nsegmenter: test frame accuracy").count() == 2
+            && out.contains("\nensemble: 2 cross-fitted members in "),
+        "{out}"
+    );
+    // each member's embedding trained on the other fold's trials only: 2 of the 4
+    let (ok, out, err) = m2v(&["model", "info", e, "--json"]);
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        j["ensemble"]["members"],
+        serde_json::json!(["fold-1", "fold-2"])
+    );
+    for (k, m) in j["members"].as_array().unwrap().iter().enumerate() {
+        let t = &m["training"];
+        assert_eq!(t["config"]["data"]["crossfit"], format!("{}/2", k + 1));
+        assert_eq!(t["train_trials"].as_array().unwrap().len(), 4, "{t}");
+    }
+    let used = |k: usize| -> u64 {
+        let p = ens.join(format!("fold-{k}/embed_eval.json"));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        v["reference_frames"].as_u64().unwrap()
+    };
+    let (ok, whole, _) = m2v(&["model", "info", e]);
+    assert!(ok && whole.starts_with("Ensemble:") && whole.contains("Cross-fit:    fold 2/2"));
+    assert!(used(1) > 0 && used(2) > 0 && used(1) != used(2), "{whole}");
+
+    // never over an existing ensemble; folds are --crossfit's alone
+    let (ok, _, err) = train(&["--crossfit", "2"]);
+    assert!(!ok && err.contains("refusing to overwrite"), "{err}");
+    let cf = tmp.path().join("cf.toml");
+    std::fs::write(&cf, TINY.replace("[model]", "crossfit = \"1/2\"\n[model]")).unwrap();
+    let (ok, _, err) = m2v(&[
+        "train",
+        "--root",
+        r,
+        "--out",
+        "/nonexistent/m",
+        "--config",
+        cf.to_str().unwrap(),
+        "--crossfit",
+        "2",
+    ]);
+    assert!(!ok && err.contains("leave data.crossfit out"), "{err}");
+    let (ok, _, err) = train(&["--crossfit", "1"]);
+    assert!(!ok && err.contains("--crossfit"), "{err}");
+
+    for policy in ["offline", "online"] {
+        let pred = |model: &str, name: &str| {
+            let d = tmp.path().join(format!("{name}-{policy}"));
+            let (ok, _, err) = m2v(&[
+                "predict",
+                "--model",
+                model,
+                "--root",
+                r,
+                "--out",
+                d.to_str().unwrap(),
+                "--cache",
+                ca,
+                "--policy",
+                policy,
+                "--no-pose",
+            ]);
+            assert!(ok, "{err}");
+            d
+        };
+        let whole = pred(e, "ens");
+        let members = [
+            pred(ens.join("fold-1").to_str().unwrap(), "m1"),
+            pred(ens.join("fold-2").to_str().unwrap(), "m2"),
+        ];
+        for t in ["Suturing_B003", "Suturing_C003"] {
+            let read = |d: &std::path::Path| -> (Vec<String>, Vec<Vec<f64>>) {
+                let text = std::fs::read_to_string(d.join(format!("{t}.csv"))).unwrap();
+                let mut lines = text.lines();
+                let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+                let g = head.iter().position(|h| *h == "gesture").unwrap();
+                let p: Vec<usize> = (0..head.len())
+                    .filter(|&i| head[i].starts_with("p_"))
+                    .collect();
+                let (mut gs, mut ps) = (Vec::new(), Vec::new());
+                for l in lines {
+                    let f: Vec<&str> = l.split(',').collect();
+                    gs.push(f[g].to_owned());
+                    ps.push(p.iter().map(|&i| f[i].parse().unwrap()).collect());
+                }
+                (gs, ps)
+            };
+            let (g, p) = read(&whole);
+            let (a, b) = (read(&members[0]).1, read(&members[1]).1);
+            assert!(!p.is_empty() && p.len() == a.len() && p.len() == b.len());
+            for i in 0..p.len() {
+                for c in 0..p[i].len() {
+                    let mean = (a[i][c] + b[i][c]) / 2.0;
+                    assert!(
+                        (p[i][c] - mean).abs() < 2e-6,
+                        "{t} row {i}: {} vs {mean}",
+                        p[i][c]
+                    );
+                }
+                let best = (0..p[i].len()).fold(0, |m, c| if p[i][c] > p[i][m] { c } else { m });
+                let classes = [
+                    "IDLE", "G1", "G2", "G3", "G4", "G5", "G6", "G8", "G9", "G10", "G11",
+                ];
+                assert_eq!(g[i], classes[best], "{t} row {i}");
+            }
+        }
+    }
+    let (ok, _, err) = m2v(&[
+        "embed",
+        "--model",
+        e,
+        "--root",
+        r,
+        "--out",
+        tmp.path().join("emb").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("an ensemble of 2 models") && err.contains("fold-1"),
+        "{err}"
+    );
+}

@@ -224,6 +224,18 @@ pub fn write_model(
 pub fn read_model(dir: &Path) -> Result<ModelToml> {
     let path = dir.join(MODEL_TOML);
     if !path.is_file() {
+        if crate::ensemble::is_ensemble(dir) {
+            let members = crate::ensemble::read_ensemble(dir)?.members;
+            return Err(checkpoint_err(
+                dir,
+                format!(
+                    "an ensemble of {} models ({}), which m2v predict and m2v model info read; this reads one model directory: pass a member, e.g. {}",
+                    members.len(),
+                    members.join(", "),
+                    dir.join(&members[0]).display()
+                ),
+            ));
+        }
         return Err(checkpoint_err(
             dir,
             format!("no {MODEL_TOML}: not a model directory (m2v train writes one)"),

@@ -366,6 +366,10 @@ pub struct DataConfig {
     pub eval_frames: usize,
     /// Training frames they are compared with.
     pub eval_reference_frames: usize,
+    /// `"k/K"`: a cross-fitted member's embedding (`m2v train --crossfit K`) trains on the
+    /// training trials outside fold k of K, the folds by trial number
+    /// ([`crossfit_fold`]); the later stages use every training trial. None: every one.
+    pub crossfit: Option<String>,
 }
 
 impl Default for DataConfig {
@@ -377,6 +381,7 @@ impl Default for DataConfig {
             cache_dir: None,
             eval_frames: 512,
             eval_reference_frames: 4096,
+            crossfit: None,
         }
     }
 }
@@ -534,6 +539,7 @@ fps = 3.0                    # frame rate the model sees (the paper: 3 fps)
 # cache_dir = "/path"        # frame caches (default: $M2V_CACHE/frames/<root>/)
 eval_frames = 512            # test frames scored by 1-NN after every epoch
 eval_reference_frames = 4096 # training frames they are compared with
+# crossfit = "1/2"           # the embedding trains outside fold k of K (trial number mod K = k mod K); m2v train --crossfit K sets it per member
 
 [model]
 backbone = "small"           # small | inception-v3 (the paper's: torchvision's, up to Mixed_5d)
@@ -826,6 +832,11 @@ impl EmbedConfig {
                 return bad(format!("{name} = {v}: at most {max}"));
             }
         }
+        if let Some(c) = &self.data.crossfit
+            && let Err(detail) = parse_crossfit(c)
+        {
+            return bad(format!("data.crossfit = {c:?}: {detail}"));
+        }
         if self.data.eval_frames == 0 {
             return bad(
                 "data.eval_frames = 0: at least 1 (the held-out 1-NN of every epoch)".into(),
@@ -948,9 +959,50 @@ pub fn parse_split(s: &str) -> Result<Split, String> {
     Err(format!("split {s:?}: expected paper, loso:K or louo:K"))
 }
 
+/// The most folds `m2v train --crossfit` splits the training trials into.
+pub const MAX_CROSSFIT_FOLDS: usize = 16;
+
+/// Reads `data.crossfit`, `"k/K"`: fold k (1-based) of K (2..=[`MAX_CROSSFIT_FOLDS`]).
+pub fn parse_crossfit(s: &str) -> std::result::Result<(usize, usize), String> {
+    let expected = format!("expected k/K, a fold k in 1..=K of K in 2..={MAX_CROSSFIT_FOLDS}");
+    let (k, n) = s.split_once('/').ok_or_else(|| expected.clone())?;
+    let (Ok(k), Ok(n)) = (k.trim().parse::<usize>(), n.trim().parse::<usize>()) else {
+        return Err(expected);
+    };
+    if !(2..=MAX_CROSSFIT_FOLDS).contains(&n) || !(1..=n).contains(&k) {
+        return Err(expected);
+    }
+    Ok((k, n))
+}
+
+/// The fold (1..=`folds`) of JIGSAWS trial number `number` (1..5): `number mod folds`,
+/// with 0 read as `folds`. With 2 folds, fold 1 holds each surgeon's 001, 003 and 005,
+/// fold 2 their 002 and 004; with 4, fold k holds the 00k (and fold 1 also the 005).
+pub fn crossfit_fold(number: u32, folds: usize) -> usize {
+    match number as usize % folds {
+        0 => folds,
+        k => k,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn crossfit_folds_are_read_and_refused_by_value() {
+        assert_eq!(parse_crossfit("1/2"), Ok((1, 2)));
+        assert_eq!(parse_crossfit(" 4 / 4"), Ok((4, 4)));
+        for bad in ["0/2", "3/2", "1/1", "1/17", "1", "a/b", "1/2/3", ""] {
+            assert!(parse_crossfit(bad).is_err(), "{bad}");
+        }
+        let folds: Vec<usize> = (1..=5).map(|n| crossfit_fold(n, 2)).collect();
+        assert_eq!(folds, [1, 2, 1, 2, 1]);
+        let folds: Vec<usize> = (1..=5).map(|n| crossfit_fold(n, 4)).collect();
+        assert_eq!(folds, [1, 2, 3, 4, 1]);
+        let e = EmbedConfig::from_toml("[data]\ncrossfit = \"3/2\"\n", "c.toml").unwrap_err();
+        assert!(e.to_string().contains("data.crossfit"), "{e}");
+    }
 
     #[test]
     fn the_commented_default_is_the_default() {

@@ -10,7 +10,8 @@
 //!   memory-mapped caches;
 //! - [`train`]: the loop, [`optim`]: AdamW whose state is checkpointed,
 //!   [`checkpoint`]: model directories (`model.toml` + safetensors);
-//! - [`embed`]: `m2v embed`'s per-trial `.npy` files, [`knn`]: nearest neighbours.
+//! - [`embed`]: `m2v embed`'s per-trial `.npy` files, [`knn`]: nearest neighbours;
+//! - [`ensemble`]: cross-fitted members whose class probabilities `m2v predict` averages.
 //!
 //! ```
 //! use m2v_learn::{config::ModelConfig, nets::{EmbeddingNet, NetSpec, images_from_rgb8}};
@@ -37,6 +38,7 @@ pub mod config;
 pub mod data;
 pub mod embed;
 pub mod embed_dir;
+pub mod ensemble;
 pub mod error;
 pub mod imitation;
 pub mod knn;

@@ -4,7 +4,8 @@
 //! `frame` (0-based source frame at the video's rate), `time_s`, `gesture` (G1..G11 or
 //! IDLE), `surgeme`, `confidence`, `p_<class>` in the class map's order,
 //! `psm{1,2}_{x,y,z,qx,qy,qz,qw,jaw}` (metres, the kinematics files' frame), `e0..e31`.
-//! Labels come from [`crate::policy`], the same code the segmenter node runs.
+//! Labels come from [`crate::policy`], the same code the segmenter node runs; an
+//! ensemble's ([`crate::ensemble`]) from the mean of its members' probabilities.
 
 use crate::checkpoint::{self, ModelToml, PoseModels};
 use crate::embed::{CameraPolicy, fuse};
@@ -28,57 +29,140 @@ pub enum Policy {
 /// A stereo pair of packed rgb8 frames (left, right) and their size (width, height).
 pub type StereoFrame<'a> = ([&'a [u8]; 2], (u32, u32));
 
-/// A loaded model for prediction.
+/// One model's networks: an embedding and the segmenter trained on it.
 #[derive(Debug)]
-pub struct Predictor {
-    /// `model.toml`.
-    pub model: ModelToml,
-    /// The class map.
-    pub classes: ClassMap,
+pub struct Member {
     /// The embedding network.
     pub net: EmbeddingNet,
     /// The segmenter.
     pub seg: Segmenter,
-    /// The pose networks, unless left out.
+}
+
+/// A loaded model for prediction: one model directory, or the members of an ensemble
+/// ([`crate::ensemble`]), whose class probabilities are averaged.
+#[derive(Debug)]
+pub struct Predictor {
+    /// `model.toml` (the first member's, for an ensemble).
+    pub model: ModelToml,
+    /// The class map.
+    pub classes: ClassMap,
+    /// The networks: one, or each member's.
+    pub members: Vec<Member>,
+    /// The pose networks (the first member's), unless left out.
     pub pose: Option<PoseModels>,
 }
 
 impl Predictor {
-    /// Loads embedding, segmenter and (unless `with_pose` is false) pose parts.
+    /// Loads embedding, segmenter and (unless `with_pose` is false) pose parts of the
+    /// model directory `dir`, or of each member of the ensemble in `dir`. Members must
+    /// agree on what a frame is: classes, frame rate, input size and test trials.
     pub fn load(dir: &Path, with_pose: bool) -> Result<Self> {
         let device = crate::train::device();
-        let (model, net) = checkpoint::load_embedding(dir, device)?;
-        let (_, seg) = checkpoint::load_segmenter(dir, device)?;
-        let pose = if with_pose {
-            Some(checkpoint::load_pose(dir, device)?.1)
+        let dirs = if crate::ensemble::is_ensemble(dir) {
+            crate::ensemble::member_dirs(dir)?
         } else {
-            None
+            vec![dir.to_path_buf()]
         };
-        let classes = model.class_map(&dir.join(checkpoint::MODEL_TOML))?;
+        let mut first: Option<(ModelToml, ClassMap, Option<PoseModels>)> = None;
+        let mut members: Vec<Member> = Vec::with_capacity(dirs.len());
+        for d in &dirs {
+            let (model, net) = checkpoint::load_embedding(d, device)?;
+            let (_, seg) = checkpoint::load_segmenter(d, device)?;
+            let classes = model.class_map(&d.join(checkpoint::MODEL_TOML))?;
+            if let Some((m0, c0, _)) = &first {
+                let differs = if classes.gestures != c0.gestures {
+                    Some("classes")
+                } else if model.fps != m0.fps {
+                    Some("fps")
+                } else if (net.spec.input_width, net.spec.input_height)
+                    != (
+                        members[0].net.spec.input_width,
+                        members[0].net.spec.input_height,
+                    )
+                {
+                    Some("input size")
+                } else if model.training.test_trials != m0.training.test_trials {
+                    Some("test trials")
+                } else {
+                    None
+                };
+                if let Some(what) = differs {
+                    return Err(LearnError::Checkpoint {
+                        path: d.display().to_string(),
+                        detail: format!(
+                            "its {what} differ from the first member's ({}): the members of an ensemble must label the same frames",
+                            dirs[0].display()
+                        ),
+                    });
+                }
+            } else {
+                let pose = if with_pose {
+                    Some(checkpoint::load_pose(d, device)?.1)
+                } else {
+                    None
+                };
+                first = Some((model, classes, pose));
+            }
+            members.push(Member { net, seg });
+        }
+        let Some((model, classes, pose)) = first else {
+            return Err(LearnError::Checkpoint {
+                path: dir.display().to_string(),
+                detail: "no members".into(),
+            });
+        };
         Ok(Self {
             model,
             classes,
-            net,
-            seg,
+            members,
             pose,
         })
     }
 
-    /// Embeds stereo pairs of rgb8 frames of any size: [`embed_stereo`] with this model's net.
-    pub fn embed_pairs(&self, pairs: &[StereoFrame<'_>], camera: CameraPolicy) -> Result<Tensor> {
-        embed_stereo(&self.net, pairs, camera)
+    /// The input size (width, height) every member's embedding takes.
+    pub fn input_size(&self) -> (u32, u32) {
+        let spec = &self.members[0].net.spec;
+        (spec.input_width, spec.input_height)
     }
 
-    /// Labels a sequence of embeddings by `policy`.
-    pub fn label(&self, emb: &Tensor, policy: Policy) -> Result<Vec<FrameLabel>> {
-        match policy {
-            Policy::Offline => label_offline(&self.seg, emb),
-            Policy::Online(l) => label_online(&self.seg, emb, l),
+    /// Each member's embeddings of stereo pairs of rgb8 frames of any size:
+    /// [`embed_stereo`] with its net.
+    pub fn embed_pairs(
+        &self,
+        pairs: &[StereoFrame<'_>],
+        camera: CameraPolicy,
+    ) -> Result<Vec<Tensor>> {
+        self.members
+            .iter()
+            .map(|m| embed_stereo(&m.net, pairs, camera))
+            .collect()
+    }
+
+    /// Labels a sequence by `policy`: each member its own embeddings (`embs`, in the
+    /// members' order), the ensemble by the mean of their probabilities
+    /// ([`crate::ensemble::average`]; one member's labels as they are).
+    pub fn label(&self, embs: &[Tensor], policy: Policy) -> Result<Vec<FrameLabel>> {
+        if embs.len() != self.members.len() {
+            return Err(LearnError::Input {
+                what: "embeddings to label".into(),
+                expected: format!("one sequence per member ({})", self.members.len()),
+                got: embs.len().to_string(),
+            });
         }
+        let per: Vec<Vec<FrameLabel>> = self
+            .members
+            .iter()
+            .zip(embs)
+            .map(|(m, emb)| match policy {
+                Policy::Offline => label_offline(&m.seg, emb),
+                Policy::Online(l) => label_online(&m.seg, emb, l),
+            })
+            .collect::<Result<_>>()?;
+        crate::ensemble::average(&per)
     }
 
-    /// Decoded poses `[arm][x y z qx qy qz qw jaw]` of embeddings, by the network of
-    /// `surgeon` (or the all-surgeon one).
+    /// Decoded poses `[arm][x y z qx qy qz qw jaw]` of embeddings (the first member's),
+    /// by the network of `surgeon` (or the all-surgeon one).
     pub fn poses(&self, emb: &Tensor, surgeon: Option<char>) -> Result<Option<Vec<[[f64; 8]; 2]>>> {
         let Some(p) = &self.pose else { return Ok(None) };
         let net = surgeon
@@ -191,7 +275,7 @@ impl Predictor {
     ) -> Result<usize> {
         let spec = crate::data::FrameSpec {
             fps: self.model.fps,
-            size: (self.net.spec.input_width, self.net.spec.input_height),
+            size: self.input_size(),
             cache_root,
             classes: &self.classes,
         };
@@ -202,9 +286,16 @@ impl Predictor {
             &spec,
             &indicatif::ProgressBar::hidden(),
         )?;
-        let (emb, src) = crate::embed::embed_trial(&self.net, &set, 0, camera)?;
-        let labels = self.label(&emb, policy)?;
-        let poses = self.poses(&emb, Some(ds.trial(name)?.user))?;
+        let mut embs = Vec::with_capacity(self.members.len());
+        let mut src = Vec::new();
+        for m in &self.members {
+            let (emb, s) = crate::embed::embed_trial(&m.net, &set, 0, camera)?;
+            embs.push(emb);
+            src = s;
+        }
+        let labels = self.label(&embs, policy)?;
+        let emb = &embs[0];
+        let poses = self.poses(emb, Some(ds.trial(name)?.user))?;
         let frames: Vec<usize> = src.iter().map(|&s| s as usize).collect();
         let fps = set.videos[0].cache.header.source_fps;
         write_csv(
@@ -214,7 +305,7 @@ impl Predictor {
             fps,
             &labels,
             poses.as_deref(),
-            &emb,
+            emb,
         )?;
         Ok(frames.len())
     }
@@ -272,9 +363,10 @@ impl Predictor {
                 ),
             });
         }
-        let emb = self.embed_pairs(pairs, camera)?;
-        let labels = self.label(&emb, policy)?;
-        let poses = self.poses(&emb, surgeon)?;
+        let embs = self.embed_pairs(pairs, camera)?;
+        let labels = self.label(&embs, policy)?;
+        let emb = &embs[0];
+        let poses = self.poses(emb, surgeon)?;
         write_csv(
             csv,
             &self.classes,
@@ -282,7 +374,7 @@ impl Predictor {
             source_fps,
             &labels,
             poses.as_deref(),
-            &emb,
+            emb,
         )?;
         Ok(frames.len())
     }

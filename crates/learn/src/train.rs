@@ -469,6 +469,7 @@ fn open_sets(req: &TrainRequest) -> Result<Sets> {
     } else {
         train_trials.clone()
     };
+    let used = crossfit_trials(&ds, used, cfg.data.crossfit.as_deref())?;
     let spec = FrameSpec {
         fps: cfg.data.fps,
         size: (cfg.model.size.width, cfg.model.size.height),
@@ -488,6 +489,36 @@ fn open_sets(req: &TrainRequest) -> Result<Sets> {
         train,
         test,
     })
+}
+
+/// The trials a cross-fitted member's embedding trains on (`data.crossfit = "k/K"`):
+/// `trials` outside fold k, the folds by trial number
+/// ([`crate::config::crossfit_fold`]); all of `trials` without a fold.
+fn crossfit_trials(
+    ds: &Dataset,
+    trials: Vec<String>,
+    crossfit: Option<&str>,
+) -> Result<Vec<String>> {
+    let Some(c) = crossfit else {
+        return Ok(trials);
+    };
+    let (k, folds) = crate::config::parse_crossfit(c).map_err(|detail| LearnError::Config {
+        file: "data.crossfit".into(),
+        detail,
+    })?;
+    let mut out = Vec::with_capacity(trials.len());
+    for t in trials {
+        if crate::config::crossfit_fold(ds.trial(&t)?.number, folds) != k {
+            out.push(t);
+        }
+    }
+    if out.is_empty() {
+        return Err(LearnError::TrainingSet(format!(
+            "data.crossfit = {c:?}: every training trial of {} is in fold {k} of {folds} (the folds go by trial number), so this member's embedding has none to train on",
+            ds.root.display()
+        )));
+    }
+    Ok(out)
 }
 
 /// Whether the loss reads labels and so trains on the labelled trials only.

@@ -1,4 +1,4 @@
-//! `m2v model info DIR`: what a model directory holds.
+//! `m2v model info DIR`: what a model directory (or each member of an ensemble) holds.
 
 use anyhow::Context as _;
 use m2v_learn::checkpoint::{MODEL_TOML, read_model, sha256_file};
@@ -15,7 +15,7 @@ pub struct Args {
 enum Cmd {
     /// Architecture, input, classes, training data, parts and their integrity.
     Info {
-        /// The model directory.
+        /// The model directory, or an ensemble (each member's figures).
         dir: PathBuf,
         /// model.toml as JSON instead of the summary.
         #[arg(long)]
@@ -26,9 +26,47 @@ enum Cmd {
 /// Runs `m2v model`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let Cmd::Info { dir, json } = &args.cmd;
+    if !m2v_learn::ensemble::is_ensemble(dir) {
+        return info(dir, *json);
+    }
+    let e = m2v_learn::ensemble::read_ensemble(dir)?;
+    if *json {
+        let mut members = Vec::new();
+        for m in &e.members {
+            let p = dir.join(m);
+            members.push(
+                read_model(&p)
+                    .with_context(|| format!("reading {}", p.join(MODEL_TOML).display()))?,
+            );
+        }
+        let v = serde_json::json!({ "ensemble": e, "members": members });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!(
+        "Ensemble:     {} ({} members, {}: m2v predict averages their class probabilities; poses and embeddings are the first member's)",
+        dir.display(),
+        e.members.len(),
+        e.kind
+    );
+    let mut faults = Vec::new();
+    for m in &e.members {
+        println!();
+        if let Err(err) = info(&dir.join(m), false) {
+            faults.push(format!("{err:#}"));
+        }
+    }
+    if !faults.is_empty() {
+        anyhow::bail!("{}", faults.join("\n"));
+    }
+    Ok(())
+}
+
+/// `m2v model info` of one model directory.
+fn info(dir: &std::path::Path, json: bool) -> anyhow::Result<()> {
     let m =
         read_model(dir).with_context(|| format!("reading {}", dir.join(MODEL_TOML).display()))?;
-    if *json {
+    if json {
         println!("{}", serde_json::to_string_pretty(&m)?);
         return Ok(());
     }
@@ -74,6 +112,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         t.test_trials.len(),
         t.root
     );
+    if let Some(c) = &t.config.data.crossfit {
+        println!(
+            "Cross-fit:    fold {c}: the embedding trained on the training trials outside this fold, the segmenter and pose on all {}",
+            t.train_trials.len()
+        );
+    }
     println!(
         "Parts:        embed  {} ({:.1} MB, sha256 {}…: {integrity})",
         m.embed.file,

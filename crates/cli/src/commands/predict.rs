@@ -15,7 +15,8 @@ use std::path::PathBuf;
 /// Arguments of `m2v predict`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The model directory (embedding, segmenter and pose parts).
+    /// The model directory (embedding, segmenter and pose parts), or an ensemble of
+    /// them (`m2v train --crossfit K`: the members' probabilities averaged).
     #[arg(long)]
     model: PathBuf,
     /// Dataset root (containing Suturing/).
@@ -128,7 +129,7 @@ fn predict_bag(
     if csv.exists() {
         bail!("{} already exists: refusing to overwrite it", csv.display());
     }
-    let input = (p.net.spec.input_width, p.net.spec.input_height);
+    let input = p.input_size();
     let sp = m2v_nodes::offline::read_stereo_pairs(path, Some(input))?;
     if sp.unpaired > 0 || sp.undecodable > 0 {
         eprintln!(

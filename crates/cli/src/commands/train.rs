@@ -1,7 +1,8 @@
 //! `m2v train`: the paper's training pipeline into one model directory: the embedding
 //! (Sec. III-A), the biLSTM segmenter (III-B), the semi-supervised rounds (III-C, when
 //! some training trials are unlabelled) and pose imitation (III-D). `--stage` runs one
-//! of them; the later stages run on an existing directory.
+//! of them; the later stages run on an existing directory. `--crossfit K` trains K
+//! cross-fitted members into one ensemble directory (`m2v_learn::ensemble`).
 
 use anyhow::{Context as _, bail};
 use m2v_learn::config::{Backbone, DEFAULT_CONFIG_TOML, EmbedConfig, Labelled, LossKind, Size};
@@ -70,6 +71,13 @@ pub struct Args {
     /// Frame cache directory.
     #[arg(long)]
     cache: Option<PathBuf>,
+    /// Train a cross-fitted ensemble of K members (2..=16) into --out: member k
+    /// (`fold-k/`, a whole model directory) trains its embedding on the training trials
+    /// outside fold k (the folds by trial number: number mod K = k mod K), its segmenter
+    /// and pose on all of them; `ensemble.toml` lists them and `m2v predict --model OUT`
+    /// averages their class probabilities. --stage and --resume apply to every member.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=16))]
+    crossfit: Option<u64>,
 }
 
 /// The configuration the flags describe.
@@ -137,6 +145,91 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         bail!("--stage {s:?}: expected embed, segmenter, semi or pose");
     }
     let cfg = config(args)?;
+    if let Some(folds) = args.crossfit {
+        return crossfit(args, root, out, &cfg, folds as usize);
+    }
+    pipeline(args, root, out, cfg)
+}
+
+/// `--crossfit K`: the members `fold-1` .. `fold-K` in turn, then `ensemble.toml`.
+fn crossfit(
+    args: &Args,
+    root: &std::path::Path,
+    out: &std::path::Path,
+    cfg: &EmbedConfig,
+    folds: usize,
+) -> anyhow::Result<()> {
+    use m2v_learn::ensemble::{self, EnsembleToml};
+    if let Some(c) = &cfg.data.crossfit {
+        bail!(
+            "--crossfit {folds} and data.crossfit = {c:?}: --crossfit sets each member's fold; leave data.crossfit out of the configuration"
+        );
+    }
+    let members: Vec<String> = (1..=folds).map(|k| format!("fold-{k}")).collect();
+    if args.stage.is_none() && !args.resume {
+        if out.exists()
+            && std::fs::read_dir(out)
+                .with_context(|| format!("reading {}", out.display()))?
+                .next()
+                .is_some()
+        {
+            bail!(
+                "{} already exists and is not empty: refusing to overwrite it (--resume continues a run)",
+                out.display()
+            );
+        }
+    } else if !members.iter().any(|m| out.join(m).is_dir()) {
+        bail!(
+            "{}: no members (fold-1 ..) of an ensemble to {}",
+            out.display(),
+            if args.resume {
+                "resume"
+            } else {
+                "train a stage of"
+            }
+        );
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    for (k, name) in members.iter().enumerate() {
+        let mut c = cfg.clone();
+        c.data.crossfit = Some(format!("{}/{folds}", k + 1));
+        eprintln!(
+            "cross-fitted member {} of {folds}: its embedding trains outside fold {}, into {}",
+            k + 1,
+            k + 1,
+            out.join(name).display()
+        );
+        println!("member {name}:");
+        pipeline(args, root, &out.join(name), c)
+            .with_context(|| format!("cross-fitted member {}", out.join(name).display()))?;
+    }
+    if !ensemble::is_ensemble(out) {
+        ensemble::write_ensemble(
+            out,
+            &EnsembleToml {
+                format: ensemble::FORMAT,
+                kind: "crossfit".into(),
+                members,
+            },
+        )?;
+    }
+    println!(
+        "ensemble: {folds} cross-fitted members in {} (m2v predict --model {} averages them)",
+        out.display(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The stages of one model directory `out`.
+fn pipeline(
+    args: &Args,
+    root: &std::path::Path,
+    out: &std::path::Path,
+    cfg: EmbedConfig,
+) -> anyhow::Result<()> {
+    let (root, out) = (root.to_path_buf(), out.to_path_buf());
+    let stage = args.stage.as_deref();
     let commit: String = env!("M2V_GIT_COMMIT").into();
     if matches!(stage, None | Some("embed")) {
         let mut req = TrainRequest::new(root.clone(), out.clone(), cfg.clone(), commit.clone());
@@ -170,7 +263,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let sreq = StageRequest {
         dir: out.clone(),
-        root: root.clone(),
+        root,
         config: cfg,
         commit,
         progress: true,
@@ -188,7 +281,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     let unlabelled = {
-        let m = m2v_learn::checkpoint::read_model(out)?;
+        let m = m2v_learn::checkpoint::read_model(&out)?;
         m.training.labelled_trials.len() < m.training.train_trials.len()
     };
     if stage == Some("semi") || (stage.is_none() && unlabelled) {
