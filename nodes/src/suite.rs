@@ -497,6 +497,10 @@ pub fn check_inputs(bag: &Path, model: &Path) -> anyhow::Result<()> {
     if !bag.exists() {
         bail!("the bag {} does not exist: pass --bag FILE", bag.display());
     }
+    if m2v_learn::ensemble::is_ensemble(model) {
+        // its message names a member to pass instead
+        m2v_learn::checkpoint::read_model(model)?;
+    }
     if !model.join("model.toml").is_file() {
         bail!(
             "the model {} is not a model directory (no model.toml): pass --model DIR",

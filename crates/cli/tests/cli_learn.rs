@@ -579,4 +579,11 @@ fn crossfit_trains_members_and_predict_averages_their_probabilities() {
         !ok && err.contains("an ensemble of 2 models") && err.contains("fold-1"),
         "{err}"
     );
+    // the nodes run one model: the suite refuses before starting anything
+    let bag = common::repo("bags/suturing_B001_3fps.mcap");
+    let (ok, _, err) = m2v(&["demo", "--model", e, "--bag", &bag]);
+    assert!(
+        !ok && err.contains("an ensemble of 2 models") && err.contains("pass a member"),
+        "{err}"
+    );
 }
