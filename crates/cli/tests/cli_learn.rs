@@ -484,6 +484,48 @@ fn crossfit_trains_members_and_predict_averages_their_probabilities() {
     assert!(ok && whole.starts_with("Ensemble:") && whole.contains("Cross-fit:    fold 2/2"));
     assert!(used(1) > 0 && used(2) > 0 && used(1) != used(2), "{whole}");
 
+    // interrupted, then resumed: the same members, and the ensemble once they label
+    let part = tmp.path().join("part");
+    let pa = part.to_str().unwrap();
+    let resumable = |extra: &[&str]| {
+        let mut a = vec![
+            "train",
+            "--root",
+            r,
+            "--out",
+            pa,
+            "--config",
+            c,
+            "--cache",
+            ca,
+            "--crossfit",
+            "2",
+        ];
+        a.extend_from_slice(extra);
+        m2v(&a)
+    };
+    let (ok, out, err) = resumable(&["--stop-after-epochs", "1"]);
+    assert!(
+        ok && out.contains("fold-1, fold-2 without a segmenter yet"),
+        "{out}{err}"
+    );
+    assert!(!part.join("ensemble.toml").exists());
+    let (ok, out, err) = resumable(&["--resume"]);
+    assert!(
+        ok && out.contains("\nensemble: 2 cross-fitted members"),
+        "{out}{err}"
+    );
+    for k in [1, 2] {
+        let id = |d: &std::path::Path| {
+            let t = std::fs::read_to_string(d.join(format!("fold-{k}/model.toml"))).unwrap();
+            t.lines()
+                .find(|l| l.starts_with("id = "))
+                .unwrap()
+                .to_owned()
+        };
+        assert_eq!(id(&part), id(&ens), "fold-{k}: resumed as if never stopped");
+    }
+
     // never over an existing ensemble; folds are --crossfit's alone
     let (ok, _, err) = train(&["--crossfit", "2"]);
     assert!(!ok && err.contains("refusing to overwrite"), "{err}");

@@ -62,3 +62,37 @@ for pair in ["01", "23", "0123"]:
           f"| {fig(load('control', f'ens-{pair}.json'))} "
           f"| {fig(load('seeds', f'ens-K2-s{pair}-all-online.json'))} "
           f"| {fig(load('control', f'ens-{pair}-online.json'))} |")
+print()
+print("Two biLSTMs per embedding (bilstms.sh: a second `seqmodel --seed S+10` on each), 1x the embedding work:")
+print()
+print("| seed | cross-fit: 2 embeddings x 1 biLSTM | 2 embeddings x 2 biLSTMs | "
+      "control: 1 embedding x 1 biLSTM | 1 embedding x 2 biLSTMs |")
+print("|---|---|---|---|---|")
+b2 = {k: [] for k in ["ens", "ens_b2", "cell", "cell_b2"]}
+for s in seeds:
+    row = [load("K2", f"seed{s}", "ens-all.json"), load("K2", f"seed{s}", "ens-all-b2.json"),
+           load("control", f"rnn-{s}.json"), load("control", f"ens-{s}-b2.json")]
+    if row[1] is None:
+        continue
+    for k, v in zip(b2, row):
+        b2[k].append(v)
+    print(f"| {s} | " + " | ".join(fig(v) for v in row) + " |")
+print("| mean ± std | " + " | ".join(mean_std(b2[k], bold=k == "ens_b2") for k in b2) + " |")
+print()
+print("The product (product.sh: `m2v train --crossfit 2`'s members, the segmenter stage's recipe; "
+      "`m2v predict --model ENSEMBLE`):")
+print()
+print("| seed | member fold-1 (offline / online causal) | member fold-2 | "
+      "ensemble, offline | ensemble, online causal |")
+print("|---|---|---|---|---|")
+pr = {k: [] for k in ["off", "on"]}
+for s in seeds:
+    off, on = load("product", f"pred-{s}-offline.json"), load("product", f"pred-{s}-online.json")
+    if off is None:
+        continue
+    seg = [load("product", f"seed{s}", f"fold-{k}", "segmenter.json") for k in (1, 2)]
+    pr["off"].append(off)
+    pr["on"].append(on)
+    m = [f"{g['test_accuracy']:.3f} / {g['test_accuracy_online_causal']:.3f}" if g else "-" for g in seg]
+    print(f"| {s} | {m[0]} | {m[1]} | {fig(off)}, F1@10 {off['f1@10']:.3f} | {fig(on)} |")
+print(f"| mean ± std | | | {mean_std(pr['off'], bold=True)} | {mean_std(pr['on'])} |")

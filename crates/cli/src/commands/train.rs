@@ -203,6 +203,25 @@ fn crossfit(
         pipeline(args, root, &out.join(name), c)
             .with_context(|| format!("cross-fitted member {}", out.join(name).display()))?;
     }
+    // an ensemble labels frames: written once every member has a segmenter
+    let mut unfinished = Vec::new();
+    for m in &members {
+        if m2v_learn::checkpoint::read_model(&out.join(m))?
+            .segmenter
+            .is_none()
+        {
+            unfinished.push(m.as_str());
+        }
+    }
+    if !unfinished.is_empty() {
+        println!(
+            "ensemble: {} without a segmenter yet, so no {} in {} (--resume or --stage segmenter writes it)",
+            unfinished.join(", "),
+            ensemble::ENSEMBLE_TOML,
+            out.display()
+        );
+        return Ok(());
+    }
     if !ensemble::is_ensemble(out) {
         ensemble::write_ensemble(
             out,
