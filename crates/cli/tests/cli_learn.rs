@@ -504,7 +504,8 @@ fn crossfit_trains_members_and_predict_averages_their_probabilities() {
         a.extend_from_slice(extra);
         m2v(&a)
     };
-    let (ok, out, err) = resumable(&["--stop-after-epochs", "1"]);
+    // (the first stage alone starts a new ensemble as the whole pipeline does)
+    let (ok, out, err) = resumable(&["--stage", "embed", "--stop-after-epochs", "1"]);
     assert!(
         ok && out.contains("fold-1, fold-2 without a segmenter yet"),
         "{out}{err}"

@@ -166,7 +166,8 @@ fn crossfit(
         );
     }
     let members: Vec<String> = (1..=folds).map(|k| format!("fold-{k}")).collect();
-    if args.stage.is_none() && !args.resume {
+    // a new ensemble starts as a new model directory does: the whole pipeline or its first stage
+    if matches!(args.stage.as_deref(), None | Some("embed")) && !args.resume {
         if out.exists()
             && std::fs::read_dir(out)
                 .with_context(|| format!("reading {}", out.display()))?
