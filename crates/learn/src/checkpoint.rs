@@ -181,11 +181,20 @@ pub fn sha256_file(path: &Path) -> Result<String> {
     Ok(format!("{:x}", Sha256::digest(&bytes)))
 }
 
-fn checkpoint_err(path: &Path, detail: impl Into<String>) -> LearnError {
+pub(crate) fn checkpoint_err(path: &Path, detail: impl Into<String>) -> LearnError {
     LearnError::Checkpoint {
         path: path.display().to_string(),
         detail: detail.into(),
     }
+}
+
+/// Whether `dir` exists and holds anything: a new run refuses such a directory.
+pub fn is_nonempty_dir(dir: &Path) -> Result<bool> {
+    Ok(dir.exists()
+        && std::fs::read_dir(dir)
+            .map_err(io_err(dir))?
+            .next()
+            .is_some())
 }
 
 /// Writes `net` and its description into `dir` (created if needed), replacing an

@@ -22,9 +22,11 @@
 //! # Ok::<(), m2v_learn::LearnError>(())
 //! ```
 
-use crate::error::{LearnError, Result, io_err};
+use crate::checkpoint::checkpoint_err as bad;
+use crate::error::{LearnError, Result, create_new, io_err};
 use crate::policy::FrameLabel;
 use serde::{Deserialize, Serialize};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The file that makes a directory an ensemble.
@@ -49,13 +51,6 @@ pub struct EnsembleToml {
 /// Whether `dir` is an ensemble (holds [`ENSEMBLE_TOML`]).
 pub fn is_ensemble(dir: &Path) -> bool {
     dir.join(ENSEMBLE_TOML).is_file()
-}
-
-fn bad(path: &Path, detail: impl Into<String>) -> LearnError {
-    LearnError::Checkpoint {
-        path: path.display().to_string(),
-        detail: detail.into(),
-    }
 }
 
 /// Reads and checks `dir/ensemble.toml`: its format, at least one member, each a plain
@@ -105,16 +100,13 @@ pub fn member_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
 /// Writes `dir/ensemble.toml` (never over an existing one).
 pub fn write_ensemble(dir: &Path, e: &EnsembleToml) -> Result<()> {
     let path = dir.join(ENSEMBLE_TOML);
-    if path.exists() {
-        return Err(LearnError::Exists {
-            path: path.display().to_string(),
-        });
-    }
     let text = format!(
         "# Motion2Vec ensemble (m2v model info DIR): m2v predict averages the members' class probabilities\n{}",
         toml::to_string(e).map_err(|err| bad(&path, err.to_string()))?
     );
-    std::fs::write(&path, text).map_err(io_err(&path))
+    create_new(&path)?
+        .write_all(text.as_bytes())
+        .map_err(io_err(&path))
 }
 
 /// The members' labels of the same frames merged: per frame the mean of their class

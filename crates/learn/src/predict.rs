@@ -63,54 +63,49 @@ impl Predictor {
         } else {
             vec![dir.to_path_buf()]
         };
-        let mut first: Option<(ModelToml, ClassMap, Option<PoseModels>)> = None;
-        let mut members: Vec<Member> = Vec::with_capacity(dirs.len());
-        for d in &dirs {
+        let load = |d: &Path| -> Result<(ModelToml, ClassMap, Member)> {
             let (model, net) = checkpoint::load_embedding(d, device)?;
             let (_, seg) = checkpoint::load_segmenter(d, device)?;
             let classes = model.class_map(&d.join(checkpoint::MODEL_TOML))?;
-            if let Some((m0, c0, _)) = &first {
-                let differs = if classes.gestures != c0.gestures {
-                    Some("classes")
-                } else if model.fps != m0.fps {
-                    Some("fps")
-                } else if (net.spec.input_width, net.spec.input_height)
-                    != (
-                        members[0].net.spec.input_width,
-                        members[0].net.spec.input_height,
-                    )
-                {
-                    Some("input size")
-                } else if model.training.test_trials != m0.training.test_trials {
-                    Some("test trials")
-                } else {
-                    None
-                };
-                if let Some(what) = differs {
-                    return Err(LearnError::Checkpoint {
-                        path: d.display().to_string(),
-                        detail: format!(
-                            "its {what} differ from the first member's ({}): the members of an ensemble must label the same frames",
-                            dirs[0].display()
-                        ),
-                    });
-                }
-            } else {
-                let pose = if with_pose {
-                    Some(checkpoint::load_pose(d, device)?.1)
-                } else {
-                    None
-                };
-                first = Some((model, classes, pose));
-            }
-            members.push(Member { net, seg });
-        }
-        let Some((model, classes, pose)) = first else {
-            return Err(LearnError::Checkpoint {
-                path: dir.display().to_string(),
-                detail: "no members".into(),
-            });
+            Ok((model, classes, Member { net, seg }))
         };
+        // read_ensemble refuses an ensemble without members
+        let (first_dir, rest) = dirs
+            .split_first()
+            .ok_or_else(|| checkpoint::checkpoint_err(dir, "no members"))?;
+        let (model, classes, first) = load(first_dir)?;
+        let pose = if with_pose {
+            Some(checkpoint::load_pose(first_dir, device)?.1)
+        } else {
+            None
+        };
+        let input = (first.net.spec.input_width, first.net.spec.input_height);
+        let mut members = Vec::with_capacity(dirs.len());
+        members.push(first);
+        for d in rest {
+            let (m, c, member) = load(d)?;
+            let differs = if c.gestures != classes.gestures {
+                Some("classes")
+            } else if m.fps != model.fps {
+                Some("fps")
+            } else if (member.net.spec.input_width, member.net.spec.input_height) != input {
+                Some("input size")
+            } else if m.training.test_trials != model.training.test_trials {
+                Some("test trials")
+            } else {
+                None
+            };
+            if let Some(what) = differs {
+                return Err(checkpoint::checkpoint_err(
+                    d,
+                    format!(
+                        "its {what} differ from the first member's ({}): the members of an ensemble must label the same frames",
+                        first_dir.display()
+                    ),
+                ));
+            }
+            members.push(member);
+        }
         Ok(Self {
             model,
             classes,

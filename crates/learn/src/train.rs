@@ -385,12 +385,7 @@ fn resume_point(req: &TrainRequest, config_toml: &str) -> Result<Start> {
     let out = &req.out;
     let state_path = out.join(STATE);
     if !req.resume {
-        if out.exists()
-            && std::fs::read_dir(out)
-                .map_err(io_err(out))?
-                .next()
-                .is_some()
-        {
+        if checkpoint::is_nonempty_dir(out)? {
             return Err(LearnError::Exists {
                 path: format!(
                     "{} (not empty; --resume continues a run there)",
@@ -859,12 +854,7 @@ pub fn write_untrained(req: &TrainRequest) -> Result<()> {
     let cfg = &req.config;
     cfg.validate("configuration")?;
     let out = &req.out;
-    if out.exists()
-        && std::fs::read_dir(out)
-            .map_err(io_err(out))?
-            .next()
-            .is_some()
-    {
+    if checkpoint::is_nonempty_dir(out)? {
         return Err(LearnError::Exists {
             path: format!("{} (not empty)", out.display()),
         });

@@ -168,12 +168,7 @@ fn crossfit(
     let members: Vec<String> = (1..=folds).map(|k| format!("fold-{k}")).collect();
     // a new ensemble starts as a new model directory does: the whole pipeline or its first stage
     if matches!(args.stage.as_deref(), None | Some("embed")) && !args.resume {
-        if out.exists()
-            && std::fs::read_dir(out)
-                .with_context(|| format!("reading {}", out.display()))?
-                .next()
-                .is_some()
-        {
+        if m2v_learn::checkpoint::is_nonempty_dir(out)? {
             bail!(
                 "{} already exists and is not empty: refusing to overwrite it (--resume continues a run)",
                 out.display()
