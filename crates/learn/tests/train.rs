@@ -11,6 +11,14 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// A tiny synthetic set (2 surgeons x 2 trials, 1 stitch, 64x48), written once.
+/// libtorch's random generator is one per process, and `tch::manual_seed` seeds it for
+/// everyone: a test that trains in another thread at the same time draws from it too,
+/// so a seeded run would not repeat. Every test here that seeds or trains holds this.
+fn torch_rng() -> std::sync::MutexGuard<'static, ()> {
+    static RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    RNG.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 fn tiny_root() -> &'static Path {
     static ROOT: OnceLock<PathBuf> = OnceLock::new();
     ROOT.get_or_init(|| {
@@ -58,6 +66,7 @@ fn request(out: &Path, config: EmbedConfig) -> TrainRequest {
 
 #[test]
 fn every_loss_trains_and_writes_a_checkpoint_that_loads_identically() {
+    let _rng = torch_rng();
     let tmp = tempfile::tempdir().unwrap();
     let cache = tmp.path().join("cache");
     for kind in [
@@ -105,6 +114,7 @@ fn every_loss_trains_and_writes_a_checkpoint_that_loads_identically() {
 
 #[test]
 fn training_is_reproducible_and_resumes_exactly() {
+    let _rng = torch_rng();
     let tmp = tempfile::tempdir().unwrap();
     let cache = tmp.path().join("cache");
     let a = train_embedding(&request(&tmp.path().join("a"), tiny_config(&cache))).unwrap();
@@ -154,6 +164,7 @@ fn training_is_reproducible_and_resumes_exactly() {
 
 #[test]
 fn a_nan_loss_stops_training_naming_epoch_and_batch() {
+    let _rng = torch_rng();
     let tmp = tempfile::tempdir().unwrap();
     let mut cfg = tiny_config(&tmp.path().join("cache"));
     cfg.train.lr = 1e30;
@@ -182,6 +193,7 @@ fn copy_dir(from: &Path, to: &Path) {
 
 #[test]
 fn sets_that_cannot_train_are_refused_with_the_reason() {
+    let _rng = torch_rng();
     let tmp = tempfile::tempdir().unwrap();
     // every frame one surgeme
     let root = tmp.path().join("one-gesture");
@@ -223,6 +235,7 @@ fn sets_that_cannot_train_are_refused_with_the_reason() {
 
 #[test]
 fn checkpoints_that_disagree_with_their_weights_fail_naming_the_tensor() {
+    let _rng = torch_rng();
     let tmp = tempfile::tempdir().unwrap();
     let good = tmp.path().join("good");
     let mut cfg = tiny_config(&tmp.path().join("cache"));
@@ -288,6 +301,7 @@ fn checkpoints_that_disagree_with_their_weights_fail_naming_the_tensor() {
 
 #[test]
 fn images_of_the_wrong_shape_or_dtype_are_errors_not_panics() {
+    let _rng = torch_rng();
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tiny_config(&tmp.path().join("cache"));
     let net = m2v_learn::nets::EmbeddingNet::new(
@@ -334,6 +348,7 @@ fn images_of_the_wrong_shape_or_dtype_are_errors_not_panics() {
 
 #[test]
 fn the_pipeline_adds_segmenter_semi_and_pose_parts() {
+    let _rng = torch_rng();
     use m2v_learn::pipeline::{StageRequest, stage_pose, stage_segmenter, stage_semi};
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("m");
