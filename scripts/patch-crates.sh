@@ -11,6 +11,7 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 # crate version sha256-of-the-.crate (crates.io's, as Cargo.lock recorded it unpatched)
 crates=(
   "rustdds 0.15.1 42683a88b9dc025d7d45771b88d20846443b4901ec4b045ca78b8dd316ab616f"
+  "ros2-client 0.12.1 1fe08f96d441e37bffbfa487f3feebbdc5952ee6db2edc7861592913328f7031"
 )
 
 cargo_home=${CARGO_HOME:-$HOME/.cargo}

@@ -413,6 +413,8 @@ async fn scenario(
     let dir = nodes_dir(None)?;
     let counts_file = logs.path().join("embedder_counts.json");
     let model = format!("model:={}", std::fs::canonicalize(args.model())?.display());
+    // our RELIABLE cameras into RELIABLE image subscriptions, as the suite's replay
+    let replay_qos = crate::suite::replay_qos_file()?;
     let mut nodes: Vec<NodeProc> = vec![
         spawn_node(
             &dir,
@@ -430,6 +432,8 @@ async fn scenario(
             &dir,
             "embedder",
             &[
+                "--params-file".into(),
+                replay_qos.path().display().to_string(),
                 "-p".into(),
                 model,
                 "-p".into(),

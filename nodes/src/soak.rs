@@ -112,6 +112,8 @@ pub fn run_soak(args: &SoakConfig) -> anyhow::Result<SoakReport> {
     let model_fps = m2v_learn::checkpoint::read_model(&args.model)?.fps;
     let transport = if args.compressed { "compressed" } else { "raw" };
     let p = |v: String| ["-p".to_owned(), v];
+    // our RELIABLE cameras into RELIABLE image subscriptions, as the suite's replay
+    let replay_qos = crate::suite::replay_qos_file()?;
     let rt = m2v_ros::runtime::runtime()?;
     let mut report = rt.block_on(async {
         let mut nodes = vec![
@@ -127,6 +129,10 @@ pub fn run_soak(args: &SoakConfig) -> anyhow::Result<SoakReport> {
                 &dir,
                 "embedder",
                 &[
+                    vec![
+                        "--params-file".to_owned(),
+                        replay_qos.path().display().to_string(),
+                    ],
                     p(model.clone()),
                     p(format!("image_transport:={transport}")),
                     p(format!("counts_file:={}", counts_file.display())),

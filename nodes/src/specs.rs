@@ -2,6 +2,7 @@
 //! them): the one place the node logic meets the ROS layer's parameter types.
 
 use m2v_ros::params::{ParamSpec, ParamValue, Range};
+use m2v_ros::qos::TopicQos;
 use m2v_ros::setup::{Direction, model_spec, qos_specs};
 use motion2vec_msgs::topics;
 
@@ -84,11 +85,17 @@ pub fn embedder() -> Vec<ParamSpec> {
             "libtorch intra-op threads (0 = libtorch's default)",
         ),
     ];
+    // images: BEST_EFFORT by default, so a sensor-data camera is heard as well as a
+    // RELIABLE one (`m2v suite` asks RELIABLE for its replay)
     for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
-        s.extend(qos_specs(t, Direction::Subscription));
-        s.extend(qos_specs(&topics::compressed(t), Direction::Subscription));
+        s.extend(qos_specs(t, Direction::Subscription, TopicQos::sensor_data()));
+        s.extend(qos_specs(
+            &topics::compressed(t),
+            Direction::Subscription,
+            TopicQos::sensor_data(),
+        ));
     }
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Publisher));
+    s.extend(qos_specs(topics::EMBEDDING, Direction::Publisher, TopicQos::default()));
     s
 }
 
@@ -128,9 +135,9 @@ pub fn segmenter() -> Vec<ParamSpec> {
             "drop embeddings of another embedding model (model_id)",
         ),
     ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
-    s.extend(qos_specs(topics::SEGMENT, Direction::Publisher));
-    s.extend(qos_specs(topics::SEGMENT_NAME, Direction::Publisher));
+    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription, TopicQos::default()));
+    s.extend(qos_specs(topics::SEGMENT, Direction::Publisher, TopicQos::default()));
+    s.extend(qos_specs(topics::SEGMENT_NAME, Direction::Publisher, TopicQos::default()));
     s
 }
 
@@ -151,9 +158,9 @@ pub fn pose() -> Vec<ParamSpec> {
             "URDF frame the decoded poses are in (the kinematics files' frame)",
         ),
     ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription));
+    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription, TopicQos::default()));
     for t in crate::pose::out_topics() {
-        s.extend(qos_specs(&t, Direction::Publisher));
+        s.extend(qos_specs(&t, Direction::Publisher, TopicQos::default()));
     }
     s
 }

@@ -574,7 +574,17 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
     seg_args.extend(["-p".to_owned(), format!("look_ahead:={}", args.look_ahead)]);
     let counts_file = logs.join("embedder_counts.json");
     let _ = std::fs::remove_file(&counts_file);
-    let mut emb_args = ros_args.clone();
+    // the replay is lossless: the embedder's image subscriptions RELIABLE (they default to
+    // BEST_EFFORT, for sensor-data cameras), unless the user's params file, read after
+    // this one, says otherwise
+    let replay_qos = replay_qos_file()?;
+    let mut emb_args = vec![
+        ros_args[0].clone(),
+        ros_args[1].clone(),
+        "--params-file".to_owned(),
+        replay_qos.path().display().to_string(),
+    ];
+    emb_args.extend(ros_args[2..].iter().cloned());
     emb_args.extend([
         "-p".to_owned(),
         format!("counts_file:={}", counts_file.display()),
@@ -609,6 +619,29 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
         .and_then(|t| serde_json::from_str(&t).ok());
     account(&mut summary);
     Ok(summary)
+}
+
+/// The embedder's image subscriptions as the suite's replay asks them, RELIABLE, as a ROS 2
+/// parameters file (a temporary file, removed when the returned handle drops).
+pub(crate) fn replay_qos_file() -> anyhow::Result<tempfile::NamedTempFile> {
+    use std::io::Write as _;
+    let mut text = String::from(
+        "# m2v suite: its replay is lossless, so the embedder's image subscriptions are RELIABLE\n/motion2vec/embedder:\n  ros__parameters:\n    qos_overrides:\n",
+    );
+    for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
+        for topic in [t.to_owned(), topics::compressed(t)] {
+            text.push_str(&format!(
+                "      {topic}:\n        subscription: {{reliability: reliable}}\n"
+            ));
+        }
+    }
+    let mut f = tempfile::Builder::new()
+        .prefix("m2v-suite-qos-")
+        .suffix(".yaml")
+        .tempfile()?;
+    f.write_all(text.as_bytes())?;
+    f.flush()?;
+    Ok(f)
 }
 
 /// Completes `complete` with the expected labels and fills `lost` from the embedder's

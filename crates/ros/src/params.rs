@@ -394,6 +394,51 @@ impl Params {
             .join("\n")
     }
 
+    /// What the node's `describe_parameters` service answers (`ros2 param describe`):
+    /// each declared parameter's description, range, choices and whether it is read-only
+    /// at run time.
+    pub fn describer(
+        &self,
+    ) -> impl Fn(&str, &ros2_client::ParameterValue) -> Option<ros2_client::parameters::ParameterDescriptor>
+    + Send
+    + Sync
+    + 'static {
+        let specs = self.specs.clone();
+        move |name, value| {
+            use ros2_client::parameters::{NumericRange, ParameterDescriptor};
+            let spec = specs.iter().find(|s| s.name == name)?;
+            let (range, additional_constraints) = match &spec.range {
+                Range::Any => (NumericRange::NotSpecified, String::new()),
+                Range::Integer { min, max } => (
+                    NumericRange::IntegerRange {
+                        from_value: *min,
+                        to_value: *max,
+                        step: 0,
+                    },
+                    String::new(),
+                ),
+                Range::Double { min, max } => (
+                    NumericRange::FloatingPointRange {
+                        from_value: *min,
+                        to_value: *max,
+                        step: 0.0,
+                    },
+                    String::new(),
+                ),
+                Range::Choice(c) => (NumericRange::NotSpecified, format!("one of: {}", c.join(", "))),
+            };
+            Some(ParameterDescriptor {
+                name: name.to_owned(),
+                param_type: value.to_parameter_type(),
+                description: spec.description.clone(),
+                additional_constraints,
+                read_only: !spec.dynamic,
+                dynamic_typing: false,
+                range,
+            })
+        }
+    }
+
     /// A validator for ros2-client's parameter services: range checks for dynamic
     /// parameters, a refusal naming the reason for read-only ones.
     /// Until `started` is set, read-only parameters pass (their declaration at node

@@ -55,6 +55,61 @@ impl Default for TopicQos {
 }
 
 impl TopicQos {
+    /// What the suite's image subscriptions request by default: the reliability of ROS 2's
+    /// sensor-data profile (`rmw_qos_profile_sensor_data`: BEST_EFFORT), VOLATILE, KEEP_LAST
+    /// 10. A BEST_EFFORT reader matches BEST_EFFORT and RELIABLE writers alike, so a camera
+    /// driver publishing either way is heard; `m2v suite` asks RELIABLE for its own lossless
+    /// replay.
+    pub fn sensor_data() -> Self {
+        Self {
+            reliability: TopicReliability::BestEffort,
+            ..Self::default()
+        }
+    }
+
+    /// rclcpp's spelling of each field, as the QoS-override parameters take them:
+    /// (reliability, durability, history, depth).
+    pub fn override_values(&self) -> (&'static str, &'static str, &'static str, i64) {
+        let r = match self.reliability {
+            TopicReliability::Reliable => "reliable",
+            TopicReliability::BestEffort => "best_effort",
+        };
+        let d = match self.durability {
+            TopicDurability::Volatile => "volatile",
+            TopicDurability::TransientLocal => "transient_local",
+        };
+        let (h, depth) = match self.history {
+            TopicHistory::KeepLast(n) => ("keep_last", i64::from(n)),
+            TopicHistory::KeepAll => ("keep_all", 10),
+        };
+        (r, d, h, depth)
+    }
+
+    /// Why a writer offering `offered` can never match a reader requesting `self`
+    /// (DDS's requested-offered rules for the policies the suite sets), or `None` when
+    /// they match. Names the policy as DDS and ROS 2 do (`RELIABILITY`, `DURABILITY`).
+    pub fn incompatible_with_offered(&self, offered: &OfferedQos) -> Option<Incompatible> {
+        if self.reliability == TopicReliability::Reliable
+            && offered.reliability == Some(TopicReliability::BestEffort)
+        {
+            return Some(Incompatible {
+                policy: "RELIABILITY",
+                requested: "RELIABLE",
+                offered: "BEST_EFFORT",
+            });
+        }
+        if self.durability == TopicDurability::TransientLocal
+            && offered.durability == Some(TopicDurability::Volatile)
+        {
+            return Some(Incompatible {
+                policy: "DURABILITY",
+                requested: "TRANSIENT_LOCAL",
+                offered: "VOLATILE",
+            });
+        }
+        None
+    }
+
     /// The ros2-client profile.
     pub fn to_ros(&self) -> QosProfile {
         let reliability = match self.reliability {
@@ -131,6 +186,46 @@ impl TopicQos {
     }
 }
 
+/// What a discovered writer offers, of the policies [`TopicQos`] requests (`None`: the
+/// writer's discovery data left it out, which DDS reads as the default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct OfferedQos {
+    /// Reliability.
+    pub reliability: Option<TopicReliability>,
+    /// Durability.
+    pub durability: Option<TopicDurability>,
+}
+
+impl OfferedQos {
+    /// From a discovered writer's publication data. A writer that leaves a policy out
+    /// offers DDS's default: RELIABLE for writers, VOLATILE (DDS 1.4, 2.2.3).
+    pub fn from_discovered(w: &ros2_client::dds::rustdds::discovery::DiscoveredWriterData) -> Self {
+        use ros2_client::dds::policy;
+        let p = &w.publication_topic_data;
+        Self {
+            reliability: Some(match p.reliability {
+                Some(policy::Reliability::BestEffort) => TopicReliability::BestEffort,
+                _ => TopicReliability::Reliable,
+            }),
+            durability: Some(match p.durability {
+                Some(policy::Durability::Volatile) | None => TopicDurability::Volatile,
+                Some(_) => TopicDurability::TransientLocal,
+            }),
+        }
+    }
+}
+
+/// A requested-offered mismatch: the policy and both sides' values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Incompatible {
+    /// `RELIABILITY` or `DURABILITY`.
+    pub policy: &'static str,
+    /// What the reader requests.
+    pub requested: &'static str,
+    /// What the writer offers.
+    pub offered: &'static str,
+}
+
 impl std::fmt::Display for TopicQos {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let r = match self.reliability {
@@ -171,6 +266,43 @@ impl From<&m2v_bag::Qos> for TopicQos {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_best_effort_reader_matches_both_writers_and_a_reliable_one_only_reliable() {
+        let be = OfferedQos {
+            reliability: Some(TopicReliability::BestEffort),
+            durability: Some(TopicDurability::Volatile),
+        };
+        let rel = OfferedQos {
+            reliability: Some(TopicReliability::Reliable),
+            ..be
+        };
+        let sensor = TopicQos::sensor_data();
+        assert_eq!(sensor.incompatible_with_offered(&be), None);
+        assert_eq!(sensor.incompatible_with_offered(&rel), None);
+        assert_eq!(TopicQos::default().incompatible_with_offered(&rel), None);
+        let why = TopicQos::default().incompatible_with_offered(&be);
+        assert_eq!(
+            why,
+            Some(Incompatible {
+                policy: "RELIABILITY",
+                requested: "RELIABLE",
+                offered: "BEST_EFFORT"
+            })
+        );
+        let latched = TopicQos {
+            durability: TopicDurability::TransientLocal,
+            ..sensor
+        };
+        assert_eq!(
+            latched.incompatible_with_offered(&be).map(|i| i.policy),
+            Some("DURABILITY")
+        );
+        assert_eq!(
+            sensor.override_values(),
+            ("best_effort", "volatile", "keep_last", 10)
+        );
+    }
 
     #[test]
     fn overrides_apply_and_bad_values_name_the_field() {

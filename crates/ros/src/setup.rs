@@ -89,31 +89,33 @@ fn qos_param(topic: &str, dir: Direction, leaf: &str) -> String {
     format!("qos_overrides.{topic}.{}.{leaf}", dir.key())
 }
 
-/// The QoS-override parameters of one endpoint (`qos_overrides./topic.publisher.*`).
-pub fn qos_specs(topic: &str, dir: Direction) -> Vec<ParamSpec> {
+/// The QoS-override parameters of one endpoint (`qos_overrides./topic.publisher.*`), with
+/// `default` as their defaults.
+pub fn qos_specs(topic: &str, dir: Direction, default: TopicQos) -> Vec<ParamSpec> {
     let p = |leaf: &str| qos_param(topic, dir, leaf);
+    let (reliability, durability, history, depth) = default.override_values();
     vec![
         ParamSpec::new(
             &p("reliability"),
-            ParamValue::String("reliable".into()),
+            ParamValue::String(reliability.into()),
             Range::Choice(vec!["reliable", "best_effort"]),
             "QoS reliability",
         ),
         ParamSpec::new(
             &p("durability"),
-            ParamValue::String("volatile".into()),
+            ParamValue::String(durability.into()),
             Range::Choice(vec!["volatile", "transient_local"]),
             "QoS durability",
         ),
         ParamSpec::new(
             &p("history"),
-            ParamValue::String("keep_last".into()),
+            ParamValue::String(history.into()),
             Range::Choice(vec!["keep_last", "keep_all"]),
             "QoS history",
         ),
         ParamSpec::new(
             &p("depth"),
-            ParamValue::Integer(10),
+            ParamValue::Integer(depth),
             Range::Integer {
                 min: 1,
                 max: 10_000,
@@ -139,6 +141,9 @@ pub struct NodeSetup {
     pub namespace: String,
     /// Logging to stderr and `/rosout`.
     pub log: NodeLog,
+    /// The subscriptions' DDS topics and requested QoS, which the QoS watch checks
+    /// discovered writers against (started with the first subscription).
+    watched: std::sync::Arc<std::sync::Mutex<Vec<(String, TopicQos)>>>,
 }
 
 impl std::fmt::Debug for NodeSetup {
@@ -196,7 +201,8 @@ impl NodeSetup {
         let mut opts = NodeOptions::new()
             .enable_rosout(!args.rosout_disabled)
             .start_parameter_services(true)
-            .parameter_validator(Box::new(params.validator(started.clone())));
+            .parameter_validator(Box::new(params.validator(started.clone())))
+            .parameter_describer(Box::new(params.describer()));
         for s in params.specs() {
             if let Some(v) = params.get(&s.name) {
                 opts = opts.declare_parameter(&s.name, v.to_ros());
@@ -235,6 +241,7 @@ impl NodeSetup {
             full_name,
             namespace,
             log,
+            watched: Default::default(),
         })
     }
 
@@ -302,6 +309,7 @@ impl NodeSetup {
     {
         let qos = self.qos(topic, Direction::Subscription)?;
         let name = self.topic(topic);
+        self.watch_qos(&name, qos);
         Ok(crate::typed::subscribe(
             &mut self.node,
             &name,
@@ -309,6 +317,59 @@ impl NodeSetup {
             tag,
             tx,
         )?)
+    }
+
+    /// Adds a subscription to the QoS watch, starting the watch with the first one: every
+    /// second it compares the writers that discovery found on the watched topics with what
+    /// the subscription requests, and logs each writer that can never match once, naming
+    /// the topic and the policy (DDS itself drops such a pair silently on this side).
+    fn watch_qos(&self, topic: &str, qos: TopicQos) {
+        let first = {
+            let mut w = self
+                .watched
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            w.push((format!("rt{topic}"), qos));
+            w.len() == 1
+        };
+        if !first {
+            return;
+        }
+        let watched = self.watched.clone();
+        let dp = self.ctx.domain_participant();
+        let log = self.log.clone();
+        tokio::spawn(async move {
+            let mut told = std::collections::BTreeSet::new();
+            loop {
+                tokio::time::sleep(std::time::Duration::from_secs(1)).await;
+                let watched = watched
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .clone();
+                for w in dp.discovered_writers() {
+                    let p = &w.publication_topic_data;
+                    let Some((_, requested)) = watched.iter().find(|(t, _)| *t == p.topic_name)
+                    else {
+                        continue;
+                    };
+                    let offered = crate::qos::OfferedQos::from_discovered(&w);
+                    if let Some(why) = requested.incompatible_with_offered(&offered)
+                        && told.insert(p.key)
+                    {
+                        log.warn(&format!(
+                            "topic {}: a publisher offers {} {} but this subscription requests {}: DDS never matches them, so nothing from it is received (set qos_overrides.{}.subscription.{}:={})",
+                            p.topic_name.trim_start_matches("rt"),
+                            why.policy,
+                            why.offered,
+                            why.requested,
+                            p.topic_name.trim_start_matches("rt"),
+                            why.policy.to_lowercase(),
+                            why.offered.to_lowercase(),
+                        ));
+                    }
+                }
+            }
+        });
     }
 
     /// The current value of a parameter, as set through the parameter services (or at start).
