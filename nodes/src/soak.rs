@@ -129,7 +129,7 @@ pub fn run_soak(args: &SoakConfig) -> anyhow::Result<SoakReport> {
                 &dir,
                 "embedder",
                 &[
-                    vec![
+                    [
                         "--params-file".to_owned(),
                         replay_qos.path().display().to_string(),
                     ],

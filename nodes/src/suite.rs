@@ -301,9 +301,10 @@ pub fn recorded_topics() -> Vec<(String, String)> {
         .collect()
 }
 
-/// The bag topics the suite plays: the stereo images and the ground-truth gestures (and,
-/// when recording, the ground-truth arm poses).
-pub fn played_topics(recording: bool, compressed: bool) -> Vec<String> {
+/// The bag topics the suite plays: the stereo images, the ground-truth gestures and the
+/// ground-truth arm poses (`/PSM*/measured_cp`: what viz/live.py and RViz draw the decoded
+/// poses against, and what a recording keeps).
+pub fn played_topics(compressed: bool) -> Vec<String> {
     let cams = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE].map(|t| {
         if compressed {
             topics::compressed(t)
@@ -311,12 +312,13 @@ pub fn played_topics(recording: bool, compressed: bool) -> Vec<String> {
             t.to_owned()
         }
     });
-    let mut t = vec![cams[0].clone(), cams[1].clone(), topics::GESTURE.to_owned()];
-    if recording {
-        t.push(topics::psm("PSM1", "measured_cp"));
-        t.push(topics::psm("PSM2", "measured_cp"));
-    }
-    t
+    vec![
+        cams[0].clone(),
+        cams[1].clone(),
+        topics::GESTURE.to_owned(),
+        topics::psm("PSM1", "measured_cp"),
+        topics::psm("PSM2", "measured_cp"),
+    ]
 }
 
 /// A node process of the suite.
@@ -766,7 +768,7 @@ fn start_player(
         ])
         .args(["--domain-id", &dds.domain_id.to_string()])
         .arg("--topics")
-        .args(played_topics(args.record.is_some(), compressed))
+        .args(played_topics(compressed))
         .stdout(std::process::Stdio::null())
         .kill_on_drop(true)
         .spawn()

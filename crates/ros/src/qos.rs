@@ -200,7 +200,7 @@ impl OfferedQos {
     /// From a discovered writer's publication data. A writer that leaves a policy out
     /// offers DDS's default: RELIABLE for writers, VOLATILE (DDS 1.4, 2.2.3).
     pub fn from_discovered(w: &ros2_client::dds::rustdds::discovery::DiscoveredWriterData) -> Self {
-        use ros2_client::dds::policy;
+        use ros2_client::ros2::policy;
         let p = &w.publication_topic_data;
         Self {
             reliability: Some(match p.reliability {
