@@ -2,8 +2,11 @@
 the PyPI wheels scripts/setup.sh installs into $M2V_CACHE/venv-ros, with motion2vec_msgs
 built by the real rosidl generators. Run by scripts/test.sh with that venv's python.
 
-Everything stays on loopback: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (honoured by rmw_fastrtps
-and by our nodes) and a Fast DDS profile whose only transport is UDPv4 on 127.0.0.1."""
+Everything stays on loopback: our nodes use only 127.0.0.1 by default, and Fast DDS gets a
+profile whose only transport is UDPv4 whitelisted to 127.0.0.1, with 127.0.0.1 as its initial
+peer (Fast DDS 2.14 reads FASTRTPS_DEFAULT_PROFILES_FILE). ROS_AUTOMATIC_DISCOVERY_RANGE is
+left unset: with LOCALHOST, rmw_fastrtps adds its own transport, which announces the host's
+other addresses too (seen with tshark; the profile alone keeps every datagram on lo)."""
 import os
 import signal
 import subprocess
@@ -26,6 +29,7 @@ FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
         <transport_id>udp_loopback</transport_id>
         <type>UDPv4</type>
         <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="loopback" is_default_profile="true">
@@ -56,14 +60,17 @@ def loopback_env(domain: int, tmp: Path) -> dict:
     profile = tmp / "fastdds_loopback.xml"
     if not profile.exists():
         profile.write_text(FASTDDS_PROFILE)
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                FASTDDS_DEFAULT_PROFILES_FILE=str(profile), RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
-                RUST_LOG=os.environ.get("RUST_LOG", "info,rustdds=error,ros2_client=error"))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), FASTRTPS_DEFAULT_PROFILES_FILE=str(profile),
+               FASTDDS_DEFAULT_PROFILES_FILE=str(profile), RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
+               RUST_LOG=os.environ.get("RUST_LOG", "info,rustdds=error,ros2_client=error"))
+    env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
+    return env
 
 
 def use_domain(domain: int, tmp: Path):
     """This (pytest) process joins `domain` on loopback: rclpy reads the environment."""
     os.environ.update(loopback_env(domain, tmp))
+    os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
 
 
 class Nodes:
