@@ -25,6 +25,23 @@ struct Outputs {
     published: u64,
 }
 
+/// A `look_ahead` set through the parameter services (`ros2 param set`): flushes the
+/// stream under the old value and continues with the new one.
+fn apply_look_ahead(
+    s: &NodeSetup,
+    core: &mut SegmentCore,
+    out: &mut Outputs,
+) -> anyhow::Result<()> {
+    if let Some(ParamValue::Integer(l)) = s.current("look_ahead")
+        && l as usize != core.look_ahead()
+    {
+        let flushed = core.set_look_ahead(l as usize)?;
+        out.send(flushed, s);
+        s.log.info(&format!("look-ahead now {l} frames (stream flushed)"));
+    }
+    Ok(())
+}
+
 impl Outputs {
     fn send(&mut self, segs: Vec<Segment>, s: &NodeSetup) {
         for seg in segs {
@@ -80,13 +97,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         tokio::select! {
             _ = &mut stop => break,
             _ = tick.tick() => {
-                if let Some(ParamValue::Integer(l)) = s.current("look_ahead")
-                    && l as usize != core.look_ahead()
-                {
-                    let flushed = core.set_look_ahead(l as usize)?;
-                    out.send(flushed, &s);
-                    s.log.info(&format!("look-ahead now {l} frames (stream flushed)"));
-                }
+                apply_look_ahead(&s, &mut core, &mut out)?;
                 if core.waiting() > 0 && last_msg.elapsed() >= flush_after {
                     let flushed = core.flush_pending()?;
                     out.send(flushed, &s);
@@ -107,6 +118,8 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                     faults.record(&s.log, f.cause(), &format!("{in_topic}: frame {}: {f}", e.frame_index));
                     continue;
                 }
+                // a look-ahead set through the parameter services applies from the next label on
+                apply_look_ahead(&s, &mut core, &mut out)?;
                 match core.push(&e) {
                     Ok(pushed) => {
                         if let Some(why) = pushed.reset {
