@@ -14,10 +14,16 @@
     max_image_side: 8192
     missing_camera_s: 3.0
     torch_threads: 0
+    # the images: RELIABLE for the replay (lossless); the nodes' own default is BEST_EFFORT,
+    # which a sensor-data camera needs (docs/suite.md, "QoS")
     qos_overrides:
       /stereo/left/image_raw:
         subscription: {reliability: reliable, durability: volatile, history: keep_last, depth: 10}
       /stereo/right/image_raw:
+        subscription: {reliability: reliable, durability: volatile, history: keep_last, depth: 10}
+      /stereo/left/image_raw/compressed:
+        subscription: {reliability: reliable, durability: volatile, history: keep_last, depth: 10}
+      /stereo/right/image_raw/compressed:
         subscription: {reliability: reliable, durability: volatile, history: keep_last, depth: 10}
       /motion2vec/embedding:
         publisher: {reliability: reliable, durability: volatile, history: keep_last, depth: 10}

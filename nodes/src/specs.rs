@@ -88,14 +88,22 @@ pub fn embedder() -> Vec<ParamSpec> {
     // images: BEST_EFFORT by default, so a sensor-data camera is heard as well as a
     // RELIABLE one (`m2v suite` asks RELIABLE for its replay)
     for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
-        s.extend(qos_specs(t, Direction::Subscription, TopicQos::sensor_data()));
+        s.extend(qos_specs(
+            t,
+            Direction::Subscription,
+            TopicQos::sensor_data(),
+        ));
         s.extend(qos_specs(
             &topics::compressed(t),
             Direction::Subscription,
             TopicQos::sensor_data(),
         ));
     }
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Publisher, TopicQos::default()));
+    s.extend(qos_specs(
+        topics::EMBEDDING,
+        Direction::Publisher,
+        TopicQos::default(),
+    ));
     s
 }
 
@@ -135,9 +143,21 @@ pub fn segmenter() -> Vec<ParamSpec> {
             "drop embeddings of another embedding model (model_id)",
         ),
     ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription, TopicQos::default()));
-    s.extend(qos_specs(topics::SEGMENT, Direction::Publisher, TopicQos::default()));
-    s.extend(qos_specs(topics::SEGMENT_NAME, Direction::Publisher, TopicQos::default()));
+    s.extend(qos_specs(
+        topics::EMBEDDING,
+        Direction::Subscription,
+        TopicQos::default(),
+    ));
+    s.extend(qos_specs(
+        topics::SEGMENT,
+        Direction::Publisher,
+        TopicQos::default(),
+    ));
+    s.extend(qos_specs(
+        topics::SEGMENT_NAME,
+        Direction::Publisher,
+        TopicQos::default(),
+    ));
     s
 }
 
@@ -158,7 +178,11 @@ pub fn pose() -> Vec<ParamSpec> {
             "URDF frame the decoded poses are in (the kinematics files' frame)",
         ),
     ];
-    s.extend(qos_specs(topics::EMBEDDING, Direction::Subscription, TopicQos::default()));
+    s.extend(qos_specs(
+        topics::EMBEDDING,
+        Direction::Subscription,
+        TopicQos::default(),
+    ));
     for t in crate::pose::out_topics() {
         s.extend(qos_specs(&t, Direction::Publisher, TopicQos::default()));
     }

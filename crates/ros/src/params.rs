@@ -399,7 +399,10 @@ impl Params {
     /// at run time.
     pub fn describer(
         &self,
-    ) -> impl Fn(&str, &ros2_client::ParameterValue) -> Option<ros2_client::parameters::ParameterDescriptor>
+    ) -> impl Fn(
+        &str,
+        &ros2_client::ParameterValue,
+    ) -> Option<ros2_client::parameters::ParameterDescriptor>
     + Send
     + Sync
     + 'static {
@@ -425,7 +428,10 @@ impl Params {
                     },
                     String::new(),
                 ),
-                Range::Choice(c) => (NumericRange::NotSpecified, format!("one of: {}", c.join(", "))),
+                Range::Choice(c) => (
+                    NumericRange::NotSpecified,
+                    format!("one of: {}", c.join(", ")),
+                ),
             };
             Some(ParameterDescriptor {
                 name: name.to_owned(),

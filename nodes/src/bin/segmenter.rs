@@ -37,7 +37,8 @@ fn apply_look_ahead(
     {
         let flushed = core.set_look_ahead(l as usize)?;
         out.send(flushed, s);
-        s.log.info(&format!("look-ahead now {l} frames (stream flushed)"));
+        s.log
+            .info(&format!("look-ahead now {l} frames (stream flushed)"));
     }
     Ok(())
 }
