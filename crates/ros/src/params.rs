@@ -536,6 +536,38 @@ mod tests {
     }
 
     #[test]
+    fn describe_answers_description_range_choices_and_read_only() {
+        use ros2_client::parameters::NumericRange;
+        let p = Params::defaults(specs());
+        let d = p.describer();
+        let la = d("look_ahead", &ros2_client::ParameterValue::Integer(0));
+        let la = la.expect("declared");
+        assert_eq!(la.description, "frames");
+        assert!(!la.read_only);
+        assert!(matches!(
+            la.range,
+            NumericRange::IntegerRange {
+                from_value: 0,
+                to_value: 63,
+                ..
+            }
+        ));
+        let slop = d("slop_s", &ros2_client::ParameterValue::Double(0.0)).expect("declared");
+        assert!(slop.read_only);
+        assert!(matches!(
+            slop.range,
+            NumericRange::FloatingPointRange { to_value, .. } if to_value == 1.0
+        ));
+        let f = d(
+            "fusion",
+            &ros2_client::ParameterValue::String("mean".into()),
+        )
+        .expect("declared");
+        assert_eq!(f.additional_constraints, "one of: mean, left, right");
+        assert!(d("nope", &ros2_client::ParameterValue::Integer(1)).is_none());
+    }
+
+    #[test]
     fn yaml_then_cli_with_wildcards_and_nesting() {
         let yaml = "/**:\n  ros__parameters:\n    look_ahead: 4\n    other_nodes_key: 1\n\
                     /motion2vec/segmenter:\n  ros__parameters:\n    slop_s: 1\n    qos_overrides:\n      /a:\n        publisher:\n          depth: 5\n";
