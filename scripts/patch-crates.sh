@@ -15,6 +15,13 @@ crates=(
 )
 
 cargo_home=${CARGO_HOME:-$HOME/.cargo}
+# the .crate in cargo's registry cache (any index), or nothing
+find_crate() {
+  local f
+  for f in "$cargo_home"/registry/cache/*/"$name-$version.crate"; do
+    [ -f "$f" ] && { echo "$f"; return; }
+  done
+}
 for entry in "${crates[@]}"; do
   read -r name version sum <<<"$entry"
   dir="$here/patches/$name-$version"
@@ -23,7 +30,7 @@ for entry in "${crates[@]}"; do
   if [ "$(cat "$dir/.m2v-patched" 2>/dev/null)" = "$want" ]; then
     continue
   fi
-  crate_file=$(ls "$cargo_home"/registry/cache/*/"$name-$version.crate" 2>/dev/null | head -n1 || true)
+  crate_file=$(find_crate)
   if [ -z "$crate_file" ]; then
     # cargo downloads it, through whatever registry configuration the user has
     log "downloading $name $version from crates.io (cargo fetch)"
@@ -34,7 +41,7 @@ for entry in "${crates[@]}"; do
     : > "$tmp/src/lib.rs"
     (cd "$tmp" && CARGO_TARGET_DIR="$tmp/target" cargo fetch --quiet)
     rm -rf "$tmp"
-    crate_file=$(ls "$cargo_home"/registry/cache/*/"$name-$version.crate" 2>/dev/null | head -n1 || true)
+    crate_file=$(find_crate)
     [ -n "$crate_file" ] || { log "cargo fetch did not leave $name-$version.crate in $cargo_home/registry/cache"; exit 1; }
   fi
   got=$(sha256sum "$crate_file" | cut -d' ' -f1)

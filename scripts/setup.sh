@@ -137,7 +137,8 @@ fi
 sv="$cache/venv-sccache"
 sccache_version=0.16.0
 if [ "${M2V_SCCACHE:-1}" = 1 ]; then
-  if ! "$sv/bin/sccache" --version 2>/dev/null | grep -q "sccache ${sccache_version}"; then
+  have=$("$sv/bin/sccache" --version 2>/dev/null || true)
+  if [[ "$have" != *"sccache ${sccache_version}"* ]]; then
     log "installing sccache ${sccache_version} (PyPI, ~15 MB) into $sv"
     rm -rf "$sv"
     "$py" -m venv "$sv"
@@ -193,7 +194,8 @@ rustdocflags = [\"-C\", \"link-arg=-Wl,-rpath,$LIBTORCH/lib\"]
 rustflags = [\"-C\", \"link-arg=-Wl,-rpath,$LIBTORCH/lib\"$cuda_flags]
 "
 mkdir -p "$here/.cargo"
-if [ -f "$cfg" ] && ! head -n1 "$cfg" | grep -q "^$marker"; then
+first_line=$(head -n1 "$cfg" 2>/dev/null || true)
+if [ -f "$cfg" ] && [[ "$first_line" != "$marker"* ]]; then
   log "$cfg exists and was not written by this script: leaving it alone."
   log "make sure it sets LIBTORCH=$LIBTORCH and the rpath as scripts/setup.sh would."
 elif [ "$(cat "$cfg" 2>/dev/null)" != "$(printf '%s' "$content")" ]; then

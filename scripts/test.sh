@@ -20,13 +20,17 @@ step "cargo build -p m2v --no-default-features (bag, kin, msgs, data, synth, eva
 # the next `cargo build` links the full one there again
 debug="${CARGO_TARGET_DIR:-$PWD/target}/debug"
 cargo build -p m2v --no-default-features --quiet
-if ldd "$debug/m2v" | grep -q 'libtorch'; then
+# the output captured first, then matched: `ldd | grep -q` under pipefail fails whenever
+# grep's early exit cuts ldd off (SIGPIPE), about 1 run in 10 on a loaded machine
+linked=$(ldd "$debug/m2v")
+if [[ "$linked" == *libtorch* ]]; then
   echo "the --no-default-features m2v links libtorch" >&2
   exit 1
 fi
 "$debug/m2v" msgs list >/dev/null
 cargo build --workspace --quiet
-if ! ldd "$debug/m2v" | grep -q 'libtorch'; then
+linked=$(ldd "$debug/m2v")
+if [[ "$linked" != *libtorch* ]]; then
   echo "cargo build --workspace left the torch-free m2v in $debug" >&2
   exit 1
 fi
