@@ -440,8 +440,20 @@ fn the_sample_params_file_parses_for_every_node() {
         let p =
             m2v_ros::params::Params::resolve(specs.clone(), std::slice::from_ref(&file), &[], name)
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
-        // the file states the defaults
-        assert_eq!(p, m2v_ros::params::Params::defaults(specs), "{name}");
+        // the file states the defaults, but that the replay asks RELIABLE images (the
+        // embedder's image subscriptions default to BEST_EFFORT, for sensor-data cameras)
+        let defaults = m2v_ros::params::Params::defaults(specs.clone());
+        for s in &specs {
+            let replay = name == "/motion2vec/embedder"
+                && s.name.starts_with("qos_overrides./stereo/")
+                && s.name.ends_with(".subscription.reliability");
+            let want = if replay {
+                m2v_ros::params::ParamValue::String("reliable".into())
+            } else {
+                defaults.get(&s.name).cloned().unwrap()
+            };
+            assert_eq!(p.get(&s.name), Some(&want), "{name}: {}", s.name);
+        }
     }
 }
 
