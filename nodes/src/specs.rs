@@ -114,7 +114,10 @@ pub fn segmenter() -> Vec<ParamSpec> {
         ParamSpec::new(
             "look_ahead",
             ParamValue::Integer(0),
-            Range::Integer { min: 0, max: 63 },
+            Range::Integer {
+                min: 0,
+                max: m2v_learn::policy::MAX_LOOK_AHEAD as i64,
+            },
             "future frames each label waits for (0 = causal); a change flushes the stream",
         )
         .dynamic(),

@@ -34,6 +34,7 @@
 
 pub mod bench;
 mod file;
+mod heap;
 mod metadata;
 mod qos;
 mod read;

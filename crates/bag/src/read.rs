@@ -6,6 +6,8 @@ use crate::{BagError, Qos};
 use mcap::records::{Record, op};
 use motion2vec_msgs::RosMessage;
 use std::cell::RefCell;
+use crate::heap::ByKey;
+use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
 
 use std::sync::Arc;
@@ -695,24 +697,8 @@ impl<'a> Bag<'a> {
     }
 }
 
-struct Pending<'a>(u64, u64, RawMessage<'a>);
-impl PartialEq for Pending<'_> {
-    fn eq(&self, o: &Self) -> bool {
-        (self.0, self.1) == (o.0, o.1)
-    }
-}
-impl Eq for Pending<'_> {}
-impl PartialOrd for Pending<'_> {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Pending<'_> {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        // reversed: BinaryHeap is a max-heap, we want the earliest first
-        (o.0, o.1).cmp(&(self.0, self.1))
-    }
-}
+/// A message waiting in the chunk merge, keyed by (log time, arrival order).
+type Pending<'a> = Reverse<ByKey<(u64, u64), RawMessage<'a>>>;
 
 /// Iterator over a bag's messages in log-time order; decompresses chunks as needed,
 /// holding only the chunks that overlap in time.
@@ -739,7 +725,7 @@ impl<'a> Messages<'_, 'a> {
     fn push_all(&mut self, msgs: Vec<RawMessage<'a>>) {
         for m in msgs {
             self.counter += 1;
-            self.heap.push(Pending(m.log_time_ns, self.counter, m));
+            self.heap.push(Reverse(ByKey((m.log_time_ns, self.counter), m)));
         }
     }
 }
@@ -763,8 +749,8 @@ impl<'a> Iterator for Messages<'_, 'a> {
         }
         while self.next < self.order.len() {
             let c = &self.bag.chunks[self.order[self.next]];
-            if let Some(top) = self.heap.peek()
-                && c.header.message_start_time > top.0
+            if let Some(Reverse(ByKey((first_ns, _), _))) = self.heap.peek()
+                && c.header.message_start_time > *first_ns
             {
                 break;
             }
@@ -777,6 +763,6 @@ impl<'a> Iterator for Messages<'_, 'a> {
                 }
             }
         }
-        self.heap.pop().map(|p| Ok(p.2))
+        self.heap.pop().map(|Reverse(ByKey(_, m))| Ok(m))
     }
 }

@@ -10,6 +10,8 @@ use crate::metadata::BagMetadata;
 use crate::read::{Bag, ChannelInfo, Messages, RawMessage, TopicInfo};
 use crate::{BagError, Qos};
 use std::cell::RefCell;
+use crate::heap::ByKey;
+use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
 use std::sync::Arc;
 
@@ -209,24 +211,8 @@ impl<'a> BagSet<'a> {
     }
 }
 
-struct Head<'a>(u64, usize, RawMessage<'a>);
-impl PartialEq for Head<'_> {
-    fn eq(&self, o: &Self) -> bool {
-        (self.0, self.1) == (o.0, o.1)
-    }
-}
-impl Eq for Head<'_> {}
-impl PartialOrd for Head<'_> {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Head<'_> {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        // reversed: BinaryHeap is a max-heap, we want the earliest (then the first file)
-        (o.0, o.1).cmp(&(self.0, self.1))
-    }
-}
+/// The next message of one file in the k-way merge, keyed by (log time, file index).
+type Head<'a> = Reverse<ByKey<(u64, usize), RawMessage<'a>>>;
 
 /// The messages of a [`BagSet`]: a k-way merge of the files' [`Messages`], each
 /// message carrying the set's channel.
@@ -254,7 +240,7 @@ impl<'a> SetMessages<'_, 'a> {
         if let Some(m) = self.iters[i].next() {
             let mut m = m?;
             m.channel = self.set.channels.borrow_mut().global(i, &m.channel);
-            self.heap.push(Head(m.log_time_ns, i, m));
+            self.heap.push(Reverse(ByKey((m.log_time_ns, i), m)));
         }
         Ok(())
     }
@@ -276,7 +262,7 @@ impl<'a> Iterator for SetMessages<'_, 'a> {
                 }
             }
         }
-        let Some(Head(_, i, m)) = self.heap.pop() else {
+        let Some(Reverse(ByKey((_, i), m))) = self.heap.pop() else {
             self.failed = true;
             return self.error.take().map(Err);
         };

@@ -27,7 +27,7 @@ pub enum Command {
     /// Benchmark: node latency and throughput against the bare model, and the look-ahead table.
     #[cfg(feature = "learn")]
     SuiteBench(crate::commands::suite_bench::Args),
-    /// Bags: info, play, record, recover.
+    /// Bags: from-jigsaws, compress, info, play, record, bench, recover, reindex.
     Bag(crate::commands::bag::Args),
     /// The da Vinci model: forward and inverse kinematics (JSON on stdin and stdout).
     Kin(crate::commands::kin::Args),

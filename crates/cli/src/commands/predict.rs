@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value = "offline")]
     policy: String,
     /// Online look-ahead in frames, 0 (causal) ..= 63.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=63))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=m2v_learn::policy::MAX_LOOK_AHEAD as u64))]
     look_ahead: Option<u64>,
     /// Output directory: PRED/<trial>.csv (never overwritten).
     #[arg(long)]

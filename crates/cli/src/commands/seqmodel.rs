@@ -82,7 +82,7 @@ pub struct Args {
     #[arg(long, default_value = "offline")]
     policy: String,
     /// Online look-ahead in frames, 0 (causal) ..= 63 (with --policy online).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=63))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=m2v_learn::policy::MAX_LOOK_AHEAD as u64))]
     look_ahead: Option<u64>,
     /// Seed.
     #[arg(long, default_value_t = 0)]
