@@ -35,7 +35,8 @@ mod tests {
         for (k, v) in [((3, 0), "c"), ((1, 1), "b"), ((1, 0), "a"), ((2, 0), "x")] {
             h.push(Reverse(ByKey(k, v)));
         }
-        let order: Vec<&str> = std::iter::from_fn(|| h.pop().map(|Reverse(ByKey(_, v))| v)).collect();
+        let order: Vec<&str> =
+            std::iter::from_fn(|| h.pop().map(|Reverse(ByKey(_, v))| v)).collect();
         assert_eq!(order, ["a", "b", "x", "c"]);
     }
 }

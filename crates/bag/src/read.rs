@@ -1,12 +1,12 @@
 //! Reading bags, sans-io: [`Bag::parse`] walks the records of an MCAP held in
 //! memory (`crate::file::BagFile` loads a bare `.mcap` or a rosbag2 directory from disk).
 
+use crate::heap::ByKey;
 use crate::metadata::BagMetadata;
 use crate::{BagError, Qos};
 use mcap::records::{Record, op};
 use motion2vec_msgs::RosMessage;
 use std::cell::RefCell;
-use crate::heap::ByKey;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
 
@@ -725,7 +725,8 @@ impl<'a> Messages<'_, 'a> {
     fn push_all(&mut self, msgs: Vec<RawMessage<'a>>) {
         for m in msgs {
             self.counter += 1;
-            self.heap.push(Reverse(ByKey((m.log_time_ns, self.counter), m)));
+            self.heap
+                .push(Reverse(ByKey((m.log_time_ns, self.counter), m)));
         }
     }
 }
