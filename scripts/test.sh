@@ -41,5 +41,5 @@ export M2V_BIN="${CARGO_TARGET_DIR:-$PWD/target}/debug/m2v"
 "$cache/venv-py/bin/python" -m pytest -q -p no:cacheprovider tests/python
 step "rclpy interop checks (ROS 2 Jazzy's rclpy over Fast DDS, loopback)"
 [ -x "$cache/venv-ros/bin/python" ] || { echo "no rclpy venv in $cache/venv-ros (M2V_ROS=0?): scripts/setup.sh installs it" >&2; exit 1; }
-"$cache/venv-ros/bin/python" -m pytest -q -p no:cacheprovider tests/rclpy
+"$cache/venv-ros/bin/python" -m pytest -q -p no:cacheprovider -W "ignore::DeprecationWarning:lark.utils" tests/rclpy
 step "all tests done"
