@@ -439,6 +439,23 @@ impl Faults {
         }
     }
 
+    /// The message of an incoming sample, or `None` for a sample that did not decode,
+    /// which is counted as an "undecodable sample" of `topic` (and logged the first time).
+    pub fn delivered<M>(
+        &mut self,
+        log: &NodeLog,
+        topic: &str,
+        incoming: crate::typed::Incoming<M>,
+    ) -> Option<crate::typed::Delivered<M>> {
+        match incoming {
+            crate::typed::Incoming::Msg(d) => Some(d),
+            crate::typed::Incoming::Malformed(e) => {
+                self.record(log, "undecodable sample", &format!("{topic}: {e}"));
+                None
+            }
+        }
+    }
+
     /// Total.
     pub fn total(&self) -> u64 {
         self.counts.values().sum()

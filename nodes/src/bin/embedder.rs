@@ -213,17 +213,9 @@ fn on_image(
     shared: &SharedQueue,
 ) {
     watch.saw(side, Instant::now());
-    let d = match incoming {
-        Incoming::Msg(d) => d,
-        Incoming::Malformed(e) => {
-            intake.undecodable(side);
-            faults.record(
-                &s.log,
-                "undecodable sample",
-                &format!("{}: {e}", names[side.index()]),
-            );
-            return;
-        }
+    let Some(d) = faults.delivered(&s.log, &names[side.index()], incoming) else {
+        intake.undecodable(side);
+        return;
     };
     match intake.push(side, d.msg, d.received_ns) {
         Intaken::Pair(item) => {

@@ -58,12 +58,8 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
             _ = &mut stop => break,
             msg = rx.recv() => {
                 let Some(((), incoming)) = msg else { break };
-                let e = match incoming {
-                    Incoming::Msg(d) => d.msg,
-                    Incoming::Malformed(e) => {
-                        faults.record(&s.log, "undecodable sample", &format!("{in_topic}: {e}"));
-                        continue;
-                    }
+                let Some(e) = faults.delivered(&s.log, &in_topic, incoming).map(|d| d.msg) else {
+                    continue;
                 };
                 received += 1;
                 let o = match core.push(&e) {

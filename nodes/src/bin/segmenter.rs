@@ -107,12 +107,8 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
             msg = rx.recv() => {
                 let Some(((), incoming)) = msg else { break };
                 last_msg = Instant::now();
-                let e = match incoming {
-                    Incoming::Msg(d) => d.msg,
-                    Incoming::Malformed(e) => {
-                        faults.record(&s.log, "undecodable sample", &format!("{in_topic}: {e}"));
-                        continue;
-                    }
+                let Some(e) = faults.delivered(&s.log, &in_topic, incoming).map(|d| d.msg) else {
+                    continue;
                 };
                 received += 1;
                 if let Err(f) = core.check(&e) {
