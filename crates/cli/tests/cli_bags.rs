@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
 use m2v_bag::{BagWriter, Qos, WriteConfig};
 use motion2vec_msgs::std_msgs;
 use std::process::Command;
@@ -44,24 +45,15 @@ fn an_unknown_schema_is_reported_and_passed_through() {
     );
 
     let domain = (std::process::id() % 50 + 160).to_string();
-    let out = Command::new(M2V)
-        .args([
-            "bag",
-            "play",
-            bag.to_str().unwrap(),
-            "--delay",
-            "0",
-            "--domain-id",
-            &domain,
-        ])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let text = common::m2v_ok(&[
+        "bag",
+        "play",
+        bag.to_str().unwrap(),
+        "--delay",
+        "0",
+        "--domain-id",
+        &domain,
+    ]);
     assert!(text.contains("published 10 messages"), "{text}");
     assert!(
         text.contains("/alien: type foo_msgs/msg/Bar is not a suite type: its CDR was passed through untouched"),
@@ -104,24 +96,16 @@ fn play_with_clock_publishes_bag_time_on_clock() {
         .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let play = Command::new(M2V)
-        .args([
-            "bag",
-            "play",
-            bag.to_str().unwrap(),
-            "--clock",
-            "--wait-for-subscribers",
-            "20",
-            "--domain-id",
-            &domain,
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        play.status.success(),
-        "{}",
-        String::from_utf8_lossy(&play.stderr)
-    );
+    let _ = common::m2v_ok(&[
+        "bag",
+        "play",
+        bag.to_str().unwrap(),
+        "--clock",
+        "--wait-for-subscribers",
+        "20",
+        "--domain-id",
+        &domain,
+    ]);
     std::thread::sleep(std::time::Duration::from_secs(1));
     assert!(
         Command::new("kill")

@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
 use m2v_bag::{BagWriter, Qos, WriteConfig};
 use motion2vec_msgs::{builtin_interfaces::Time, motion2vec::Segment, std_msgs};
 use std::io::BufRead;
@@ -69,25 +70,17 @@ fn cyclone_dds_receives_our_segments_and_strings() {
         .unwrap();
     let mut lines = std::io::BufReader::new(echo.stdout.take().unwrap()).lines();
     assert_eq!(lines.next().unwrap().unwrap(), "ready");
-    let play = Command::new(M2V)
-        .args([
-            "bag",
-            "play",
-            bag.to_str().unwrap(),
-            "--wait-for-subscribers",
-            "30",
-            "--delay",
-            "1",
-            "--domain-id",
-            &domain,
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        play.status.success(),
-        "{}",
-        String::from_utf8_lossy(&play.stderr)
-    );
+    let _ = common::m2v_ok(&[
+        "bag",
+        "play",
+        bag.to_str().unwrap(),
+        "--wait-for-subscribers",
+        "30",
+        "--delay",
+        "1",
+        "--domain-id",
+        &domain,
+    ]);
     let got: Vec<serde_json::Value> = lines
         .map(|l| serde_json::from_str(&l.unwrap()).unwrap())
         .collect();

@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
 use m2v_bag::{BagFile, BagSet, BagWriter, Compression, Qos, WriteConfig};
 use motion2vec_msgs::{builtin_interfaces::Time, sensor_msgs::Image, std_msgs::Header};
 use std::collections::BTreeMap;
@@ -94,24 +95,15 @@ fn play_to_record_over_dds_loses_nothing_at_30hz_stereo_vga() {
         .spawn()
         .unwrap();
     let t0 = Instant::now();
-    let play = Command::new(M2V)
-        .args([
-            "bag",
-            "play",
-            src.to_str().unwrap(),
-            "--wait-for-subscribers",
-            "20",
-            "--domain-id",
-            &domain,
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        play.status.success(),
-        "play failed: {}",
-        String::from_utf8_lossy(&play.stderr)
-    );
-    let play_out = String::from_utf8_lossy(&play.stdout).into_owned();
+    let play_out = common::m2v_ok(&[
+        "bag",
+        "play",
+        src.to_str().unwrap(),
+        "--wait-for-subscribers",
+        "20",
+        "--domain-id",
+        &domain,
+    ]);
     eprintln!("{play_out}");
     // let the last samples arrive, then stop the recorder as a user would
     std::thread::sleep(Duration::from_secs(2));
