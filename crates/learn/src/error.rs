@@ -32,6 +32,14 @@ pub enum LearnError {
         /// What is wrong.
         detail: String,
     },
+    /// A look-ahead beyond what the segmenter's window allows.
+    #[error("look-ahead {look_ahead}: must be in 0..={max} (the segmenter's window less one, at most {})", crate::policy::MAX_LOOK_AHEAD)]
+    LookAhead {
+        /// What was asked.
+        look_ahead: usize,
+        /// The largest this segmenter allows.
+        max: usize,
+    },
     /// An input tensor or image does not fit the model.
     #[error("{what}: expected {expected}, got {got}")]
     Input {

@@ -68,10 +68,7 @@ impl<'a> Online<'a> {
     pub fn new(seg: &'a Segmenter, look_ahead: usize) -> Result<Self> {
         let max = seg.spec.window.saturating_sub(1).min(MAX_LOOK_AHEAD);
         if look_ahead > max {
-            return Err(LearnError::Config {
-                file: "look_ahead".into(),
-                detail: format!("{look_ahead}: must be in 0..={max}"),
-            });
+            return Err(LearnError::LookAhead { look_ahead, max });
         }
         Ok(Self {
             seg,
