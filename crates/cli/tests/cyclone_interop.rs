@@ -10,8 +10,6 @@ use motion2vec_msgs::{builtin_interfaces::Time, motion2vec::Segment, std_msgs};
 use std::io::BufRead;
 use std::process::{Command, Stdio};
 
-const M2V: &str = env!("CARGO_BIN_EXE_m2v");
-
 #[test]
 fn cyclone_dds_receives_our_segments_and_strings() {
     let tmp = tempfile::tempdir().unwrap();

@@ -33,7 +33,10 @@ pub enum LearnError {
         detail: String,
     },
     /// A look-ahead beyond what the segmenter's window allows.
-    #[error("look-ahead {look_ahead}: must be in 0..={max} (the segmenter's window less one, at most {})", crate::policy::MAX_LOOK_AHEAD)]
+    #[error(
+        "look-ahead {look_ahead}: must be in 0..={max} (the segmenter's window less one, at most {})",
+        crate::policy::MAX_LOOK_AHEAD
+    )]
     LookAhead {
         /// What was asked.
         look_ahead: usize,
