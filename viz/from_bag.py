@@ -49,13 +49,9 @@ def main(bag, out_dir):
         decoded[arm] = [pos(d[s]) for s in common]
         truth_paths[arm] = [pos(t[s]) for s in common]
     paths = plots.save_all(out_dir, truth, predicted, vectors, decoded, truth_paths)
-    scored = [(p, t) for s, p in zip(stamps, predicted) if s in truth_by for t in [truth_by[s].gesture]]
-    summary = {
-        "frames": len(stamps),
-        "accuracy": sum(p == t for p, t in scored) / len(scored) if scored else None,
-        "position_rmse_cm": plots.position_rmse_cm(decoded, truth_paths),
-        "plots": {k: str(v) for k, v in paths.items()},
-    }
+    scored_truth = [truth_by[s].gesture if s in truth_by else None for s in stamps]
+    summary = dict(plots.run_summary(predicted, scored_truth, vectors, decoded, truth_paths),
+                   plots={k: str(v) for k, v in paths.items()})
     (Path(out_dir) / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=2))
     return summary

@@ -8,8 +8,8 @@ and the decoded tool-tip paths, redrawn once a second while the suite runs.
 
 Without a ROS install: `scripts/setup.sh` builds motion2vec_msgs into the rclpy venv
 ($M2V_CACHE/venv-ros, docs/suite.md), and `$M2V_CACHE/venv-ros/bin/python viz/live.py` runs.
-With --save it also writes summary.json (frames, accuracy against /jigsaws/gesture,
-position RMSE per arm), the same fields as from_bag.py's.
+With --save it also writes summary.json (frames, embeddings, accuracy against
+/jigsaws/gesture, position RMSE per arm: plots.run_summary, as from_bag.py).
 
 The drawing is viz/plots.py, the same code from_bag.py runs on a recording (tested here
 without ROS 2); this file only subscribes."""
@@ -64,15 +64,9 @@ class Viz(Node):
             measured[arm] = [t[s] for s in common]
         return truth, pred, vectors, decoded, measured
 
-    def summary(self):
-        truth, pred, vectors, decoded, measured = self.series()
-        scored = [(p, self.truth[s]) for s, p in zip(sorted(self.pred), pred) if s in self.truth]
-        return {
-            "frames": len(pred),
-            "embeddings": len(vectors),
-            "accuracy": sum(p == t for p, t in scored) / len(scored) if scored else None,
-            "position_rmse_cm": plots.position_rmse_cm(decoded, measured),
-        }
+    def truth_or_none(self):
+        """Per labelled frame (in series() order) its ground truth, None where none came."""
+        return [self.truth.get(s) for s in sorted(self.pred)]
 
 
 def main():
@@ -112,7 +106,8 @@ def main():
         if args.save:
             truth, pred, vectors, decoded, measured = node.series()
             paths = plots.save_all(args.save, truth, pred, vectors, decoded, measured)
-            summary = dict(node.summary(), plots={k: str(v) for k, v in paths.items()})
+            summary = dict(plots.run_summary(pred, node.truth_or_none(), vectors, decoded, measured),
+                           plots={k: str(v) for k, v in paths.items()})
             (Path(args.save) / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
             print(json.dumps(summary), file=sys.stderr)
         node.destroy_node()

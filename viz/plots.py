@@ -96,6 +96,19 @@ def position_rmse_cm(decoded, truth):
     return out
 
 
+def run_summary(predicted, scored_truth, vectors, decoded, truth_paths):
+    """What from_bag.py and live.py report of a run: frames, embeddings, frame accuracy over
+    the frames that have a ground truth (`scored_truth[i]`, None where there is none), and
+    the position RMSE per arm."""
+    scored = [(p, t) for p, t in zip(predicted, scored_truth) if t is not None]
+    return {
+        "frames": len(predicted),
+        "embeddings": len(vectors),
+        "accuracy": sum(p == t for p, t in scored) / len(scored) if scored else None,
+        "position_rmse_cm": position_rmse_cm(decoded, truth_paths),
+    }
+
+
 def save_all(out_dir, truth, predicted, vectors, decoded, truth_paths, fps=3.0):
     """Writes ribbon.png, embedding.png, tool_tips.png into out_dir; returns their paths."""
     from pathlib import Path

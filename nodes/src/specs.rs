@@ -6,6 +6,18 @@ use m2v_ros::qos::TopicQos;
 use m2v_ros::setup::{Direction, model_spec, qos_specs};
 use motion2vec_msgs::topics;
 
+/// The four topics the embedder may subscribe to, each with its own QoS parameters: left
+/// and right, raw and image_transport's `compressed`.
+pub fn image_topics() -> [String; 4] {
+    let [l, r] = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
+    [
+        l.to_owned(),
+        topics::compressed(l),
+        r.to_owned(),
+        topics::compressed(r),
+    ]
+}
+
 /// The node's parameters (declared, with ranges; `--help` lists them).
 pub fn embedder() -> Vec<ParamSpec> {
     let mut s = vec![
@@ -87,14 +99,9 @@ pub fn embedder() -> Vec<ParamSpec> {
     ];
     // images: BEST_EFFORT by default, so a sensor-data camera is heard as well as a
     // RELIABLE one (`m2v suite` asks RELIABLE for its replay)
-    for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
+    for t in image_topics() {
         s.extend(qos_specs(
-            t,
-            Direction::Subscription,
-            TopicQos::sensor_data(),
-        ));
-        s.extend(qos_specs(
-            &topics::compressed(t),
+            &t,
             Direction::Subscription,
             TopicQos::sensor_data(),
         ));

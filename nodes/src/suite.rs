@@ -581,12 +581,10 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
     // this one, says otherwise
     let replay_qos = replay_qos_file()?;
     let mut emb_args = vec![
-        ros_args[0].clone(),
-        ros_args[1].clone(),
         "--params-file".to_owned(),
         replay_qos.path().display().to_string(),
     ];
-    emb_args.extend(ros_args[2..].iter().cloned());
+    emb_args.extend(ros_args.iter().cloned());
     emb_args.extend([
         "-p".to_owned(),
         format!("counts_file:={}", counts_file.display()),
@@ -630,12 +628,10 @@ pub(crate) fn replay_qos_file() -> anyhow::Result<tempfile::NamedTempFile> {
     let mut text = String::from(
         "# m2v suite: its replay is lossless, so the embedder's image subscriptions are RELIABLE\n/motion2vec/embedder:\n  ros__parameters:\n    qos_overrides:\n",
     );
-    for t in [topics::LEFT_IMAGE, topics::RIGHT_IMAGE] {
-        for topic in [t.to_owned(), topics::compressed(t)] {
-            text.push_str(&format!(
-                "      {topic}:\n        subscription: {{reliability: reliable}}\n"
-            ));
-        }
+    for topic in crate::specs::image_topics() {
+        text.push_str(&format!(
+            "      {topic}:\n        subscription: {{reliability: reliable}}\n"
+        ));
     }
     let mut f = tempfile::Builder::new()
         .prefix("m2v-suite-qos-")

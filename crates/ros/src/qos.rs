@@ -90,7 +90,7 @@ impl TopicQos {
     /// they match. Names the policy as DDS and ROS 2 do (`RELIABILITY`, `DURABILITY`).
     pub fn incompatible_with_offered(&self, offered: &OfferedQos) -> Option<Incompatible> {
         if self.reliability == TopicReliability::Reliable
-            && offered.reliability == Some(TopicReliability::BestEffort)
+            && offered.reliability == TopicReliability::BestEffort
         {
             return Some(Incompatible {
                 policy: "RELIABILITY",
@@ -99,7 +99,7 @@ impl TopicQos {
             });
         }
         if self.durability == TopicDurability::TransientLocal
-            && offered.durability == Some(TopicDurability::Volatile)
+            && offered.durability == TopicDurability::Volatile
         {
             return Some(Incompatible {
                 policy: "DURABILITY",
@@ -186,14 +186,13 @@ impl TopicQos {
     }
 }
 
-/// What a discovered writer offers, of the policies [`TopicQos`] requests (`None`: the
-/// writer's discovery data left it out, which DDS reads as the default).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// What a discovered writer offers, of the policies [`TopicQos`] requests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct OfferedQos {
     /// Reliability.
-    pub reliability: Option<TopicReliability>,
+    pub reliability: TopicReliability,
     /// Durability.
-    pub durability: Option<TopicDurability>,
+    pub durability: TopicDurability,
 }
 
 impl OfferedQos {
@@ -203,14 +202,14 @@ impl OfferedQos {
         use ros2_client::ros2::policy;
         let p = &w.publication_topic_data;
         Self {
-            reliability: Some(match p.reliability {
+            reliability: match p.reliability {
                 Some(policy::Reliability::BestEffort) => TopicReliability::BestEffort,
                 _ => TopicReliability::Reliable,
-            }),
-            durability: Some(match p.durability {
+            },
+            durability: match p.durability {
                 Some(policy::Durability::Volatile) | None => TopicDurability::Volatile,
                 Some(_) => TopicDurability::TransientLocal,
-            }),
+            },
         }
     }
 }
@@ -270,11 +269,11 @@ mod tests {
     #[test]
     fn a_best_effort_reader_matches_both_writers_and_a_reliable_one_only_reliable() {
         let be = OfferedQos {
-            reliability: Some(TopicReliability::BestEffort),
-            durability: Some(TopicDurability::Volatile),
+            reliability: TopicReliability::BestEffort,
+            durability: TopicDurability::Volatile,
         };
         let rel = OfferedQos {
-            reliability: Some(TopicReliability::Reliable),
+            reliability: TopicReliability::Reliable,
             ..be
         };
         let sensor = TopicQos::sensor_data();

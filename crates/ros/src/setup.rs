@@ -356,13 +356,12 @@ impl NodeSetup {
                     if let Some(why) = requested.incompatible_with_offered(&offered)
                         && told.insert(p.key)
                     {
+                        let topic = p.topic_name.strip_prefix("rt").unwrap_or(&p.topic_name);
                         log.warn(&format!(
-                            "topic {}: a publisher offers {} {} but this subscription requests {}: DDS never matches them, so nothing from it is received (set qos_overrides.{}.subscription.{}:={})",
-                            p.topic_name.trim_start_matches("rt"),
+                            "topic {topic}: a publisher offers {} {} but this subscription requests {}: DDS never matches them, so nothing from it is received (set qos_overrides.{topic}.subscription.{}:={})",
                             why.policy,
                             why.offered,
                             why.requested,
-                            p.topic_name.trim_start_matches("rt"),
                             why.policy.to_lowercase(),
                             why.offered.to_lowercase(),
                         ));
