@@ -18,7 +18,8 @@ const HASHED_DIRS: &[&str] = &[
     "crates/eval/src",
     "crates/home/src",
     "crates/kinematics/src",
-    "crates/learn/src",
+    "crates/model/src",
+    "crates/ros/src",
     "crates/synth/src",
     "nodes/src",
 ];
@@ -33,7 +34,8 @@ const HASHED_FILES: &[&str] = &[
     "crates/home/Cargo.toml",
     "crates/home/build.rs",
     "crates/kinematics/Cargo.toml",
-    "crates/learn/Cargo.toml",
+    "crates/model/Cargo.toml",
+    "crates/ros/Cargo.toml",
     "crates/synth/Cargo.toml",
     "nodes/Cargo.toml",
 ];

@@ -1,6 +1,6 @@
 //! The message structs, one module per ROS package.
 
-use crate::{MsgError, RosMessage};
+use crate::message::{MsgError, RosMessage};
 
 macro_rules! ros_message {
     ($t:ty, $pkg:literal, $name:literal, $def:expr, [$($dep:path),* $(,)?]) => {

@@ -4,8 +4,8 @@
 //! the input size, the model's normalisation), the cameras fused.
 
 use crate::CoreError;
-use m2v_learn::embed::CameraPolicy;
-use m2v_learn::nets::EmbeddingNet;
+use m2v_model::embed::CameraPolicy;
+use m2v_model::nets::EmbeddingNet;
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::Embedding;
 use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
@@ -407,18 +407,18 @@ pub struct EmbedCore {
 }
 
 /// The embedding's `model_id`: the first 16 hex digits of the embedding weights' SHA-256.
-pub fn embed_model_id(model: &m2v_learn::checkpoint::ModelToml) -> String {
+pub fn embed_model_id(model: &m2v_model::checkpoint::ModelToml) -> String {
     model.embed.sha256.chars().take(16).collect()
 }
 
 impl EmbedCore {
     /// Loads the embedding part of `dir`.
     pub fn load(dir: &Path) -> Result<Self, CoreError> {
-        let (model, net) = m2v_learn::checkpoint::load_embedding(dir, m2v_learn::train::device())
+        let (model, net) = m2v_model::checkpoint::load_embedding(dir, m2v_model::device())
             .map_err(|e| CoreError::Model {
-            dir: dir.display().to_string(),
-            detail: e.to_string(),
-        })?;
+                dir: dir.display().to_string(),
+                detail: e.to_string(),
+            })?;
         Ok(Self {
             model_id: embed_model_id(&model),
             fps: model.fps,
@@ -467,7 +467,7 @@ impl EmbedCore {
                 });
             }
         }
-        let frames: Vec<m2v_learn::predict::StereoFrame<'_>> = pairs
+        let frames: Vec<m2v_model::predict::StereoFrame<'_>> = pairs
             .iter()
             .map(|p| {
                 (
@@ -476,10 +476,10 @@ impl EmbedCore {
                 )
             })
             .collect();
-        let e = m2v_learn::predict::embed_stereo(&self.net, &frames, fusion.policy())?;
-        let (n, d) = e.size2().map_err(m2v_learn::LearnError::from)?;
-        let flat = Vec::<f32>::try_from(e.f_flatten(0, -1).map_err(m2v_learn::LearnError::from)?)
-            .map_err(m2v_learn::LearnError::from)?;
+        let e = m2v_model::predict::embed_stereo(&self.net, &frames, fusion.policy())?;
+        let (n, d) = e.size2().map_err(m2v_model::ModelError::from)?;
+        let flat = Vec::<f32>::try_from(e.f_flatten(0, -1).map_err(m2v_model::ModelError::from)?)
+            .map_err(m2v_model::ModelError::from)?;
         debug_assert_eq!(n as usize, pairs.len());
         Ok(pairs
             .iter()

@@ -65,5 +65,5 @@ pub enum CoreError {
     },
     /// The learning core (inference) failed.
     #[error(transparent)]
-    Learn(#[from] m2v_learn::LearnError),
+    Learn(#[from] m2v_model::ModelError),
 }

@@ -5,8 +5,8 @@
 
 use crate::CoreError;
 use m2v_kinematics::ARM_JOINTS;
-use m2v_learn::checkpoint::PoseModels;
-use m2v_learn::imitation::{ARMS, PoseCommander};
+use m2v_model::checkpoint::PoseModels;
+use m2v_model::imitation::{ARMS, PoseCommander};
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
 use motion2vec_msgs::motion2vec::Embedding;
@@ -50,7 +50,7 @@ impl PoseCore {
             dir: dir.display().to_string(),
             detail,
         };
-        let (model, models) = m2v_learn::checkpoint::load_pose(dir, m2v_learn::train::device())
+        let (model, models) = m2v_model::checkpoint::load_pose(dir, m2v_model::device())
             .map_err(|e| model_err(e.to_string()))?;
         let key = if surgeon.is_empty() { "all" } else { surgeon };
         let Some(net) = models.nets.get(key) else {
@@ -95,7 +95,7 @@ impl PoseCore {
         self.last_stamp_ns = Some(stamp_ns);
         let x = tch::Tensor::f_from_slice(&e.vector)
             .and_then(|t| t.f_view([1, d as i64]))
-            .map_err(m2v_learn::LearnError::from)?;
+            .map_err(m2v_model::ModelError::from)?;
         let net = self
             .models
             .nets
@@ -104,7 +104,7 @@ impl PoseCore {
                 what: "pose".into(),
                 detail: format!("no network {}", self.key),
             })?;
-        let poses = m2v_learn::posetrain::decode(net, &self.models.scale, &x)?;
+        let poses = m2v_model::pose::decode(net, &self.models.scale, &x)?;
         let pose = poses.first().ok_or_else(|| CoreError::Input {
             what: "pose".into(),
             detail: "the network gave no pose".into(),
@@ -116,7 +116,7 @@ impl PoseCore {
         };
         let cp = |a: usize| {
             let p = &pose[a];
-            let q = m2v_learn::pose::canonical_quaternion([p[3], p[4], p[5], p[6]]);
+            let q = m2v_model::pose::canonical_quaternion([p[3], p[4], p[5], p[6]]);
             PoseStamped {
                 header: header(&self.frame_id),
                 pose: Pose {

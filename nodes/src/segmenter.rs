@@ -1,12 +1,12 @@
 //! The segmenter's logic, transport-free (paper Sec. III-B): embeddings in, surgeme
-//! labels out, through the step-wise online biLSTM ([`m2v_learn::policy::Online`], the
+//! labels out, through the step-wise online biLSTM ([`m2v_model::policy::Online`], the
 //! code `m2v predict --policy online` runs). A gap in the stamps or a stamp going
 //! backwards ends the stream: the frames still waiting for their look-ahead are labelled
 //! from the last window, then the state starts over.
 
 use crate::CoreError;
-use m2v_learn::policy::{FrameLabel, Online};
-use m2v_learn::segmenter::Segmenter;
+use m2v_model::policy::{FrameLabel, Online};
+use m2v_model::segmenter::Segmenter;
 use motion2vec_msgs::builtin_interfaces::Time;
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
 use motion2vec_msgs::std_msgs::Header;
@@ -30,10 +30,10 @@ impl SegmenterModel {
             dir: dir.display().to_string(),
             detail,
         };
-        let (model, seg) = m2v_learn::checkpoint::load_segmenter(dir, m2v_learn::train::device())
+        let (model, seg) = m2v_model::checkpoint::load_segmenter(dir, m2v_model::device())
             .map_err(|e| model_err(e.to_string()))?;
         let classes = model
-            .class_map(&dir.join(m2v_learn::checkpoint::MODEL_TOML))
+            .class_map(&dir.join(m2v_model::checkpoint::MODEL_TOML))
             .map_err(|e| model_err(e.to_string()))?;
         if seg.spec.input_dim != model.embed.net.embedding_dim {
             return Err(model_err(format!(

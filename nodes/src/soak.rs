@@ -109,7 +109,7 @@ pub fn run_soak(args: &SoakConfig) -> anyhow::Result<SoakReport> {
     let counts_file = logs.join("embedder_counts.json");
     let dir = nodes_dir(None)?;
     let model = format!("model:={}", std::fs::canonicalize(&args.model)?.display());
-    let model_fps = m2v_learn::checkpoint::read_model(&args.model)?.fps;
+    let model_fps = m2v_model::checkpoint::read_model(&args.model)?.fps;
     let transport = if args.compressed { "compressed" } else { "raw" };
     let p = |v: String| ["-p".to_owned(), v];
     // our RELIABLE cameras into RELIABLE image subscriptions, as the suite's replay

@@ -123,7 +123,7 @@ pub fn segmenter() -> Vec<ParamSpec> {
             ParamValue::Integer(0),
             Range::Integer {
                 min: 0,
-                max: m2v_learn::policy::MAX_LOOK_AHEAD as i64,
+                max: m2v_model::policy::MAX_LOOK_AHEAD as i64,
             },
             "future frames each label waits for (0 = causal); a change flushes the stream",
         )

@@ -499,9 +499,9 @@ pub fn check_inputs(bag: &Path, model: &Path) -> anyhow::Result<()> {
     if !bag.exists() {
         bail!("the bag {} does not exist: pass --bag FILE", bag.display());
     }
-    if m2v_learn::ensemble::is_ensemble(model) {
+    if m2v_model::ensemble::is_ensemble(model) {
         // its message names a member to pass instead
-        m2v_learn::checkpoint::read_model(model)?;
+        m2v_model::checkpoint::read_model(model)?;
     }
     if !model.join("model.toml").is_file() {
         bail!(
@@ -518,7 +518,7 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
         .with_context(|| format!("the bag {}", args.bag.display()))?;
     let model = std::fs::canonicalize(&args.model)
         .with_context(|| format!("the model {}", args.model.display()))?;
-    let model_toml = m2v_learn::checkpoint::read_model(&model)?;
+    let model_toml = m2v_model::checkpoint::read_model(&model)?;
     let plan = plan_bag(&bag, model_toml.fps)?;
     if let Some(r) = &args.record
         && r.exists()

@@ -1,6 +1,8 @@
 //! Helpers for the end-to-end tests in `tests/tests/`: the golden message values
 //! and the project's Python tools.
 
+pub mod modules;
+
 use std::path::PathBuf;
 
 /// The repository root.

@@ -8,9 +8,8 @@ use std::collections::{BTreeMap, BTreeSet};
 
 type Graph = BTreeMap<String, BTreeSet<String>>;
 
-/// `cargo metadata`: every workspace crate's normal dependencies (workspace crates only,
-/// plus `tch` and `ros2-client`, whose presence is the point of the layering).
-fn metadata() -> (Graph, Graph) {
+/// `cargo metadata --no-deps` of the workspace.
+fn cargo_metadata() -> serde_json::Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
         .args(["metadata", "--format-version", "1", "--no-deps"])
@@ -22,7 +21,30 @@ fn metadata() -> (Graph, Graph) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Each workspace crate's `src/`.
+fn crate_src_dirs() -> Vec<std::path::PathBuf> {
+    let v = cargo_metadata();
+    v["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            std::path::Path::new(p["manifest_path"].as_str().unwrap())
+                .parent()
+                .unwrap()
+                .join("src")
+        })
+        .filter(|d| d.is_dir())
+        .collect()
+}
+
+/// `cargo metadata`: every workspace crate's normal dependencies (workspace crates only,
+/// plus `tch` and `ros2-client`, whose presence is the point of the layering).
+fn metadata() -> (Graph, Graph) {
+    let v = cargo_metadata();
     let members: BTreeSet<String> = v["workspace_members"]
         .as_array()
         .unwrap()
@@ -191,4 +213,56 @@ fn no_command_module_imports_another() {
             }
         }
     }
+}
+
+/// Every `.rs` file under `dir`, as `(path relative to dir, text)`.
+fn sources(dir: &std::path::Path) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let rel = p
+                    .strip_prefix(dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/");
+                out.push((rel, std::fs::read_to_string(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// No two files of a crate import each other, directly or in a loop.
+#[test]
+fn no_module_import_circles() {
+    let mut found = Vec::new();
+    for dir in crate_src_dirs() {
+        let graph = m2v_tests::modules::import_graph(&sources(&dir));
+        for c in m2v_tests::modules::circles(&graph) {
+            let name = |m: &Vec<String>| match m.join("::") {
+                n if n.is_empty() => "lib".to_owned(),
+                n => n,
+            };
+            // each file's imports inside the circle, so the loop can be read off
+            let edges: Vec<String> = c
+                .iter()
+                .map(|m| {
+                    let to: Vec<String> = graph[m]
+                        .iter()
+                        .filter(|t| c.contains(t))
+                        .map(name)
+                        .collect();
+                    format!("{} -> {}", name(m), to.join(", "))
+                })
+                .collect();
+            found.push(format!("{}: {}", dir.display(), edges.join("; ")));
+        }
+    }
+    assert!(found.is_empty(), "import circles:\n{}", found.join("\n"));
 }

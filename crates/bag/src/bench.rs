@@ -1,7 +1,8 @@
 //! What `m2v bag bench` times: writing and reading 640x480 rgb8 frames per compression
 //! (the rosbags side is `bags/bench_rosbags.py`).
 
-use crate::{BagError, BagFile, BagWriter, Compression, Qos, WriteConfig};
+use crate::error::BagError;
+use crate::{BagFile, BagWriter, Compression, Qos, WriteConfig};
 use motion2vec_msgs::{builtin_interfaces::Time, sensor_msgs::Image, std_msgs::Header};
 use std::path::Path;
 use std::time::Instant;

@@ -1,7 +1,7 @@
 //! Bags on disk: [`BagFile`] maps a bare `.mcap` or a rosbag2 directory (every storage
 //! file `metadata.yaml` lists) and parses it as one [`BagSet`].
 
-use crate::BagError;
+use crate::error::BagError;
 use crate::metadata::BagMetadata;
 use crate::read::Bag;
 use crate::set::BagSet;

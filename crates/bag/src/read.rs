@@ -1,9 +1,10 @@
 //! Reading bags, sans-io: [`Bag::parse`] walks the records of an MCAP held in
 //! memory (`crate::file::BagFile` loads a bare `.mcap` or a rosbag2 directory from disk).
 
+use crate::Qos;
+use crate::error::BagError;
 use crate::heap::ByKey;
 use crate::metadata::BagMetadata;
-use crate::{BagError, Qos};
 use mcap::records::{Record, op};
 use motion2vec_msgs::RosMessage;
 use std::cell::RefCell;

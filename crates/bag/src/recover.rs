@@ -1,8 +1,9 @@
 //! `m2v bag recover`: copy every message of every intact chunk of a damaged
 //! (truncated, or partly corrupt) MCAP into a new, valid bag.
 
+use crate::error::BagError;
 use crate::read::{Records, channel_info, check_magic, chunk_records, decompress_chunk};
-use crate::{BagError, BagSummary, BagWriter, ChannelId, WriteConfig};
+use crate::{BagSummary, BagWriter, ChannelId, WriteConfig};
 use mcap::records::{Record, op};
 use std::collections::{BTreeMap, HashMap};
 use std::io::{Seek, Write};

@@ -6,10 +6,11 @@
 //! `(topic, type, encoding)` one channel, so a topic has the same
 //! [`ChannelInfo`] (and id) in every file.
 
+use crate::Qos;
+use crate::error::BagError;
 use crate::heap::ByKey;
 use crate::metadata::BagMetadata;
 use crate::read::{Bag, ChannelInfo, Messages, RawMessage, TopicInfo};
-use crate::{BagError, Qos};
 use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};

@@ -1,7 +1,8 @@
 //! Writing bags: [`BagWriter`] over any `Write + Seek`, bare files and rosbag2 directories.
 
+use crate::Qos;
+use crate::error::BagError;
 use crate::metadata::BagMetadata;
-use crate::{BagError, Qos};
 use motion2vec_msgs::RosMessage;
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;

@@ -110,9 +110,9 @@ fn train_info_embed_round_trip() {
             a, b,
             "{t}: fresh processes give the same embeddings, bit for bit"
         );
-        let (rows, cols, data) = m2v_learn::npy::decode_f32(&a).unwrap();
+        let (rows, cols, data) = m2v_model::npy::decode_f32(&a).unwrap();
         let frames =
-            m2v_learn::npy::decode_i64(&std::fs::read(e1.join(format!("{t}_frames.npy"))).unwrap())
+            m2v_model::npy::decode_i64(&std::fs::read(e1.join(format!("{t}_frames.npy"))).unwrap())
                 .unwrap();
         assert_eq!((cols, frames.len()), (32, rows));
         assert_eq!(&frames[..3], &[0, 10, 20]);

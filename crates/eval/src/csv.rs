@@ -5,6 +5,7 @@
 //! frame, `time_s` = frame / source fps. Reading: [`read`].
 
 use crate::EvalError;
+use crate::pose::ArmPose;
 use m2v_data::classes::{ClassMap, Gesture};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -16,7 +17,187 @@ pub const BASE_COLUMNS: [&str; 5] = ["frame", "time_s", "gesture", "surgeme", "c
 pub const POSE_COLUMNS: [&str; 8] = ["x", "y", "z", "qx", "qy", "qz", "qw", "jaw"];
 
 /// Parses a prediction CSV (`file` names it in errors); labels must be in `classes`.
-pub use crate::score::parse_predictions as read;
+pub use parse_predictions as read;
+
+/// One trial's predictions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Predictions {
+    /// 0-based source frames (30 Hz).
+    pub frames: Vec<usize>,
+    /// The predicted label of each.
+    pub labels: Vec<Gesture>,
+    /// Decoded poses (PSM1, PSM2), when the CSV has them.
+    pub poses: Option<Vec<[ArmPose; 2]>>,
+    /// The 1-based line of each row in its file.
+    pub lines: Vec<usize>,
+}
+
+/// The largest magnitude a pose column may hold: positions are metres within reach of a
+/// da Vinci arm, quaternion components and jaw angles are at most a few units.
+const MAX_POSE_VALUE: f64 = 100.0;
+
+/// The columns a prediction CSV's header names, by position.
+struct Columns<'a> {
+    names: Vec<&'a str>,
+    frame: usize,
+    label: usize,
+    /// The 16 pose columns (PSM1 then PSM2), when the header has them all.
+    pose: Option<Vec<usize>>,
+}
+
+/// Parses a prediction CSV (`file` names it in errors). Labels must be in `classes`.
+pub fn parse_predictions(
+    text: &str,
+    file: &str,
+    classes: &ClassMap,
+) -> Result<Predictions, EvalError> {
+    let row_err = |line: usize, detail: String| EvalError::Row {
+        file: file.to_owned(),
+        line,
+        detail,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
+    let Some((_, header)) = lines.next() else {
+        return Err(EvalError::File {
+            file: file.to_owned(),
+            detail: "empty: no header".into(),
+        });
+    };
+    let cols = columns(header).map_err(|d| row_err(1, d))?;
+    let mut out = Predictions {
+        frames: Vec::new(),
+        labels: Vec::new(),
+        poses: cols.pose.as_ref().map(|_| Vec::new()),
+        lines: Vec::new(),
+    };
+    // whether the rows so far carry poses (all or none may)
+    let mut pose_rows: Option<bool> = None;
+    for (n, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let (frame, g, pose) =
+            parse_row(&f, &cols, classes, out.frames.last().copied()).map_err(|d| row_err(n, d))?;
+        if let Some(poses) = out.poses.as_mut() {
+            let has = pose.is_some();
+            if pose_rows.is_some_and(|had| had != has) {
+                return Err(row_err(
+                    n,
+                    if has {
+                        "a pose, but the rows before have empty pose columns".into()
+                    } else {
+                        "no pose, but the rows before have poses".into()
+                    },
+                ));
+            }
+            pose_rows = Some(has);
+            poses.extend(pose);
+        }
+        out.frames.push(frame);
+        out.labels.push(g);
+        out.lines.push(n);
+    }
+    if out.frames.is_empty() {
+        return Err(EvalError::File {
+            file: file.to_owned(),
+            detail: "no prediction rows".into(),
+        });
+    }
+    if pose_rows == Some(false) {
+        out.poses = None;
+    }
+    Ok(out)
+}
+
+/// The header's columns: `frame` and `gesture` must be there.
+fn columns(header: &str) -> Result<Columns<'_>, String> {
+    let names: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| names.iter().position(|c| *c == name);
+    let (Some(frame), Some(label)) = (col("frame"), col("gesture")) else {
+        return Err(format!(
+            "the header needs `frame` and `gesture` columns: {header:?}"
+        ));
+    };
+    let pose: Option<Vec<usize>> = ["psm1", "psm2"]
+        .iter()
+        .flat_map(|arm| POSE_COLUMNS.iter().map(move |c| format!("{arm}_{c}")))
+        .map(|name| col(&name))
+        .collect();
+    Ok(Columns {
+        names,
+        frame,
+        label,
+        pose,
+    })
+}
+
+/// One row: its frame (after `previous`), label (in `classes`) and pose (`None` when the
+/// CSV has no pose columns or they are empty, as `m2v predict --no-pose` writes them).
+fn parse_row(
+    f: &[&str],
+    cols: &Columns<'_>,
+    classes: &ClassMap,
+    previous: Option<usize>,
+) -> Result<(usize, Gesture, Option<[ArmPose; 2]>), String> {
+    if f.len() != cols.names.len() {
+        return Err(format!(
+            "{} fields, the header has {}",
+            f.len(),
+            cols.names.len()
+        ));
+    }
+    let frame: usize = f[cols.frame]
+        .trim()
+        .parse()
+        .map_err(|_| format!("frame {:?} is not a frame number", f[cols.frame]))?;
+    if previous.is_some_and(|p| frame <= p) {
+        return Err(format!(
+            "frame {frame} does not come after the previous row's"
+        ));
+    }
+    let code = f[cols.label].trim();
+    let g = Gesture::from_code(code)
+        .filter(|g| classes.index(*g).is_some())
+        .ok_or_else(|| {
+            format!(
+                "label {code:?} is not in the class set ({})",
+                classes
+                    .gestures
+                    .iter()
+                    .map(|g| g.code())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )
+        })?;
+    let pose = match &cols.pose {
+        Some(pc) if !pc.iter().all(|&c| f[c].trim().is_empty()) => Some(parse_pose(f, pc, cols)?),
+        _ => None,
+    };
+    Ok((frame, g, pose))
+}
+
+/// The two arms' poses of a row from its 16 pose columns.
+fn parse_pose(f: &[&str], pc: &[usize], cols: &Columns<'_>) -> Result<[ArmPose; 2], String> {
+    let mut p = [[0.0; 8]; 2];
+    for (k, &c) in pc.iter().enumerate() {
+        p[k / 8][k % 8] = f[c]
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && v.abs() <= MAX_POSE_VALUE)
+            .ok_or_else(|| {
+                format!(
+                    "{}: {:?} is not a pose value (a finite number of at most {MAX_POSE_VALUE} in magnitude: metres, quaternion, radians)",
+                    cols.names[c], f[c]
+                )
+            })?;
+    }
+    Ok(p)
+}
 
 /// The header of the full layout.
 pub fn header(classes: &ClassMap, embedding_dim: usize) -> String {

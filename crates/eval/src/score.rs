@@ -7,164 +7,13 @@ use crate::EvalError;
 use crate::metrics::{Confusion, EvalPy, F1Counts, edit_score, f1_counts_as};
 use crate::pose::{ArmPose, PoseScores, score as pose_score};
 use m2v_data::cache::psm_pose_targets;
-use m2v_data::classes::{ClassMap, Gesture};
+use m2v_data::classes::Gesture;
 use m2v_data::layout::SOURCE_FPS;
 use m2v_data::layout::TrialData;
 use m2v_data::resample::source_indices;
 use std::collections::BTreeMap;
 
-/// One trial's predictions.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Predictions {
-    /// 0-based source frames (30 Hz).
-    pub frames: Vec<usize>,
-    /// The predicted label of each.
-    pub labels: Vec<Gesture>,
-    /// Decoded poses (PSM1, PSM2), when the CSV has them.
-    pub poses: Option<Vec<[ArmPose; 2]>>,
-    /// The 1-based line of each row in its file.
-    pub lines: Vec<usize>,
-}
-
-use crate::csv::POSE_COLUMNS;
-
-/// The largest magnitude a pose column may hold: positions are metres within reach of a
-/// da Vinci arm, quaternion components and jaw angles are at most a few units.
-const MAX_POSE_VALUE: f64 = 100.0;
-
-/// Parses a predictions CSV (`file` names it in errors). Labels must be in `classes`.
-pub fn parse_predictions(
-    text: &str,
-    file: &str,
-    classes: &ClassMap,
-) -> Result<Predictions, EvalError> {
-    let row_err = |line: usize, detail: String| EvalError::Row {
-        file: file.to_owned(),
-        line,
-        detail,
-    };
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
-    let Some((_, header)) = lines.next() else {
-        return Err(EvalError::File {
-            file: file.to_owned(),
-            detail: "empty: no header".into(),
-        });
-    };
-    let cols: Vec<&str> = header.split(',').collect();
-    let col = |name: &str| cols.iter().position(|c| *c == name);
-    let (Some(frame_col), Some(label_col)) = (col("frame"), col("gesture")) else {
-        return Err(row_err(
-            1,
-            format!("the header needs `frame` and `gesture` columns: {header:?}"),
-        ));
-    };
-    let pose_cols: Option<Vec<usize>> = ["psm1", "psm2"]
-        .iter()
-        .flat_map(|arm| POSE_COLUMNS.iter().map(move |c| format!("{arm}_{c}")))
-        .map(|name| col(&name))
-        .collect();
-    let mut out = Predictions {
-        frames: Vec::new(),
-        labels: Vec::new(),
-        poses: pose_cols.as_ref().map(|_| Vec::new()),
-        lines: Vec::new(),
-    };
-    let mut pose_rows: Option<bool> = None;
-    for (n, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != cols.len() {
-            return Err(row_err(
-                n,
-                format!("{} fields, the header has {}", f.len(), cols.len()),
-            ));
-        }
-        let frame: usize = f[frame_col]
-            .trim()
-            .parse()
-            .map_err(|_| row_err(n, format!("frame {:?} is not a frame number", f[frame_col])))?;
-        if out.frames.last().is_some_and(|&p| frame <= p) {
-            return Err(row_err(
-                n,
-                format!("frame {frame} does not come after the previous row's"),
-            ));
-        }
-        let code = f[label_col].trim();
-        let g = Gesture::from_code(code)
-            .filter(|g| classes.index(*g).is_some())
-            .ok_or_else(|| {
-                row_err(
-                    n,
-                    format!(
-                        "label {code:?} is not in the class set ({})",
-                        classes
-                            .gestures
-                            .iter()
-                            .map(|g| g.code())
-                            .collect::<Vec<_>>()
-                            .join(" ")
-                    ),
-                )
-            })?;
-        if let (Some(pc), Some(poses)) = (&pose_cols, out.poses.as_mut()) {
-            // empty pose columns mean "no pose" (`m2v predict --no-pose`), in every row
-            let empty = pc.iter().all(|&c| f[c].trim().is_empty());
-            if pose_rows.is_some_and(|had| had == empty) {
-                return Err(row_err(
-                    n,
-                    if empty {
-                        "no pose, but the rows before have poses".into()
-                    } else {
-                        "a pose, but the rows before have empty pose columns".into()
-                    },
-                ));
-            }
-            pose_rows = Some(!empty);
-            if empty {
-                out.frames.push(frame);
-                out.labels.push(g);
-                out.lines.push(n);
-                continue;
-            }
-            let mut p = [[0.0; 8]; 2];
-            for (k, &c) in pc.iter().enumerate() {
-                p[k / 8][k % 8] = f[c]
-                    .trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite() && v.abs() <= MAX_POSE_VALUE)
-                    .ok_or_else(|| {
-                        row_err(
-                            n,
-                            format!(
-                                "{}: {:?} is not a pose value (a finite number of at most {MAX_POSE_VALUE} in magnitude: metres, quaternion, radians)",
-                                cols[c], f[c]
-                            ),
-                        )
-                    })?;
-            }
-            poses.push(p);
-        }
-        out.frames.push(frame);
-        out.labels.push(g);
-        out.lines.push(n);
-    }
-    if out.frames.is_empty() {
-        return Err(EvalError::File {
-            file: file.to_owned(),
-            detail: "no prediction rows".into(),
-        });
-    }
-    if pose_rows == Some(false) {
-        out.poses = None;
-    }
-    Ok(out)
-}
+pub use crate::csv::{Predictions, parse_predictions};
 
 /// One trial's scores.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -348,6 +197,8 @@ pub fn evaluate_as(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::csv::POSE_COLUMNS;
+    use m2v_data::classes::ClassMap;
 
     const HEADER: &str = "frame,time_s,gesture,surgeme,confidence";
 

@@ -15,9 +15,9 @@
 
 use anyhow::{Context as _, bail};
 use m2v_data::layout::Dataset;
-use m2v_learn::config::{EmbedConfig, LossKind, Split};
-use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
-use m2v_learn::train::{TrainRequest, train_embedding, write_untrained};
+use m2v_model::config::{EmbedConfig, LossKind, Split};
+use m2v_model::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
+use m2v_train::train::{TrainRequest, train_embedding, write_untrained};
 use std::path::{Path, PathBuf};
 
 /// The settings every experiment shares (`m2v experiment`'s common options).
@@ -127,7 +127,7 @@ impl Common {
 
     /// The sequence models' settings of this size (and `rnn_steps`, `rnn_noise`).
     pub fn seq_options(&self, seed: u64) -> crate::seqmodel::SeqOptions {
-        let mut o = crate::table1::seq_options(self.quick, seed);
+        let mut o = crate::seqmodel::seq_options(self.quick, seed);
         if self.paper {
             // the paper's biLSTM: 1500 steps on the embeddings as they are (the flags
             // below still apply over it)
@@ -241,7 +241,7 @@ impl Common {
 
     /// The (train, test) trials of this OUT's split.
     pub fn split_trials(&self, ds: &Dataset) -> anyhow::Result<(Vec<String>, Vec<String>)> {
-        Ok(m2v_learn::data::split_trials(ds, self.split)?)
+        Ok(m2v_model::data::split_trials(ds, self.split)?)
     }
 
     /// Opens OUT for one experiment: takes its lock (one experiment at a time per OUT)

@@ -498,7 +498,7 @@ pub fn table1_figures(
     };
     let classes = ClassMap::suturing();
     let truth = load(&embed, ds, trial, &classes)?;
-    let index = m2v_learn::embed_dir::EmbedDir::new(&embed).read_index()?;
+    let index = m2v_model::embed_dir::EmbedDir::new(&embed).read_index()?;
     let fps = index.fps;
     let mut rows = vec![("ground truth".to_owned(), truth.y)];
     for k in columns {

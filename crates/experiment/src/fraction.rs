@@ -33,9 +33,9 @@ use crate::table1::{Row, column_score, row_embedding};
 use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
 use m2v_eval::scoring::score_dir;
-use m2v_learn::checkpoint::{EMBED_FILE, MODEL_TOML, load_segmenter, read_model};
-use m2v_learn::config::{Labelled, LossKind};
-use m2v_learn::pipeline::{StageRequest, stage_segmenter, stage_semi};
+use m2v_model::checkpoint::{EMBED_FILE, MODEL_TOML, load_segmenter, read_model};
+use m2v_model::config::{Labelled, LossKind};
+use m2v_train::pipeline::{StageRequest, stage_segmenter, stage_semi};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
@@ -92,7 +92,7 @@ pub struct SemiRecipe {
 
 impl SemiRecipe {
     /// `config` of this recipe at the size (`quick`: 1 round of 1 epoch by default).
-    pub fn apply(&self, config: &mut m2v_learn::config::SemiConfig, quick: bool) {
+    pub fn apply(&self, config: &mut m2v_model::config::SemiConfig, quick: bool) {
         if quick {
             config.max_rounds = 1;
             config.epochs = 1;
@@ -115,7 +115,7 @@ impl SemiRecipe {
     /// The same recipe with the changes that are the size's own defaults dropped, so
     /// that `--semi-rounds 1` with `quick` is the default recipe, with its cells.
     pub fn canonical(self, quick: bool) -> Self {
-        let mut base = m2v_learn::config::SemiConfig::default();
+        let mut base = m2v_model::config::SemiConfig::default();
         Self::default().apply(&mut base, quick);
         Self {
             rounds: self.rounds.filter(|&r| r != base.max_rounds),
@@ -160,7 +160,7 @@ pub struct Fig5 {
     /// The `[semi]` table the rounds ran with: the size's, with the recipe applied
     /// (absent in files written before it was recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub semi_config: Option<m2v_learn::config::SemiConfig>,
+    pub semi_config: Option<m2v_model::config::SemiConfig>,
     /// Seeds.
     pub seeds: Vec<u64>,
     /// Training trials.
@@ -269,7 +269,7 @@ pub fn run(
         shares.seed(seed, &fractions)?;
     }
     shares.pb.finish_and_clear();
-    let mut semi_config = m2v_learn::config::SemiConfig::default();
+    let mut semi_config = m2v_model::config::SemiConfig::default();
     semi.apply(&mut semi_config, c.quick);
     let fig = Fig5 {
         quick: c.quick,
@@ -438,7 +438,7 @@ impl Shares<'_> {
                 Some(&labelled),
                 &opts,
                 self.ds,
-                m2v_learn::config::Split::Paper,
+                m2v_model::config::Split::Paper,
                 out,
                 &t,
                 &mut self.hmm,
@@ -475,13 +475,13 @@ impl Shares<'_> {
                 &ss_embed,
                 self.ds,
                 &self.classes,
-                m2v_learn::config::Split::Paper,
+                m2v_model::config::Split::Paper,
             )?;
-            let (_, seg) = load_segmenter(&dir, m2v_learn::train::device())?;
+            let (_, seg) = load_segmenter(&dir, m2v_model::device())?;
             let p: Vec<Predicted> = test
                 .iter()
                 .map(|s| {
-                    Ok(Predicted::from_frames(m2v_learn::policy::label_offline(
+                    Ok(Predicted::from_frames(m2v_model::policy::label_offline(
                         &seg,
                         &to_tensor(&s.x),
                     )?))

@@ -20,12 +20,13 @@ use anyhow::Context as _;
 use m2v_data::cache::psm_pose_targets;
 use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
-use m2v_learn::checkpoint::{EMBED_FILE, MODEL_TOML, load_pose};
-use m2v_learn::config::LossKind;
-use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
-use m2v_learn::pipeline::{StageRequest, stage_pose};
-use m2v_learn::posetrain::{decode, evaluate, key_for, train_pose};
-use m2v_learn::sequences::TrialSeq;
+use m2v_model::checkpoint::{EMBED_FILE, MODEL_TOML, load_pose};
+use m2v_model::config::LossKind;
+use m2v_model::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
+use m2v_model::pose::decode;
+use m2v_train::pipeline::{StageRequest, stage_pose};
+use m2v_train::posetrain::{evaluate, key_for, train_pose};
+use m2v_train::sequences::TrialSeq;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -112,7 +113,7 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
     let t0 = std::time::Instant::now();
     // every input checked before the first cell: a given model's embedding must load
     if let Some(m) = model {
-        m2v_learn::checkpoint::load_embedding(m, tch::Device::Cpu)
+        m2v_model::checkpoint::load_embedding(m, tch::Device::Cpu)
             .with_context(|| format!("--model {}", m.display()))?;
     }
     let ds = c.dataset()?;
@@ -234,7 +235,7 @@ fn m2v_trace(c: &Common, ds: &Dataset, dir: &Path) -> anyhow::Result<()> {
     })?;
     let s = load(&emb, ds, &trial, &ClassMap::suturing())?;
     let user = ds.trial(&trial)?.user;
-    let (_, models) = load_pose(dir, m2v_learn::train::device())?;
+    let (_, models) = load_pose(dir, m2v_model::device())?;
     let net = key_for(&models.nets, user).context("no pose network")?;
     let decoded = decode(net, &models.scale, &to_tensor(&s.x))?;
     write_trace(dir, &trial, &s.frames, &decoded)
@@ -269,7 +270,7 @@ fn images_cell(
     ds: &Dataset,
     model: &Path,
     noise: f64,
-    cfg: &m2v_learn::config::EmbedConfig,
+    cfg: &m2v_model::config::EmbedConfig,
     dir: &Path,
 ) -> anyhow::Result<()> {
     let cell = model.parent().map(Path::to_owned).unwrap_or_default();
@@ -281,7 +282,7 @@ fn images_cell(
     let noise_std = (noise > 0.0).then(|| (noise.sqrt(), cfg.train.seed ^ 0xfeed));
     crate::table1::images_embedding(ds, c, model, noise_std, &embed)?;
     let classes = ClassMap::suturing();
-    let (train, test) = load_split(&embed, ds, &classes, m2v_learn::config::Split::Paper)?;
+    let (train, test) = load_split(&embed, ds, &classes, m2v_model::config::Split::Paper)?;
     let train: Vec<TrialSeq> = train
         .iter()
         .map(|s| with_poses(s, ds))

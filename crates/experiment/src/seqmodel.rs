@@ -10,9 +10,9 @@
 //!   started from the fitted HMM, EM, the same greedy map (`m2v_eval::hsmm`);
 //! - `crf`: linear-chain CRF, trained by maximum likelihood (`m2v_eval::crf`) on
 //!   features standardised by the training frames' mean and deviation;
-//! - `knn`: frame-wise k-NN ([`SeqOptions::k`]) in the embedding space (`m2v_learn::knn`);
+//! - `knn`: frame-wise k-NN ([`SeqOptions::k`]) in the embedding space (`m2v_train::knn`);
 //! - `rnn`: the paper's biLSTM (Sec. III-B) trained on these embeddings
-//!   (`m2v_learn::seqtrain`, [`SeqOptions::rnn`]), offline labelling policy, or online
+//!   (`m2v_train::seqtrain`, [`SeqOptions::rnn`]), offline labelling policy, or online
 //!   with a look-ahead ([`SeqOptions::rnn_look_ahead`]).
 //!
 //! The CSVs carry `frame,time_s,gesture,surgeme,confidence`. The biLSTM's add its
@@ -29,9 +29,9 @@ use m2v_data::layout::Dataset;
 use m2v_eval::crf::{Crf, CrfTrain};
 use m2v_eval::hmm::{GaussianHmm, fit_state_map};
 use m2v_eval::hsmm::GaussianHsmm;
-use m2v_learn::policy::{label_offline, label_online};
-use m2v_learn::seqtrain::{Targets, train_segmenter};
-use m2v_learn::sequences::TrialSeq;
+use m2v_model::policy::{label_offline, label_online};
+use m2v_train::seqtrain::{Targets, train_segmenter};
+use m2v_train::sequences::TrialSeq;
 use nalgebra::DMatrix;
 use std::path::Path;
 
@@ -79,7 +79,7 @@ pub struct SeqOptions {
     /// k of k-NN.
     pub k: usize,
     /// biLSTM training.
-    pub rnn: m2v_learn::config::SegmenterConfig,
+    pub rnn: m2v_model::config::SegmenterConfig,
     /// The biLSTM's labelling policy: `None` offline (the paper's), `Some(L)` online with
     /// look-ahead `L` (0 = causal), as the segmenter node labels.
     pub rnn_look_ahead: Option<usize>,
@@ -102,7 +102,7 @@ pub struct Seq {
 
 /// Reads `dir/<name>.npy` and `dir/<name>_frames.npy` with the trial's labels at those frames.
 pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow::Result<Seq> {
-    let emb_dir = m2v_learn::embed_dir::EmbedDir::new(dir);
+    let emb_dir = m2v_model::embed_dir::EmbedDir::new(dir);
     let t = emb_dir.read_trial(name)?;
     let fr_path = emb_dir.frames_path(name);
     let (rows, cols, data, frames) = (t.rows, t.cols, t.data, t.frames);
@@ -157,7 +157,7 @@ impl From<Vec<usize>> for Predicted {
 
 impl Predicted {
     /// The labels and probabilities of a labelling policy's output.
-    pub fn from_frames(frames: Vec<m2v_learn::policy::FrameLabel>) -> Self {
+    pub fn from_frames(frames: Vec<m2v_model::policy::FrameLabel>) -> Self {
         let (labels, probs) = frames.into_iter().map(|l| (l.class, l.probs)).unzip();
         Self {
             labels,
@@ -197,9 +197,9 @@ pub fn load_split(
     embed: &Path,
     ds: &Dataset,
     classes: &ClassMap,
-    split: m2v_learn::config::Split,
+    split: m2v_model::config::Split,
 ) -> anyhow::Result<(Vec<Seq>, Vec<Seq>)> {
-    let (train_names, test_names) = m2v_learn::data::split_trials(ds, split)?;
+    let (train_names, test_names) = m2v_model::data::split_trials(ds, split)?;
     // (present, absent) names: each file looked at once, nothing read before the checks
     let split = |names: Vec<String>| -> (Vec<String>, Vec<String>) {
         names
@@ -342,7 +342,7 @@ pub fn fit_predict(
             labels_only(
                 test.iter()
                     .map(|s| {
-                        m2v_learn::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k)
+                        m2v_train::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k)
                     })
                     .collect::<Result<_, _>>()?,
             )
@@ -534,7 +534,7 @@ pub fn fit_predict_write(
 ) -> anyhow::Result<Summary> {
     let ds = Dataset::open(root, "Suturing")?;
     let classes = ClassMap::suturing();
-    let (train, test) = load_split(embed, &ds, &classes, m2v_learn::config::Split::Paper)?;
+    let (train, test) = load_split(embed, &ds, &classes, m2v_model::config::Split::Paper)?;
     if out.exists() {
         bail!("{}: already exists (refusing to overwrite)", out.display());
     }
@@ -562,4 +562,42 @@ pub fn fit_predict_write(
         accuracy: right as f64 / frames.max(1) as f64,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+/// The sequence models' settings at each size.
+pub fn seq_options(quick: bool, seed: u64) -> SeqOptions {
+    if quick {
+        SeqOptions {
+            states: 30,
+            iters: 20,
+            hsmm_iters: 5,
+            max_duration: 45,
+            epochs: 30,
+            k: 1,
+            // the library's recipe (1000 steps of 64 windows, input noise 0.2): 400 steps
+            // of 32 without noise gave 0.4-1.9 points less on each of 4 seeds (RESULTS.md);
+            // Table I scores the offline policy, and its cells were measured without the
+            // causal weight (which is for the online policy)
+            rnn: m2v_model::config::SegmenterConfig {
+                causal_weight: 0.0,
+                ..m2v_model::config::SegmenterConfig::default()
+            },
+            rnn_look_ahead: None,
+            seed,
+        }
+    } else {
+        SeqOptions {
+            states: 30,
+            iters: 100,
+            hsmm_iters: 20,
+            max_duration: 60,
+            epochs: 30,
+            k: 1,
+            rnn: m2v_model::config::SegmenterConfig {
+                causal_weight: 0.0,
+                ..m2v_model::config::SegmenterConfig::default()
+            },
+            rnn_look_ahead: None,
+            seed,
+        }
+    }
 }

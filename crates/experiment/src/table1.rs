@@ -17,9 +17,9 @@ use m2v_data::layout::Dataset;
 use m2v_eval::ipca::IncrementalPca;
 use m2v_eval::score::EvalReport;
 use m2v_eval::scoring::score_dir;
-use m2v_learn::config::{LossKind, SegmenterConfig};
-use m2v_learn::data::{FrameSet, FrameSpec, default_cache_dir};
-use m2v_learn::embed::{CameraPolicy, EmbedIndex};
+use m2v_model::config::LossKind;
+use m2v_model::data::{FrameSet, FrameSpec, default_cache_dir};
+use m2v_model::embed::{CameraPolicy, EmbedIndex};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -123,45 +123,6 @@ impl Row {
     }
 }
 
-/// The sequence models' settings at each size.
-pub fn seq_options(quick: bool, seed: u64) -> SeqOptions {
-    if quick {
-        SeqOptions {
-            states: 30,
-            iters: 20,
-            hsmm_iters: 5,
-            max_duration: 45,
-            epochs: 30,
-            k: 1,
-            // the library's recipe (1000 steps of 64 windows, input noise 0.2): 400 steps
-            // of 32 without noise gave 0.4-1.9 points less on each of 4 seeds (RESULTS.md);
-            // Table I scores the offline policy, and its cells were measured without the
-            // causal weight (which is for the online policy)
-            rnn: SegmenterConfig {
-                causal_weight: 0.0,
-                ..SegmenterConfig::default()
-            },
-            rnn_look_ahead: None,
-            seed,
-        }
-    } else {
-        SeqOptions {
-            states: 30,
-            iters: 100,
-            hsmm_iters: 20,
-            max_duration: 60,
-            epochs: 30,
-            k: 1,
-            rnn: SegmenterConfig {
-                causal_weight: 0.0,
-                ..SegmenterConfig::default()
-            },
-            rnn_look_ahead: None,
-            seed,
-        }
-    }
-}
-
 /// One cell's figures, as `table1.json` holds them.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CellScore {
@@ -250,7 +211,7 @@ pub fn pca_embed(
         }
     }
     let pca = pca.context("no training frames to fit the principal components on")?;
-    let emb_dir = m2v_learn::embed_dir::EmbedDir::new(out);
+    let emb_dir = m2v_model::embed_dir::EmbedDir::new(out);
     emb_dir.create_for(&names)?;
     let mut index = EmbedIndex {
         model_id: model_id.into(),
@@ -325,7 +286,7 @@ pub fn pixel_features(
 /// `noise_std`, Gaussian noise of that deviation is added to the normalised images
 /// (Table II's robustness test), seeded.
 pub fn backbone_features(
-    net: &m2v_learn::nets::EmbeddingNet,
+    net: &m2v_model::nets::EmbeddingNet,
     noise_std: Option<(f64, u64)>,
 ) -> impl FnMut(&FrameSet, usize, &[usize]) -> anyhow::Result<DMatrix<f64>> + '_ {
     if let Some((_, seed)) = noise_std {
@@ -399,7 +360,7 @@ pub fn images_embedding(
     embed: &Path,
 ) -> anyhow::Result<()> {
     once(embed, |tmp| {
-        let (m, net) = m2v_learn::checkpoint::load_embedding(model, m2v_learn::train::device())?;
+        let (m, net) = m2v_model::checkpoint::load_embedding(model, m2v_model::device())?;
         let size = (m.embed.net.input_width, m.embed.net.input_height);
         let id = format!("images-{}", m.id);
         pca_embed(
@@ -424,7 +385,7 @@ pub fn column_score(
     labelled: Option<&BTreeSet<String>>,
     opts: &SeqOptions,
     ds: &Dataset,
-    split: m2v_learn::config::Split,
+    split: m2v_model::config::Split,
     out_dir: &Path,
     tag: &str,
     hmm: &mut HmmCache,
@@ -441,11 +402,11 @@ pub fn column_score(
         write_predictions(tmp, &test, &p, &classes)
     })?;
     once_json(&out_dir.join(format!("{tag}.json")), || {
-        if split == m2v_learn::config::Split::Paper {
+        if split == m2v_model::config::Split::Paper {
             return Ok(score_dir(&pred, ds)?);
         }
         // a fold's test trials, by name
-        let (_, test) = m2v_learn::data::split_trials(ds, split)?;
+        let (_, test) = m2v_model::data::split_trials(ds, split)?;
         Ok(m2v_eval::scoring::score_selected(
             &pred,
             ds,
@@ -650,7 +611,7 @@ pub fn run_louo(
     for &k in &folds {
         let ck = Common {
             out: c.out.join("louo").join(format!("fold{k}")),
-            split: m2v_learn::config::Split::Louo(k),
+            split: m2v_model::config::Split::Louo(k),
             ..c.clone()
         };
         let t = cells_table(&ck, &ds, &rows, &columns).with_context(|| format!("LOUO fold {k}"))?;

@@ -2,7 +2,7 @@
 //! `/PSM{1,2}/jaw/servo_jp` and `/joint_states`. Thin: wiring only; the logic is
 //! `m2v_nodes::pose`.
 
-use m2v_learn::imitation::ARMS;
+use m2v_model::imitation::ARMS;
 use m2v_nodes::pose::PoseCore;
 use m2v_ros::setup::{Faults, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;

@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long)]
     model: Option<PathBuf>,
     /// Online look-ahead in frames (0 = causal).
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=m2v_learn::policy::MAX_LOOK_AHEAD as u64))]
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=m2v_model::policy::MAX_LOOK_AHEAD as u64))]
     look_ahead: u64,
     /// A new directory for the recording, the summary and the node logs (default:
     /// `$M2V_CACHE/demo/<UTC time>`).

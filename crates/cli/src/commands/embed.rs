@@ -2,7 +2,7 @@
 //! embedding of every frame at the model's rate, one `.npy` per trial.
 
 use anyhow::Context as _;
-use m2v_learn::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
+use m2v_model::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
 use std::path::PathBuf;
 
 /// Arguments of `m2v embed`.

@@ -2,7 +2,7 @@
 //! network in PyTorch (`scripts/bench_torch.py`), run alternately in one process tree.
 
 use anyhow::Context as _;
-use m2v_learn::bench::{bench_cases, infer_images_per_s, torch_images_per_s, train_images_per_s};
+use m2v_train::bench::{bench_cases, infer_images_per_s, torch_images_per_s, train_images_per_s};
 use std::path::PathBuf;
 
 /// Arguments of `m2v learn`.

@@ -27,40 +27,6 @@ pub mod synth;
 #[cfg(feature = "learn")]
 pub mod train;
 
-use crate::cli::{Cli, Command};
-
-/// Runs the chosen subcommand.
-pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
-        Command::Bag(args) => bag::run(&args),
-        Command::Data(args) => data::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Demo(args) => demo::run(&args),
-        Command::Synth(args) => synth::run(&args),
-        Command::Kin(args) => kin::run(&args),
-        Command::Msgs(args) => msgs::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Train(args) => train::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Model(args) => model::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Embed(args) => embed::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Learn(args) => learn::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Predict(args) => predict::run(&args),
-        Command::Eval(args) => eval::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Seqmodel(args) => seqmodel::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Experiment(args) => experiment::run(&args),
-        #[cfg(feature = "learn")]
-        Command::Suite(args) => suite::run(&args),
-        #[cfg(feature = "learn")]
-        Command::SuiteBench(args) => suite_bench::run(&args),
-    }
-}
-
 /// Clap value parser: a finite number > 0 (NaN, infinities, zero and negatives refused
 /// at parse time, with the flag named by clap).
 pub fn positive(s: &str) -> Result<f64, String> {
@@ -76,8 +42,8 @@ pub fn positive(s: &str) -> Result<f64, String> {
 pub fn labelling_policy(
     policy: &str,
     look_ahead: Option<u64>,
-) -> anyhow::Result<m2v_learn::predict::Policy> {
-    use m2v_learn::predict::Policy;
+) -> anyhow::Result<m2v_model::predict::Policy> {
+    use m2v_model::predict::Policy;
     Ok(match (policy, look_ahead) {
         ("offline", None) => Policy::Offline,
         ("offline", Some(_)) => anyhow::bail!("--look-ahead applies to --policy online"),

@@ -1,7 +1,7 @@
 //! `m2v model info DIR`: what a model directory (or each member of an ensemble) holds.
 
 use anyhow::Context as _;
-use m2v_learn::checkpoint::{MODEL_TOML, read_model, sha256_file};
+use m2v_model::checkpoint::{MODEL_TOML, read_model, sha256_file};
 use std::path::PathBuf;
 
 /// Arguments of `m2v model`.
@@ -26,10 +26,10 @@ enum Cmd {
 /// Runs `m2v model`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let Cmd::Info { dir, json } = &args.cmd;
-    if !m2v_learn::ensemble::is_ensemble(dir) {
+    if !m2v_model::ensemble::is_ensemble(dir) {
         return info(dir, *json);
     }
-    let e = m2v_learn::ensemble::read_ensemble(dir)?;
+    let e = m2v_model::ensemble::read_ensemble(dir)?;
     if *json {
         let mut members = Vec::new();
         for m in &e.members {
@@ -159,7 +159,7 @@ fn info(dir: &std::path::Path, json: bool) -> anyhow::Result<()> {
     } else {
         println!("              pose: none (m2v train --stage pose)");
     }
-    let eval = dir.join(m2v_learn::train::EVAL_JSON);
+    let eval = dir.join(m2v_model::checkpoint::EVAL_JSON);
     if let Ok(text) = std::fs::read_to_string(&eval)
         && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
     {

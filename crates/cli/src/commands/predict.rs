@@ -1,6 +1,6 @@
 //! `m2v predict --model DIR (--root ROOT --trials test|all|NAME,... | --bag FILE)
 //! [--policy offline|online] [--look-ahead L] --out PRED`: one CSV per trial (or bag)
-//! with labels, probabilities, decoded poses and embeddings (m2v_learn::predict).
+//! with labels, probabilities, decoded poses and embeddings (m2v_model::predict).
 //!
 //! Bags: the stereo pairs of `/stereo/left/image_raw` and `/stereo/right/image_raw`
 //! with equal header stamps, rgb8, bgr8 or mono8 of any size (resized to the model's
@@ -8,8 +8,8 @@
 //! `--source-fps` (the bags of `m2v bag from-jigsaws` stamp source frame / 30 s).
 
 use anyhow::{Context as _, bail};
-use m2v_learn::embed::{CameraPolicy, TrialSelection, resolve_trials};
-use m2v_learn::predict::{Policy, Predictor};
+use m2v_model::embed::{CameraPolicy, TrialSelection, resolve_trials};
+use m2v_model::predict::{Policy, Predictor};
 use std::path::PathBuf;
 
 /// Arguments of `m2v predict`.
@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value = "offline")]
     policy: String,
     /// Online look-ahead in frames, 0 (causal) ..= 63.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=m2v_learn::policy::MAX_LOOK_AHEAD as u64))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=m2v_model::policy::MAX_LOOK_AHEAD as u64))]
     look_ahead: Option<u64>,
     /// Output directory: PRED/<trial>.csv (never overwritten).
     #[arg(long)]
@@ -93,7 +93,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let cache_root = args
         .cache
         .clone()
-        .unwrap_or_else(|| m2v_learn::data::default_cache_dir(root));
+        .unwrap_or_else(|| m2v_model::data::default_cache_dir(root));
     let bar = indicatif::ProgressBar::new(names.len() as u64);
     let mut frames_total = 0;
     for n in &names {
@@ -139,7 +139,7 @@ fn predict_bag(
             sp.undecodable
         );
     }
-    let pairs: Vec<m2v_learn::predict::StereoFrame<'_>> = sp
+    let pairs: Vec<m2v_model::predict::StereoFrame<'_>> = sp
         .pairs
         .iter()
         .map(|([l, r], size)| ([l.as_slice(), r.as_slice()], *size))

@@ -10,9 +10,9 @@
 //!   from the fitted HMM, EM, the same greedy map (`m2v_eval::hsmm`);
 //! - `crf`: linear-chain CRF, trained by maximum likelihood (`m2v_eval::crf`) on
 //!   features standardised by the training frames' mean and deviation;
-//! - `knn`: frame-wise k-NN (`--k`, 5) in the embedding space (`m2v_learn::knn`);
+//! - `knn`: frame-wise k-NN (`--k`, 5) in the embedding space (`m2v_train::knn`);
 //! - `rnn`: the paper's biLSTM (Sec. III-B) trained on these embeddings
-//!   (`m2v_learn::seqtrain`, `--rnn-steps`), offline labelling policy, or online with
+//!   (`m2v_train::seqtrain`, `--rnn-steps`), offline labelling policy, or online with
 //!   `--policy online --look-ahead L` as the segmenter node labels.
 //!
 //! The CSVs carry `frame,time_s,gesture,surgeme,confidence` (confidence 1: these
@@ -82,7 +82,7 @@ pub struct Args {
     #[arg(long, default_value = "offline")]
     policy: String,
     /// Online look-ahead in frames, 0 (causal) ..= 63 (with --policy online).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=m2v_learn::policy::MAX_LOOK_AHEAD as u64))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=m2v_model::policy::MAX_LOOK_AHEAD as u64))]
     look_ahead: Option<u64>,
     /// Seed.
     #[arg(long, default_value_t = 0)]
@@ -92,8 +92,8 @@ pub struct Args {
 /// Runs `m2v seqmodel`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let rnn_look_ahead = match super::labelling_policy(&args.policy, args.look_ahead)? {
-        m2v_learn::predict::Policy::Offline => None,
-        m2v_learn::predict::Policy::Online(l) => Some(l),
+        m2v_model::predict::Policy::Offline => None,
+        m2v_model::predict::Policy::Online(l) => Some(l),
     };
     if args.kind != Kind::Rnn && (rnn_look_ahead.is_some() || args.rnn_causal_weight > 0.0) {
         anyhow::bail!("--policy online and --rnn-causal-weight apply to --kind rnn");
@@ -105,14 +105,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         max_duration: args.max_duration,
         epochs: args.epochs,
         k: args.k,
-        rnn: m2v_learn::config::SegmenterConfig {
+        rnn: m2v_model::config::SegmenterConfig {
             steps: args.rnn_steps,
             batch: args.rnn_batch,
             window: args.rnn_window,
             hidden: args.rnn_hidden,
             input_noise: args.rnn_noise,
             causal_weight: args.rnn_causal_weight,
-            ..m2v_learn::config::SegmenterConfig::default()
+            ..m2v_model::config::SegmenterConfig::default()
         },
         rnn_look_ahead,
         seed: args.seed,

@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     pub record: Option<PathBuf>,
     /// The segmenter's look-ahead in frames (0 = causal).
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=m2v_learn::policy::MAX_LOOK_AHEAD as u64))]
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=m2v_model::policy::MAX_LOOK_AHEAD as u64))]
     pub look_ahead: u64,
     /// The model directory the three nodes load (default: the checkout's shipped
     /// `models/suturing-quick`, found at run time as the end of `--help` says).

@@ -2,12 +2,12 @@
 //! (Sec. III-A), the biLSTM segmenter (III-B), the semi-supervised rounds (III-C, when
 //! some training trials are unlabelled) and pose imitation (III-D). `--stage` runs one
 //! of them; the later stages run on an existing directory. `--crossfit K` trains K
-//! cross-fitted members into one ensemble directory (`m2v_learn::ensemble`).
+//! cross-fitted members into one ensemble directory (`m2v_model::ensemble`).
 
 use anyhow::{Context as _, bail};
-use m2v_learn::config::{Backbone, DEFAULT_CONFIG_TOML, EmbedConfig, Labelled, LossKind, Size};
-use m2v_learn::pipeline::{StageRequest, stage_pose, stage_segmenter, stage_semi};
-use m2v_learn::train::{TrainRequest, train_embedding};
+use m2v_model::config::{Backbone, DEFAULT_CONFIG_TOML, EmbedConfig, Labelled, LossKind, Size};
+use m2v_train::pipeline::{StageRequest, stage_pose, stage_segmenter, stage_semi};
+use m2v_train::train::{TrainRequest, train_embedding};
 use std::path::PathBuf;
 
 /// Arguments of `m2v train`.
@@ -159,7 +159,7 @@ fn crossfit(
     cfg: &EmbedConfig,
     folds: usize,
 ) -> anyhow::Result<()> {
-    use m2v_learn::ensemble::{self, EnsembleToml};
+    use m2v_model::ensemble::{self, EnsembleToml};
     if let Some(c) = &cfg.data.crossfit {
         bail!(
             "--crossfit {folds} and data.crossfit = {c:?}: --crossfit sets each member's fold; leave data.crossfit out of the configuration"
@@ -168,7 +168,7 @@ fn crossfit(
     let members: Vec<String> = (1..=folds).map(|k| format!("fold-{k}")).collect();
     // a new ensemble starts as a new model directory does: the whole pipeline or its first stage
     if matches!(args.stage.as_deref(), None | Some("embed")) && !args.resume {
-        if m2v_learn::checkpoint::is_nonempty_dir(out)? {
+        if m2v_model::checkpoint::is_nonempty_dir(out)? {
             bail!(
                 "{} already exists and is not empty: refusing to overwrite it (--resume continues a run)",
                 out.display()
@@ -202,7 +202,7 @@ fn crossfit(
     // an ensemble labels frames: written once every member has a segmenter
     let mut unfinished = Vec::new();
     for m in &members {
-        if m2v_learn::checkpoint::read_model(&out.join(m))?
+        if m2v_model::checkpoint::read_model(&out.join(m))?
             .segmenter
             .is_none()
         {
@@ -296,7 +296,7 @@ fn pipeline(
         );
     }
     let unlabelled = {
-        let m = m2v_learn::checkpoint::read_model(&out)?;
+        let m = m2v_model::checkpoint::read_model(&out)?;
         m.training.labelled_trials.len() < m.training.train_trials.len()
     };
     if stage == Some("semi") || (stage.is_none() && unlabelled) {

@@ -19,7 +19,7 @@
 
 use m2v_experiment::seqmodel::Kind;
 use m2v_experiment::table1::Row;
-use m2v_learn::config::Labelled;
+use m2v_model::config::Labelled;
 use std::path::PathBuf;
 
 /// Arguments of `m2v experiment`.
@@ -58,7 +58,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // the settings are checked before anything is read or trained
     common
         .settings()
-        .embed_config(m2v_learn::config::LossKind::Triplet, 0)?;
+        .embed_config(m2v_model::config::LossKind::Triplet, 0)?;
     if let Which::Table1(a) = &args.which
         && a.common.paper
     {
@@ -189,7 +189,7 @@ impl Common {
             rnn_noise: self.rnn_noise,
             embed_set: self.embed_set.clone(),
             commit: env!("M2V_GIT_COMMIT").into(),
-            split: m2v_learn::config::Split::Paper,
+            split: m2v_model::config::Split::Paper,
             paper: self.paper,
             pose_steps: None,
         }
