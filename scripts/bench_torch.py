@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""The PyTorch side of `m2v learn bench`: the same network, batch and input as m2v-learn's
-bench (crates/learn/src/bench.rs), timed the same way. Prints one JSON object.
+"""The PyTorch side of `m2v learn bench`: the same network, batch and input as m2v-train's
+bench (crates/train/src/bench.rs), timed the same way. Prints one JSON object.
 
   python scripts/bench_torch.py --mode train --backbone small --size 128x96 --batch 128 \
       --head-channels 128 --head-fc 512 --steps 10 --threads 2

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Write torchvision's Inception-v3 state dict to safetensors, by parameter name.
 
-m2v-learn's inception-v3 backbone loads it with `m2v train --backbone inception-v3
+m2v-model's inception-v3 backbone loads it with `m2v train --backbone inception-v3
 --weights FILE` (it reads the tensors up to Mixed_5d and checks every name and shape).
 
   # ImageNet weights (needs internet once):

@@ -1,9 +1,9 @@
-"""PyTorch reference of the Motion2Vec embedding network and losses in crates/learn.
+"""PyTorch reference of the Motion2Vec embedding network and losses in crates/model and crates/train.
 
 The same architecture and parameter names as the Rust code (backbone.block{i}.conv.weight,
 head.conv1.bn.running_mean, head.spatial_softmax.temperature, ...), so a state dict written
-from here (without num_batches_tracked) loads into m2v-learn's EmbeddingNet, and the same
-formulas for the losses. Used by crates/learn/tests/golden/make_fixtures.py (golden tests)
+from here (without num_batches_tracked) loads into m2v-model's EmbeddingNet, and the same
+formulas for the losses. Used by crates/train/tests/golden/make_fixtures.py (golden tests)
 and scripts/bench_torch.py (the training-speed baseline of `m2v learn bench`).
 """
 
@@ -105,7 +105,7 @@ class EmbeddingNet(nn.Module):
 
 
 def state_dict_for_rust(module):
-    """The state dict m2v-learn loads: every tensor but num_batches_tracked, float32."""
+    """The state dict m2v-model loads: every tensor but num_batches_tracked, float32."""
     return {k: v.detach().float().contiguous() for k, v in module.state_dict().items()
             if not k.endswith("num_batches_tracked")}
 

@@ -65,7 +65,7 @@ pub fn embedder() -> Vec<ParamSpec> {
         ),
         ParamSpec::new(
             "max_image_side",
-            ParamValue::Integer(i64::from(crate::embedder::MAX_IMAGE_SIDE)),
+            ParamValue::Integer(i64::from(m2v_node_logic::embedder::MAX_IMAGE_SIDE)),
             Range::Integer { min: 1, max: 65535 },
             "images wider or taller than this are dropped as absurd",
         ),
@@ -193,7 +193,7 @@ pub fn pose() -> Vec<ParamSpec> {
         Direction::Subscription,
         TopicQos::default(),
     ));
-    for t in crate::pose::out_topics() {
+    for t in m2v_node_logic::pose::out_topics() {
         s.extend(qos_specs(&t, Direction::Publisher, TopicQos::default()));
     }
     s

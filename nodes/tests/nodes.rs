@@ -273,7 +273,7 @@ fn the_segmenter_counts_bad_embeddings_and_recovers_when_restarted_mid_stream() 
     let tmp = tempfile::tempdir().unwrap();
     let model = model_dir();
     let m = m2v_model::checkpoint::read_model(&model).unwrap();
-    let id = m2v_nodes::embedder::embed_model_id(&m);
+    let id = m2v_node_logic::embedder::embed_model_id(&m);
     let args = [
         "-p".to_owned(),
         format!("model:={}", model.display()),

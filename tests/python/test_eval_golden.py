@@ -13,7 +13,7 @@ SCRIPTS = [
     ("crates/eval/tests/golden/make_ms_tcn_expected.py", "crates/eval/tests/golden/ms_tcn_expected.json"),
     ("crates/eval/tests/golden/make_hmm_expected.py", "crates/eval/tests/golden/hmm_expected.json"),
     ("crates/eval/tests/golden/make_ipca_expected.py", "crates/eval/tests/golden/ipca_expected.json"),
-    ("crates/learn/tests/golden/make_knn_expected.py", "crates/learn/tests/golden/knn_expected.json"),
+    ("crates/train/tests/golden/make_knn_expected.py", "crates/train/tests/golden/knn_expected.json"),
     ("crates/eval/tests/golden/make_tsne_expected.py", "crates/eval/tests/golden/tsne_expected.json"),
 ]
 

@@ -13,13 +13,13 @@
 //! the first member's.
 //!
 //! ```
-//! use m2v_learn::{ensemble::average, policy::FrameLabel};
+//! use m2v_model::{ensemble::average, policy::FrameLabel};
 //!
 //! let label = |probs: Vec<f32>| FrameLabel { index: 0, class: 0, confidence: 0.0, probs, future_frames: 32 };
 //! // each member alone would say class 0 or class 2; together they say class 1
 //! let mean = average(&[vec![label(vec![0.5, 0.4, 0.1])], vec![label(vec![0.1, 0.4, 0.5])]])?;
 //! assert_eq!((mean[0].class, mean[0].confidence), (1, 0.4));
-//! # Ok::<(), m2v_learn::ModelError>(())
+//! # Ok::<(), m2v_model::ModelError>(())
 //! ```
 
 use crate::error::{ModelError, Result, checkpoint_err as bad, create_new, io_err};

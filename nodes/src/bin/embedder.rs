@@ -3,9 +3,9 @@
 //! Thin: wiring only; the logic is `m2v_nodes::{intake, embedder}`.
 
 use anyhow::Context as _;
-use m2v_nodes::embedder::{Backlog, CameraImage, EmbedCore, Fusion, PairQueue};
-use m2v_nodes::intake::{CameraWatch, EmbedderCounts, Intake, IntakeCounts, Intaken, Missing};
-use m2v_nodes::stereo::Side;
+use m2v_node_logic::embedder::{Backlog, CameraImage, EmbedCore, Fusion, PairQueue};
+use m2v_node_logic::intake::{CameraWatch, EmbedderCounts, Intake, IntakeCounts, Intaken, Missing};
+use m2v_node_logic::stereo::Side;
 use m2v_ros::params::{ParamValue, Params};
 use m2v_ros::setup::{Faults, NodeLog, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;

@@ -1,9 +1,9 @@
 //! The pose node: `/motion2vec/embedding` -> `/PSM{1,2}/servo_cp`, `/PSM{1,2}/servo_jp`,
 //! `/PSM{1,2}/jaw/servo_jp` and `/joint_states`. Thin: wiring only; the logic is
-//! `m2v_nodes::pose`.
+//! `m2v_node_logic::pose`.
 
 use m2v_model::imitation::ARMS;
-use m2v_nodes::pose::PoseCore;
+use m2v_node_logic::pose::PoseCore;
 use m2v_ros::setup::{Faults, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;
 use m2v_ros::typed::Incoming;
@@ -48,7 +48,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
             p.str("surgeon")
         },
         model_dir.display(),
-        m2v_nodes::pose::out_topics().join(", ")
+        m2v_node_logic::pose::out_topics().join(", ")
     ));
     let mut faults = Faults::default();
     let (mut received, mut published, mut unreached) = (0u64, 0u64, [0u64; 2]);

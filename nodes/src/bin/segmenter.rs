@@ -1,7 +1,7 @@
 //! The segmenter node: `/motion2vec/embedding` -> `/motion2vec/segment` and
-//! `/motion2vec/segment_name`. Thin: wiring only; the logic is `m2v_nodes::segmenter`.
+//! `/motion2vec/segment_name`. Thin: wiring only; the logic is `m2v_node_logic::segmenter`.
 
-use m2v_nodes::segmenter::{SegmentCore, SegmenterModel};
+use m2v_node_logic::segmenter::{SegmentCore, SegmenterModel};
 use m2v_ros::params::ParamValue;
 use m2v_ros::setup::{Faults, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;

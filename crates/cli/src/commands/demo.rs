@@ -5,7 +5,7 @@
 //! frame accuracy against the bag's `/jigsaws/gesture` and the latency figures.
 
 use anyhow::Context as _;
-use m2v_nodes::suite;
+use m2v_suite::suite;
 use std::path::PathBuf;
 
 /// Arguments of `m2v demo`.

@@ -228,8 +228,8 @@ pub fn home_file(rel: &str) -> anyhow::Result<std::path::PathBuf> {
 /// Runs the suite once (`m2v suite`, `m2v demo`): its report on stdout, the summary as
 /// JSON where `cfg.json` says, and exit 1 when labels were lost.
 #[cfg(feature = "learn")]
-pub fn run_and_report(cfg: &m2v_nodes::suite::SuiteConfig) -> anyhow::Result<()> {
-    let summary = m2v_ros::runtime::runtime()?.block_on(m2v_nodes::suite::run_suite(cfg))?;
+pub fn run_and_report(cfg: &m2v_suite::suite::SuiteConfig) -> anyhow::Result<()> {
+    let summary = m2v_ros::runtime::runtime()?.block_on(m2v_suite::suite::run_suite(cfg))?;
     print!("{}", summary.report());
     if let Some(j) = &cfg.json {
         write_new(j, &(serde_json::to_string_pretty(&summary)? + "\n"))?;

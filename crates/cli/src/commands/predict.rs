@@ -130,7 +130,7 @@ fn predict_bag(
         bail!("{} already exists: refusing to overwrite it", csv.display());
     }
     let input = p.input_size();
-    let sp = m2v_nodes::offline::read_stereo_pairs(path, Some(input))?;
+    let sp = m2v_suite::offline::read_stereo_pairs(path, Some(input))?;
     if sp.unpaired > 0 || sp.undecodable > 0 {
         eprintln!(
             "{}: {} images without a partner of the same stamp, {} undecodable: skipped",

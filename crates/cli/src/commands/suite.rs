@@ -6,7 +6,7 @@
 //! has played and the last label is out, with the frame accuracy against the bag's
 //! `/jigsaws/gesture` and the latency figures.
 
-use m2v_nodes::suite::SuiteConfig;
+use m2v_suite::suite::SuiteConfig;
 use std::path::PathBuf;
 
 use super::positive;

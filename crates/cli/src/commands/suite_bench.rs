@@ -1,7 +1,7 @@
 //! `m2v suite-bench`: the nodes against the bare model, side by side in one run.
-//! (the measurements: `m2v_nodes::bench`). It measures; it does not pass or fail.
+//! (the measurements: `m2v_suite::bench`). It measures; it does not pass or fail.
 
-use m2v_nodes::bench::{BenchConfig, run_bench};
+use m2v_suite::bench::{BenchConfig, run_bench};
 use std::path::PathBuf;
 
 /// Arguments of `m2v suite-bench`.
@@ -56,7 +56,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let model = super::model_or_shipped(args.model.as_deref())?;
     if let Some(seconds) = args.soak {
         super::refuse_existing(args.json.as_deref())?;
-        let report = m2v_nodes::soak::run_soak(&m2v_nodes::soak::SoakConfig {
+        let report = m2v_suite::soak::run_soak(&m2v_suite::soak::SoakConfig {
             model,
             seconds,
             size: args.size,

@@ -17,12 +17,12 @@
 //!
 //! It measures; it does not pass or fail.
 
-use crate::embedder::{EmbedCore, Fusion, Rgb, StereoRgb};
 use crate::suite::{
     NodeProc, SuiteConfig, nodes_dir, quantile, run_suite, spawn_node, stop_nodes, wait_ready,
 };
 use anyhow::Context as _;
 use m2v_data::codec::{Codec, Compress};
+use m2v_node_logic::embedder::{EmbedCore, Fusion, Rgb, StereoRgb};
 use m2v_ros::qos::TopicQos;
 use m2v_ros::transport::{self, DdsConfig, now_ns};
 use m2v_ros::typed::{Incoming, TypedPublisher, subscribe};
@@ -97,7 +97,7 @@ pub struct Scenario {
     pub image_to_embedding_ms: [Option<f64>; 2],
     pub image_to_segment_ms: [Option<f64>; 2],
     /// The embedder's counts at shutdown.
-    pub embedder: Option<crate::intake::EmbedderCounts>,
+    pub embedder: Option<m2v_node_logic::intake::EmbedderCounts>,
 }
 
 /// One look-ahead run of the whole suite.

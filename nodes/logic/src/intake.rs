@@ -7,8 +7,8 @@
 //! one that never published.
 //!
 //! ```
-//! use m2v_nodes::intake::{Intake, Intaken};
-//! use m2v_nodes::stereo::Side;
+//! use m2v_node_logic::intake::{Intake, Intaken};
+//! use m2v_node_logic::stereo::Side;
 //! use motion2vec_msgs::sensor_msgs::Image;
 //! let mut intake = Intake::new(0, 3.0, 4096);
 //! use motion2vec_msgs::{builtin_interfaces::Time, std_msgs::Header};

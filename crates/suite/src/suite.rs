@@ -5,8 +5,8 @@
 //! bag's `/jigsaws/gesture`. Node binaries built from other sources than this library
 //! (another clone, an older commit) are refused before anything starts (`m2v_home`).
 
-use crate::intake::EmbedderCounts;
 use anyhow::{Context as _, bail};
+use m2v_node_logic::intake::EmbedderCounts;
 use m2v_ros::qos::TopicQos;
 use m2v_ros::transport::{self, DdsConfig};
 use m2v_ros::typed::{Incoming, subscribe};
@@ -199,7 +199,7 @@ pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
     // the embedder's pairs (equal stamps) through its gate, in the order it receives them
     let right: std::collections::BTreeSet<u64> = stamps[1].iter().copied().collect();
     let mut seen = std::collections::BTreeSet::new();
-    let mut gate = crate::stereo::RateGate::new(fps);
+    let mut gate = m2v_node_logic::stereo::RateGate::new(fps);
     let expected_pairs = stamps[0]
         .iter()
         .filter(|s| right.contains(s) && seen.insert(**s))
@@ -628,7 +628,7 @@ pub(crate) fn replay_qos_file() -> anyhow::Result<tempfile::NamedTempFile> {
     let mut text = String::from(
         "# m2v suite: its replay is lossless, so the embedder's image subscriptions are RELIABLE\n/motion2vec/embedder:\n  ros__parameters:\n    qos_overrides:\n",
     );
-    for topic in crate::specs::image_topics() {
+    for topic in m2v_nodes::specs::image_topics() {
         text.push_str(&format!(
             "      {topic}:\n        subscription: {{reliability: reliable}}\n"
         ));
@@ -689,7 +689,8 @@ async fn drive(
         .map(|out| start_recorder(out, dds, rec_stop_rx));
     // discovery between the nodes, the recorder and the player
     tokio::time::sleep(Duration::from_millis(1500)).await;
-    let mut player = start_player(args, bag, dds, compressed)?;
+    let (play_stop_tx, play_stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let mut player = start_player(args, bag, dds, compressed, play_stop_rx);
     let mut tally = Tally {
         summary: Summary {
             bag: bag.display().to_string(),
@@ -701,7 +702,8 @@ async fn drive(
     };
     let played = monitor.run(args, bag, &mut player, &mut tally).await?;
     if !played {
-        let _ = player.start_kill();
+        let _ = play_stop_tx.send(());
+        let _ = player.await;
     }
     let mut s = tally.finish();
     if let Some(rec) = recorder {
@@ -743,32 +745,35 @@ fn start_recorder(
     })
 }
 
-/// The player, a process of its own as `ros2 bag play` is.
+/// The player, in-process on a DDS participant of its own (as `m2v bag play` plays).
+type Player = tokio::task::JoinHandle<Result<m2v_ros::play::PlayReport, m2v_ros::NodeError>>;
+
+/// Plays the bag's inputs at `--rate` once every subscriber is there, until its end or
+/// until `stop` fires.
 fn start_player(
     args: &SuiteConfig,
     bag: &Path,
     dds: &DdsConfig,
     compressed: bool,
-) -> anyhow::Result<tokio::process::Child> {
-    let exe = std::env::current_exe()?;
-    tokio::process::Command::new(&exe)
-        .args(["bag", "play"])
-        .arg(bag)
-        .args([
-            "--rate",
-            &args.rate.to_string(),
-            "--wait-for-subscribers",
-            "20",
-            "--delay",
-            "0.5",
-        ])
-        .args(["--domain-id", &dds.domain_id.to_string()])
-        .arg("--topics")
-        .args(played_topics(compressed))
-        .stdout(std::process::Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .context("starting `m2v bag play`")
+    stop: tokio::sync::oneshot::Receiver<()>,
+) -> Player {
+    let cfg = m2v_ros::play::PlayConfig {
+        bag: bag.to_owned(),
+        rate: args.rate,
+        topics: played_topics(compressed),
+        delay_s: 0.5,
+        wait_for_subscribers_s: Some(20.0),
+        dds: *dds,
+        ..Default::default()
+    };
+    // the bag's readers are not `Send`: the player runs on a blocking thread of its own,
+    // driven by this runtime's handle
+    let rt = tokio::runtime::Handle::current();
+    tokio::task::spawn_blocking(move || {
+        rt.block_on(m2v_ros::play::play(&cfg, async {
+            let _ = stop.await;
+        }))
+    })
 }
 
 type Rx<K, M> = tokio::sync::mpsc::Receiver<(K, Incoming<M>)>;
@@ -831,7 +836,7 @@ impl Monitor {
         &mut self,
         args: &SuiteConfig,
         bag: &Path,
-        player: &mut tokio::process::Child,
+        player: &mut Player,
         t: &mut Tally,
     ) -> anyhow::Result<bool> {
         let mut played: Option<Instant> = None;
@@ -861,11 +866,11 @@ impl Monitor {
                     log::warn!("interrupted");
                     break;
                 }
-                st = player.wait(), if played.is_none() => {
-                    let st = st.context("the bag player")?;
-                    if !st.success() {
-                        bail!("`m2v bag play {}` failed: {st}", bag.display());
-                    }
+                report = &mut *player, if played.is_none() => {
+                    let report = report
+                        .context("the bag player")?
+                        .with_context(|| format!("playing {}", bag.display()))?;
+                    log::debug!("played {:?}", report.published);
                     played = Some(Instant::now());
                     false
                 }
@@ -995,7 +1000,7 @@ impl Tally {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::intake::IntakeCounts;
+    use m2v_node_logic::intake::IntakeCounts;
 
     #[test]
     fn lost_labels_are_told_by_stage() {

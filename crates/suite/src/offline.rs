@@ -3,8 +3,8 @@
 //! decoders (raw `sensor_msgs/Image`, or image_transport's `CompressedImage` on
 //! `<topic>/compressed`), with what could not be paired or decoded counted.
 
-use crate::embedder::{CameraImage, check_camera_image, decode_checked};
 use anyhow::bail;
+use m2v_node_logic::embedder::{CameraImage, check_camera_image, decode_checked};
 use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
 use motion2vec_msgs::{RosMessage, topics};
 use std::collections::BTreeMap;
@@ -112,10 +112,10 @@ pub fn read_stereo_pairs(
             m.decode::<Image>()?.into()
         };
         let stamp_ns = img.stamp_ns();
-        let rgb = check_camera_image(img, crate::embedder::MAX_IMAGE_SIDE)
+        let rgb = check_camera_image(img, m2v_node_logic::embedder::MAX_IMAGE_SIDE)
             .and_then(decode_checked)
             .and_then(|rgb| match resize_to {
-                Some((w, h)) => crate::intake::resize_rgb(rgb, w, h),
+                Some((w, h)) => m2v_node_logic::intake::resize_rgb(rgb, w, h),
                 None => Ok(rgb),
             });
         match rgb {

@@ -6,9 +6,9 @@
 //! fail.
 
 use crate::bench::{Cameras, Stream};
-use crate::intake::EmbedderCounts;
-use crate::stereo::RateGate;
 use crate::suite::{NodeProc, nodes_dir, quantile, spawn_node, stop_nodes, wait_ready};
+use m2v_node_logic::intake::EmbedderCounts;
+use m2v_node_logic::stereo::RateGate;
 use m2v_ros::qos::TopicQos;
 use m2v_ros::transport::{self, DdsConfig, now_ns};
 use m2v_ros::typed::{Incoming, subscribe};
