@@ -7,6 +7,8 @@
 
 use std::path::{Path, PathBuf};
 
+// what the node binaries and `m2v`'s suite commands are built from (training and the
+// experiments are not: a change there does not make the node binaries stale)
 const HASHED_DIRS: &[&str] = &[
     "msgs/src",
     "msgs/defs",
@@ -20,7 +22,9 @@ const HASHED_DIRS: &[&str] = &[
     "crates/kinematics/src",
     "crates/model/src",
     "crates/ros/src",
+    "crates/suite/src",
     "crates/synth/src",
+    "nodes/logic/src",
     "nodes/src",
 ];
 const HASHED_FILES: &[&str] = &[
@@ -36,7 +40,9 @@ const HASHED_FILES: &[&str] = &[
     "crates/kinematics/Cargo.toml",
     "crates/model/Cargo.toml",
     "crates/ros/Cargo.toml",
+    "crates/suite/Cargo.toml",
     "crates/synth/Cargo.toml",
+    "nodes/logic/Cargo.toml",
     "nodes/Cargo.toml",
 ];
 

@@ -1,6 +1,6 @@
 //! The layering is what ARCHITECTURE.md says: its crate graph equals `cargo metadata`'s,
-//! the torch-free crates link no libtorch, the ROS layer no libtorch, and no module of
-//! the node logic uses the transport.
+//! the torch-free crates link no libtorch, the ROS layer no libtorch, the node logic no
+//! DDS crate (its `cargo tree`), and no two files of a crate import each other.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -160,20 +160,38 @@ fn torch_and_ros_are_apart() {
     );
 }
 
+/// Every package in a crate's normal dependency tree (`cargo tree -e normal`).
+fn tree(krate: &str) -> BTreeSet<String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(["tree", "--offline", "-p", krate, "-e", "normal", "--prefix", "none"])
+        .args(["--format", "{p}"])
+        .current_dir(m2v_tests::root())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+        .collect()
+}
+
+/// The compiler keeps the nodes' logic transport-free: no DDS crate anywhere in its
+/// dependency tree. The nodes and the suite load models without linking training code.
 #[test]
-fn the_node_logic_imports_no_transport() {
-    let src = m2v_tests::root().join("nodes/src");
-    for m in [
-        "stereo.rs",
-        "intake.rs",
-        "embedder.rs",
-        "segmenter.rs",
-        "pose.rs",
-    ] {
-        let text = std::fs::read_to_string(src.join(m)).unwrap();
-        for bad in ["ros2_client", "m2v_ros", "rustdds"] {
-            assert!(!text.contains(bad), "nodes/src/{m} uses {bad}");
-        }
+fn the_node_logic_has_no_dds_crate_in_its_tree() {
+    let logic = tree("m2v-node-logic");
+    for dds in ["m2v-ros", "ros2-client", "rustdds", "tokio"] {
+        assert!(!logic.contains(dds), "m2v-node-logic depends on {dds}");
+    }
+    assert!(logic.contains("m2v-model"), "{logic:?}");
+    for c in ["m2v-node-logic", "m2v-nodes", "m2v-suite"] {
+        let t = tree(c);
+        assert!(!t.contains("m2v-train"), "{c} links the training code");
     }
 }
 
