@@ -63,15 +63,47 @@ fn find_msg(prefixes: &[PathBuf], pkg: &str, name: &str) -> Option<(PathBuf, Str
     })
 }
 
+/// A message definition that cannot be put together.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DefinitionError {
+    /// Not of the form `pkg/msg/Type`.
+    #[error("{type_name:?} is not a message type pkg/msg/Type")]
+    NotAType {
+        /// The name given.
+        type_name: String,
+    },
+    /// The type's own `.msg` file is not found.
+    #[error("no {file} ({looked})")]
+    Missing {
+        /// `pkg/msg/Type.msg`.
+        file: String,
+        /// Where it was looked for.
+        looked: String,
+    },
+    /// A type it uses is not found.
+    #[error("{type_name} needs {file}, which is not found ({looked})")]
+    Nested {
+        /// The type asked for.
+        type_name: String,
+        /// `pkg/msg/Type.msg` of the nested type.
+        file: String,
+        /// Where it was looked for.
+        looked: String,
+    },
+}
+
 /// The full `ros2msg` definition of `type_name` (`pkg/msg/Type`) from the `.msg` files
 /// under `prefixes`, nested types included. The error names the type that is missing
 /// and where it was looked for.
-pub fn definition(type_name: &str, prefixes: &[PathBuf]) -> Result<String, String> {
+pub fn definition(type_name: &str, prefixes: &[PathBuf]) -> Result<String, DefinitionError> {
     let mut parts = type_name.split('/');
     let (Some(pkg), Some("msg"), Some(name), None) =
         (parts.next(), parts.next(), parts.next(), parts.next())
     else {
-        return Err(format!("{type_name:?} is not a message type pkg/msg/Type"));
+        return Err(DefinitionError::NotAType {
+            type_name: type_name.to_owned(),
+        });
     };
     let where_ = || {
         if prefixes.is_empty() {
@@ -87,8 +119,10 @@ pub fn definition(type_name: &str, prefixes: &[PathBuf]) -> Result<String, Strin
             )
         }
     };
-    let (_, text) = find_msg(prefixes, pkg, name)
-        .ok_or_else(|| format!("no {pkg}/msg/{name}.msg ({})", where_()))?;
+    let (_, text) = find_msg(prefixes, pkg, name).ok_or_else(|| DefinitionError::Missing {
+        file: format!("{pkg}/msg/{name}.msg"),
+        looked: where_(),
+    })?;
     let mut out = text.trim_end().to_owned();
     out.push('\n');
     let mut seen = BTreeSet::new();
@@ -113,10 +147,11 @@ pub fn definition(type_name: &str, prefixes: &[PathBuf]) -> Result<String, Strin
                         .unwrap_or("")
                         .to_owned(),
                     None => {
-                        return Err(format!(
-                            "{type_name} needs {p}/msg/{n}.msg, which is not found ({})",
-                            where_()
-                        ));
+                        return Err(DefinitionError::Nested {
+                            type_name: type_name.to_owned(),
+                            file: format!("{p}/msg/{n}.msg"),
+                            looked: where_(),
+                        });
                     }
                 }
             }
@@ -133,7 +168,7 @@ pub fn definition(type_name: &str, prefixes: &[PathBuf]) -> Result<String, Strin
 }
 
 /// [`definition`] under `AMENT_PREFIX_PATH`.
-pub fn definition_from_env(type_name: &str) -> Result<String, String> {
+pub fn definition_from_env(type_name: &str) -> Result<String, DefinitionError> {
     definition(type_name, &ament_prefixes())
 }
 
@@ -173,7 +208,10 @@ mod tests {
         assert!(d.contains("\nMSG: std_msgs/Header\n"), "{d}");
         assert!(d.contains("\nMSG: builtin_interfaces/Time\n"), "{d}");
         let e = definition("foo_msgs/msg/Missing", std::slice::from_ref(&dir)).unwrap_err();
-        assert!(e.contains("foo_msgs/msg/Missing.msg"), "{e}");
+        assert!(
+            matches!(&e, DefinitionError::Missing { file, .. } if file == "foo_msgs/msg/Missing.msg"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -28,7 +28,7 @@ pub enum ParamValue {
 
 impl ParamValue {
     /// From a YAML scalar or sequence of strings.
-    pub fn from_yaml(y: &serde_yaml::Value) -> Result<Self, String> {
+    pub fn from_yaml(y: &serde_yaml::Value) -> Result<Self, ValueError> {
         use serde_yaml::Value as Y;
         Ok(match y {
             Y::Bool(b) => Self::Bool(*b),
@@ -38,7 +38,9 @@ impl ParamValue {
                 } else if let Some(f) = n.as_f64() {
                     Self::Double(f)
                 } else {
-                    return Err(format!("number {n} does not fit a 64-bit integer"));
+                    return Err(ValueError::Number {
+                        number: n.to_string(),
+                    });
                 }
             }
             Y::String(s) => Self::String(s.clone()),
@@ -49,11 +51,13 @@ impl ParamValue {
                     .map(|i| match i {
                         Y::String(s) => Ok(s.clone()),
                         Y::Number(n) => Ok(n.to_string()),
-                        o => Err(format!("array item {o:?} is not a string")),
+                        o => Err(ValueError::ArrayItem {
+                            item: format!("{o:?}"),
+                        }),
                     })
                     .collect::<Result<_, _>>()?,
             ),
-            Y::Mapping(_) | Y::Tagged(_) => return Err("a map is not a parameter value".into()),
+            Y::Mapping(_) | Y::Tagged(_) => return Err(ValueError::Map),
         })
     }
 
@@ -163,39 +167,43 @@ impl ParamSpec {
     }
 
     /// Checks (and coerces: an integer is accepted for a double) a value.
-    pub fn check(&self, v: &ParamValue) -> Result<ParamValue, String> {
+    pub fn check(&self, v: &ParamValue) -> Result<ParamValue, ValueError> {
         let v = match (&self.default, v) {
             (ParamValue::Double(_), ParamValue::Integer(i)) => ParamValue::Double(*i as f64),
             (d, v) if std::mem::discriminant(d) == std::mem::discriminant(v) => v.clone(),
             (d, v) => {
-                return Err(format!(
-                    "parameter {}: expected a {}, got the {} {v}",
-                    self.name,
-                    d.type_name(),
-                    v.type_name()
-                ));
+                return Err(ValueError::Type {
+                    name: self.name.clone(),
+                    expected: d.type_name(),
+                    got: v.type_name(),
+                    value: v.to_string(),
+                });
             }
         };
         match (&self.range, &v) {
             (Range::Integer { min, max }, ParamValue::Integer(i)) if !(min..=max).contains(&i) => {
-                Err(format!(
-                    "parameter {}: {i} is out of range {min}..={max}",
-                    self.name
-                ))
+                Err(ValueError::Range {
+                    name: self.name.clone(),
+                    value: i.to_string(),
+                    range: format!("{min}..={max}"),
+                })
             }
             (Range::Double { min, max }, ParamValue::Double(d))
                 if !(d.is_finite() && (min..=max).contains(&d)) =>
             {
-                Err(format!(
-                    "parameter {}: {d} is out of range {min}..={max}",
-                    self.name
-                ))
+                Err(ValueError::Range {
+                    name: self.name.clone(),
+                    value: d.to_string(),
+                    range: format!("{min}..={max}"),
+                })
             }
-            (Range::Choice(c), ParamValue::String(s)) if !c.contains(&s.as_str()) => Err(format!(
-                "parameter {}: {s:?} is not one of {}",
-                self.name,
-                c.join(", ")
-            )),
+            (Range::Choice(c), ParamValue::String(s)) if !c.contains(&s.as_str()) => {
+                Err(ValueError::Choice {
+                    name: self.name.clone(),
+                    value: s.clone(),
+                    choices: c.join(", "),
+                })
+            }
             _ => Ok(v),
         }
     }
@@ -208,6 +216,73 @@ impl ParamSpec {
             Range::Choice(c) => format!(" [{}]", c.join("|")),
         }
     }
+}
+
+/// A parameter value that does not fit its declaration (or any parameter value).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ValueError {
+    /// A YAML number beyond a 64-bit integer or a double.
+    #[error("number {number} does not fit a 64-bit integer")]
+    Number {
+        /// The number as written.
+        number: String,
+    },
+    /// A sequence item that is not a string.
+    #[error("array item {item} is not a string")]
+    ArrayItem {
+        /// The item.
+        item: String,
+    },
+    /// A YAML map where a value belongs.
+    #[error("a map is not a parameter value")]
+    Map,
+    /// A map key that is not a string.
+    #[error("parameter key {key} is not a string")]
+    Key {
+        /// The key.
+        key: String,
+    },
+    /// A value of another type than the declaration's.
+    #[error("parameter {name}: expected a {expected}, got the {got} {value}")]
+    Type {
+        /// The parameter.
+        name: String,
+        /// Its declared type.
+        expected: &'static str,
+        /// The type given.
+        got: &'static str,
+        /// The value given.
+        value: String,
+    },
+    /// A number outside the declared range (or not finite).
+    #[error("parameter {name}: {value} is out of range {range}")]
+    Range {
+        /// The parameter.
+        name: String,
+        /// The value given.
+        value: String,
+        /// `min..=max`.
+        range: String,
+    },
+    /// A string that is not one of the declared choices.
+    #[error("parameter {name}: {value:?} is not one of {choices}")]
+    Choice {
+        /// The parameter.
+        name: String,
+        /// The value given.
+        value: String,
+        /// The choices, comma separated.
+        choices: String,
+    },
+    /// A name the node does not declare.
+    #[error("no parameter {name:?} (this node has: {known})")]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The node's parameters (QoS overrides left out), comma separated.
+        known: String,
+    },
 }
 
 /// A bad parameter, naming where it was set.
@@ -247,17 +322,16 @@ impl Params {
     }
 
     /// Sets one value after checking it.
-    pub fn set(&mut self, name: &str, v: &ParamValue) -> Result<(), String> {
-        let spec = self.spec(name).ok_or_else(|| {
-            format!(
-                "no parameter {name:?} (this node has: {})",
-                self.specs
-                    .iter()
-                    .map(|s| s.name.as_str())
-                    .filter(|n| !n.starts_with("qos_overrides."))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
+    pub fn set(&mut self, name: &str, v: &ParamValue) -> Result<(), ValueError> {
+        let spec = self.spec(name).ok_or_else(|| ValueError::Unknown {
+            name: name.to_owned(),
+            known: self
+                .specs
+                .iter()
+                .map(|s| s.name.as_str())
+                .filter(|n| !n.starts_with("qos_overrides."))
+                .collect::<Vec<_>>()
+                .join(", "),
         })?;
         let v = spec.check(v)?;
         self.values.insert(name.to_owned(), v);
@@ -302,7 +376,7 @@ impl Params {
                 .get("ros__parameters")
                 .ok_or_else(|| err("a node section without ros__parameters".into()))?;
             let mut flat = Vec::new();
-            flatten("", params, &mut flat).map_err(&err)?;
+            flatten("", params, &mut flat).map_err(|e| err(e.to_string()))?;
             for (name, y) in flat {
                 let v = ParamValue::from_yaml(y).map_err(|d| err(format!("{name}: {d}")))?;
                 match self.set(&name, &v) {
@@ -310,7 +384,7 @@ impl Params {
                     Err(d) if !strict && self.spec(&name).is_none() => {
                         log::debug!("{}: {d} (under /**: ignored)", file.display());
                     }
-                    Err(d) => return Err(err(d)),
+                    Err(d) => return Err(err(d.to_string())),
                 }
             }
         }
@@ -333,9 +407,9 @@ impl Params {
             p.apply_yaml(f, &text, full_name)?;
         }
         for (k, v) in cli {
-            p.set(k, v).map_err(|detail| ParamError {
+            p.set(k, v).map_err(|e| ParamError {
                 source_name: format!("-p {k}:={v}"),
-                detail,
+                detail: e.to_string(),
             })?;
         }
         Ok(p)
@@ -468,7 +542,7 @@ impl Params {
             }
             let v = ParamValue::from_ros(value)
                 .ok_or_else(|| format!("parameter {name}: unsupported type"))?;
-            spec.check(&v).map(|_| ())
+            spec.check(&v).map(|_| ()).map_err(|e| e.to_string())
         }
     }
 }
@@ -477,13 +551,17 @@ fn flatten<'a>(
     prefix: &str,
     v: &'a serde_yaml::Value,
     out: &mut Vec<(String, &'a serde_yaml::Value)>,
-) -> Result<(), String> {
+) -> Result<(), ValueError> {
     match v {
         serde_yaml::Value::Mapping(m) => {
             for (k, v) in m {
                 let k = match k {
                     serde_yaml::Value::String(s) => s.clone(),
-                    o => return Err(format!("parameter key {o:?} is not a string")),
+                    o => {
+                        return Err(ValueError::Key {
+                            key: format!("{o:?}"),
+                        });
+                    }
                 };
                 let name = if prefix.is_empty() {
                     k
@@ -585,15 +663,30 @@ mod tests {
     #[test]
     fn bad_values_name_the_parameter_and_range() {
         let mut p = Params::defaults(specs());
-        let e = p.set("look_ahead", &ParamValue::Integer(64)).err();
+        let e = p
+            .set("look_ahead", &ParamValue::Integer(64))
+            .err()
+            .map(|e| e.to_string());
         assert!(e.is_some_and(|e| e.contains("look_ahead") && e.contains("0..=63")));
-        let e = p.set("slop_s", &ParamValue::Double(f64::NAN)).err();
+        let e = p
+            .set("slop_s", &ParamValue::Double(f64::NAN))
+            .err()
+            .map(|e| e.to_string());
         assert!(e.is_some());
-        let e = p.set("fusion", &ParamValue::String("both".into())).err();
+        let e = p
+            .set("fusion", &ParamValue::String("both".into()))
+            .err()
+            .map(|e| e.to_string());
         assert!(e.is_some_and(|e| e.contains("mean, left, right")));
-        let e = p.set("fusion", &ParamValue::Integer(1)).err();
+        let e = p
+            .set("fusion", &ParamValue::Integer(1))
+            .err()
+            .map(|e| e.to_string());
         assert!(e.is_some_and(|e| e.contains("expected a string")));
-        let e = p.set("nope", &ParamValue::Integer(1)).err();
+        let e = p
+            .set("nope", &ParamValue::Integer(1))
+            .err()
+            .map(|e| e.to_string());
         assert!(e.is_some_and(|e| e.contains("look_ahead")));
         let yaml = "segmenter:\n  ros__parameters:\n    typo: 1\n";
         let e = p

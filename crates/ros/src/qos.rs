@@ -54,6 +54,18 @@ impl Default for TopicQos {
     }
 }
 
+/// A QoS override value rclcpp would not accept.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field} {value}: use {expected}")]
+pub struct OverrideError {
+    /// `reliability`, `durability`, `history` or `depth`.
+    pub field: &'static str,
+    /// The value given.
+    pub value: String,
+    /// What it may be.
+    pub expected: &'static str,
+}
+
 impl TopicQos {
     /// What the suite's image subscriptions request by default: the reliability of ROS 2's
     /// sensor-data profile (`rmw_qos_profile_sensor_data`: BEST_EFFORT), VOLATILE, KEEP_LAST
@@ -143,24 +155,41 @@ impl TopicQos {
         durability: Option<&str>,
         history: Option<&str>,
         depth: Option<i64>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, OverrideError> {
+        let bad = |field: &'static str, value: String, expected: &'static str| OverrideError {
+            field,
+            value,
+            expected,
+        };
         if let Some(r) = reliability {
             self.reliability = match r {
                 "reliable" => TopicReliability::Reliable,
                 "best_effort" => TopicReliability::BestEffort,
-                o => return Err(format!("reliability {o:?}: use reliable or best_effort")),
+                o => {
+                    return Err(bad(
+                        "reliability",
+                        format!("{o:?}"),
+                        "reliable or best_effort",
+                    ));
+                }
             };
         }
         if let Some(d) = durability {
             self.durability = match d {
                 "volatile" => TopicDurability::Volatile,
                 "transient_local" => TopicDurability::TransientLocal,
-                o => return Err(format!("durability {o:?}: use volatile or transient_local")),
+                o => {
+                    return Err(bad(
+                        "durability",
+                        format!("{o:?}"),
+                        "volatile or transient_local",
+                    ));
+                }
             };
         }
         let depth = match depth {
             Some(d) if !(1..=10_000).contains(&d) => {
-                return Err(format!("depth {d}: must be in 1..=10000"));
+                return Err(bad("depth", d.to_string(), "a depth in 1..=10000"));
             }
             Some(d) => Some(d as u32),
             None => None,
@@ -174,7 +203,7 @@ impl TopicQos {
                 };
                 self.history = TopicHistory::KeepLast(d.unwrap_or(keep));
             }
-            (Some(o), _) => return Err(format!("history {o:?}: use keep_last or keep_all")),
+            (Some(o), _) => return Err(bad("history", format!("{o:?}"), "keep_last or keep_all")),
             (None, Some(d)) => {
                 if let TopicHistory::KeepLast(_) = self.history {
                     self.history = TopicHistory::KeepLast(d);
@@ -312,7 +341,7 @@ mod tests {
         assert_eq!(q.history, TopicHistory::KeepLast(3));
         assert_eq!(q.to_string(), "BEST_EFFORT / VOLATILE / KEEP_LAST 3");
         let e = TopicQos::default().with_overrides(Some("sometimes"), None, None, None);
-        assert!(matches!(e, Err(m) if m.contains("reliability")));
+        assert!(matches!(e, Err(m) if m.to_string().contains("reliability")));
         assert!(
             TopicQos::default()
                 .with_overrides(None, None, None, Some(0))

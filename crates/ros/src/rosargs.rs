@@ -58,9 +58,9 @@ pub fn parse_value(arg: &str, text: &str) -> Result<ParamValue, ArgError> {
         arg: arg.to_owned(),
         detail: format!("value {text:?} is not YAML: {e}"),
     })?;
-    ParamValue::from_yaml(&y).map_err(|detail| ArgError {
+    ParamValue::from_yaml(&y).map_err(|e| ArgError {
         arg: arg.to_owned(),
-        detail,
+        detail: e.to_string(),
     })
 }
 

@@ -28,6 +28,14 @@ pub enum SetupError {
         /// Why.
         detail: String,
     },
+    /// The `model` parameter is empty and no shipped model is found.
+    #[error(
+        "no model: the model parameter is empty and no shipped model was found{why}; pass `--ros-args -p model:=DIR`"
+    )]
+    NoModel {
+        /// Why no checkout was found (` (...)`, or empty).
+        why: String,
+    },
     /// `--help` was asked: the text to print.
     #[error("{0}")]
     Help(String),
@@ -269,10 +277,10 @@ impl NodeSetup {
                 s(get("history")).as_deref(),
                 depth,
             )
-            .map_err(|detail| {
+            .map_err(|e| {
                 ParamError {
                     source_name: p(""),
-                    detail,
+                    detail: e.to_string(),
                 }
                 .into()
             })
@@ -480,7 +488,7 @@ impl Faults {
 
 /// The `main` of a node binary: logging, the ROS arguments, the runtime, `serve`, and
 /// the exit status (0 after a clean shutdown, 2 with a message on a bad start).
-pub fn node_main<F, Fut>(
+pub fn node_main<F, Fut, E>(
     default_name: &str,
     about: &str,
     specs: Vec<ParamSpec>,
@@ -488,7 +496,8 @@ pub fn node_main<F, Fut>(
 ) -> std::process::ExitCode
 where
     F: FnOnce(NodeSetup) -> Fut,
-    Fut: std::future::Future<Output = anyhow::Result<()>>,
+    Fut: std::future::Future<Output = Result<(), E>>,
+    E: std::fmt::Display,
 {
     let argv: Vec<String> = std::env::args().skip(1).collect();
     // `m2v suite` asks each node which sources it was built from before starting it
@@ -551,15 +560,13 @@ pub fn default_model_dir() -> String {
 }
 
 /// The `model` parameter as a directory, or an error that says what to pass.
-pub fn model_dir(p: &crate::params::Params) -> anyhow::Result<std::path::PathBuf> {
+pub fn model_dir(p: &crate::params::Params) -> Result<std::path::PathBuf, SetupError> {
     let m = p.str("model");
     if m.is_empty() {
         let why = m2v_home::Home::find()
             .err()
             .map_or_else(String::new, |e| format!(" ({e})"));
-        anyhow::bail!(
-            "no model: the model parameter is empty and no shipped model was found{why}; pass `--ros-args -p model:=DIR`"
-        );
+        return Err(SetupError::NoModel { why });
     }
     Ok(std::path::PathBuf::from(m))
 }
