@@ -579,6 +579,175 @@ fn flatten<'a>(
     }
 }
 
+/// A Rust type a parameter holds: the typed side of [`ParamValue`].
+pub trait ParamType: Sized {
+    /// As a parameter value.
+    fn into_value(self) -> ParamValue;
+    /// From a parameter value of its type (`None` for another type).
+    fn from_value(v: &ParamValue) -> Option<Self>;
+}
+
+impl ParamType for f64 {
+    fn into_value(self) -> ParamValue {
+        ParamValue::Double(self)
+    }
+    fn from_value(v: &ParamValue) -> Option<Self> {
+        match v {
+            ParamValue::Double(d) => Some(*d),
+            ParamValue::Integer(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+}
+
+impl ParamType for i64 {
+    fn into_value(self) -> ParamValue {
+        ParamValue::Integer(self)
+    }
+    fn from_value(v: &ParamValue) -> Option<Self> {
+        match v {
+            ParamValue::Integer(i) => Some(*i),
+            _ => None,
+        }
+    }
+}
+
+impl ParamType for bool {
+    fn into_value(self) -> ParamValue {
+        ParamValue::Bool(self)
+    }
+    fn from_value(v: &ParamValue) -> Option<Self> {
+        match v {
+            ParamValue::Bool(b) => Some(*b),
+            _ => None,
+        }
+    }
+}
+
+impl ParamType for String {
+    fn into_value(self) -> ParamValue {
+        ParamValue::String(self)
+    }
+    fn from_value(v: &ParamValue) -> Option<Self> {
+        match v {
+            ParamValue::String(s) => Some(s.clone()),
+            _ => None,
+        }
+    }
+}
+
+/// A node's parameters as one typed struct, declared once: each field's name is the
+/// parameter's, its doc comment the description (`--help`, `ros2 param describe`), then
+/// its default, its [`Range`] and, for a parameter `ros2 param set` may change while the
+/// node runs, `dynamic`. A misspelled parameter is then a compile error, not a 0 or "".
+///
+/// Generates the struct, `declared()` (the [`ParamSpec`]s), `read(&Params)` (the values
+/// after the files and `-p`), `with_current(lookup)` (the dynamic ones' values now, the
+/// others as read at start) and `NAMES`.
+///
+/// ```
+/// use m2v_ros::params::{Params, ParamValue, Range};
+/// m2v_ros::node_params! {
+///     /// A node's parameters.
+///     pub struct Demo {
+///         /// future frames each label waits for
+///         look_ahead: i64 = 0, Range::Integer { min: 0, max: 63 }, dynamic;
+///         /// mean of the two cameras, or one
+///         fusion: String = "mean".into(), Range::Choice(vec!["mean", "left"]);
+///     }
+/// }
+/// let mut p = Params::defaults(Demo::declared());
+/// p.set("look_ahead", &ParamValue::Integer(4)).unwrap();
+/// let d = Demo::read(&p);
+/// assert_eq!((d.look_ahead, d.fusion.as_str()), (4, "mean"));
+/// assert!(Demo::declared()[0].dynamic && !Demo::declared()[1].dynamic);
+/// // a dynamic parameter follows the node; a read-only one keeps its start value
+/// let now = d.with_current(|_| Some(ParamValue::Integer(9)));
+/// assert_eq!(now.look_ahead, 9);
+/// assert_eq!(Demo::NAMES, ["look_ahead", "fusion"]);
+/// ```
+#[macro_export]
+macro_rules! node_params {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $(
+                $(#[doc = $doc:literal])+
+                $field:ident : $ty:ty = $default:expr, $range:expr $(, $dynamic:ident)? ;
+            )*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct $name {
+            $(
+                $(#[doc = $doc])+
+                pub $field: $ty,
+            )*
+        }
+
+        impl $name {
+            /// The parameters' names, in declaration order.
+            pub const NAMES: &'static [&'static str] = &[$(stringify!($field)),*];
+
+            /// The declarations (name, default, range, description, dynamic or not).
+            pub fn declared() -> Vec<$crate::params::ParamSpec> {
+                vec![$(
+                    {
+                        let default: $ty = $default;
+                        let description = [$($doc),+]
+                            .iter()
+                            .map(|l: &&str| l.trim())
+                            .collect::<Vec<_>>()
+                            .join(" ");
+                        $crate::params::ParamSpec::new(
+                            stringify!($field),
+                            $crate::params::ParamType::into_value(default),
+                            $range,
+                            &description,
+                        )
+                        $(.$dynamic())?
+                    }
+                ),*]
+            }
+
+            /// The values after defaults, files and `-p` (validated by `Params`).
+            pub fn read(p: &$crate::params::Params) -> Self {
+                Self {
+                    $(
+                        $field: p
+                            .get(stringify!($field))
+                            .and_then(<$ty as $crate::params::ParamType>::from_value)
+                            .unwrap_or_else(|| $default),
+                    )*
+                }
+            }
+
+            /// The dynamic parameters' values now (`lookup`: the node's current value
+            /// of a name), the others as they were read at start.
+            pub fn with_current(
+                &self,
+                lookup: impl Fn(&str) -> Option<$crate::params::ParamValue>,
+            ) -> Self {
+                let mut now = self.clone();
+                $(
+                    $crate::node_params!(@current now, lookup, $field, $ty $(, $dynamic)?);
+                )*
+                now
+            }
+        }
+    };
+    (@current $now:ident, $lookup:ident, $field:ident, $ty:ty, dynamic) => {
+        if let Some(v) = $lookup(stringify!($field))
+            .as_ref()
+            .and_then(<$ty as $crate::params::ParamType>::from_value)
+        {
+            $now.$field = v;
+        }
+    };
+    (@current $now:ident, $lookup:ident, $field:ident, $ty:ty) => {};
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,7 +6,7 @@ use anyhow::Context as _;
 use m2v_node_logic::embedder::{Backlog, CameraImage, EmbedCore, Fusion, PairQueue};
 use m2v_node_logic::intake::{CameraWatch, EmbedderCounts, Intake, IntakeCounts, Intaken, Missing};
 use m2v_node_logic::stereo::Side;
-use m2v_ros::params::{ParamValue, Params};
+use m2v_nodes::specs::EmbedderParams;
 use m2v_ros::setup::{Faults, NodeLog, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;
 use m2v_ros::typed::Incoming;
@@ -49,21 +49,21 @@ struct Settings {
 }
 
 impl Settings {
-    fn read(p: &Params, model_fps: f64) -> anyhow::Result<Self> {
+    fn read(p: &EmbedderParams, model_fps: f64) -> anyhow::Result<Self> {
         Ok(Self {
-            rate_hz: match p.f64("rate_hz") {
+            rate_hz: match p.rate_hz {
                 r if r > 0.0 => r,
                 _ => model_fps,
             },
-            backlog: Backlog::parse(p.str("when_behind")).context("when_behind")?,
-            max_batch: p.i64("max_batch") as usize,
-            fusion: Fusion::parse(p.str("fusion")).context("fusion")?,
-            max_side: p.i64("max_image_side") as u32,
-            missing_after: Duration::from_secs_f64(p.f64("missing_camera_s")),
-            slop_ns: (p.f64("slop_s") * 1e9) as u64,
-            max_queue: p.i64("max_queue") as usize,
-            compressed: p.str("image_transport") == "compressed",
-            counts_file: match p.str("counts_file") {
+            backlog: Backlog::parse(&p.when_behind).context("when_behind")?,
+            max_batch: p.max_batch as usize,
+            fusion: Fusion::parse(&p.fusion).context("fusion")?,
+            max_side: p.max_image_side as u32,
+            missing_after: Duration::from_secs_f64(p.missing_camera_s),
+            slop_ns: (p.slop_s * 1e9) as u64,
+            max_queue: p.max_queue as usize,
+            compressed: p.image_transport == "compressed",
+            counts_file: match p.counts_file.as_str() {
                 "" => None,
                 f => Some(f.into()),
             },
@@ -78,13 +78,14 @@ fn main() -> std::process::ExitCode {
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
     let model_dir = m2v_ros::setup::model_dir(&p)?;
-    let threads = p.i64("torch_threads");
+    let params = EmbedderParams::read(&p);
+    let threads = params.torch_threads;
     if threads > 0 {
         tch::set_num_threads(threads as i32);
     }
     let core = EmbedCore::load(&model_dir)?;
     let (input_w, input_h) = core.input_size();
-    let set = Settings::read(&p, core.fps())?;
+    let set = Settings::read(&params, core.fps())?;
     // image_transport: `<base>/compressed` carries sensor_msgs/CompressedImage
     let bases = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
     let inputs = bases.map(|b| {
@@ -142,7 +143,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         tokio::select! {
             _ = &mut stop => break,
             _ = tick.tick() => {
-                apply_dynamic(&s, &mut intake, &shared);
+                apply_dynamic(&s, &params, &mut intake, &shared);
                 if let Some(m) = watch.check(Instant::now(), intake.counts().received) {
                     // with a publisher on the graph it may be the transport, not the camera
                     let publishers = s.node.publisher_count(&names[m.quiet.index()]);
@@ -251,12 +252,10 @@ fn on_image(
 }
 
 /// The dynamic parameters: `slop_s` and `fusion`.
-fn apply_dynamic(s: &NodeSetup, intake: &mut Intake, shared: &SharedQueue) {
-    if let Some(ParamValue::Double(slop)) = s.current("slop_s") {
-        intake.set_slop_ns((slop * 1e9) as u64);
-    }
-    if let Some(ParamValue::String(f)) = s.current("fusion")
-        && let Some(f) = Fusion::parse(&f)
+fn apply_dynamic(s: &NodeSetup, start: &EmbedderParams, intake: &mut Intake, shared: &SharedQueue) {
+    let now = start.with_current(|name| s.current(name));
+    intake.set_slop_ns((now.slop_s * 1e9) as u64);
+    if let Some(f) = Fusion::parse(&now.fusion)
         && let Ok(mut g) = shared.0.lock()
     {
         g.fusion = f;

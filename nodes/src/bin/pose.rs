@@ -4,6 +4,7 @@
 
 use m2v_model::imitation::ARMS;
 use m2v_node_logic::pose::PoseCore;
+use m2v_nodes::specs::PoseParams;
 use m2v_ros::setup::{Faults, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;
 use m2v_ros::typed::Incoming;
@@ -23,7 +24,8 @@ fn main() -> std::process::ExitCode {
 async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
     let model_dir = m2v_ros::setup::model_dir(&p)?;
-    let mut core = PoseCore::load(&model_dir, p.str("surgeon"), p.str("frame_id"))?;
+    let params = PoseParams::read(&p);
+    let mut core = PoseCore::load(&model_dir, &params.surgeon, &params.frame_id)?;
     let in_topic = s.topic(topics::EMBEDDING);
     let spin = spawn_spinner(&mut s.node)?;
     let (tx, mut rx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(256);
@@ -42,10 +44,10 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let js = s.publisher::<JointState>(topics::JOINT_STATES)?;
     s.log.info(&format!(
         "ready: pose network {:?} of {}, {in_topic} -> {}",
-        if p.str("surgeon").is_empty() {
+        if params.surgeon.is_empty() {
             "all"
         } else {
-            p.str("surgeon")
+            &params.surgeon
         },
         model_dir.display(),
         m2v_node_logic::pose::out_topics().join(", ")

@@ -2,7 +2,7 @@
 //! `/motion2vec/segment_name`. Thin: wiring only; the logic is `m2v_node_logic::segmenter`.
 
 use m2v_node_logic::segmenter::{SegmentCore, SegmenterModel};
-use m2v_ros::params::ParamValue;
+use m2v_nodes::specs::SegmenterParams;
 use m2v_ros::setup::{Faults, NodeSetup, node_main};
 use m2v_ros::transport::spawn_spinner;
 use m2v_ros::typed::{Incoming, TypedPublisher};
@@ -29,12 +29,12 @@ struct Outputs {
 /// stream under the old value and continues with the new one.
 fn apply_look_ahead(
     s: &NodeSetup,
+    start: &SegmenterParams,
     core: &mut SegmentCore,
     out: &mut Outputs,
 ) -> anyhow::Result<()> {
-    if let Some(ParamValue::Integer(l)) = s.current("look_ahead")
-        && l as usize != core.look_ahead()
-    {
+    let l = start.with_current(|name| s.current(name)).look_ahead;
+    if l as usize != core.look_ahead() {
         let flushed = core.set_look_ahead(l as usize)?;
         out.send(flushed, s);
         s.log
@@ -64,13 +64,14 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     let p = s.params.clone();
     let model_dir = m2v_ros::setup::model_dir(&p)?;
     let model = SegmenterModel::load(&model_dir)?;
+    let params = SegmenterParams::read(&p);
     let mut core = SegmentCore::new(
         &model,
-        p.i64("look_ahead") as usize,
-        p.f64("max_gap_s"),
-        p.bool("check_model_id"),
+        params.look_ahead as usize,
+        params.max_gap_s,
+        params.check_model_id,
     )?;
-    let flush_after = Duration::from_secs_f64(p.f64("flush_after_s"));
+    let flush_after = Duration::from_secs_f64(params.flush_after_s);
     let in_topic = s.topic(topics::EMBEDDING);
     let spin = spawn_spinner(&mut s.node)?;
     let (tx, mut rx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(256);
@@ -98,7 +99,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         tokio::select! {
             _ = &mut stop => break,
             _ = tick.tick() => {
-                apply_look_ahead(&s, &mut core, &mut out)?;
+                apply_look_ahead(&s, &params, &mut core, &mut out)?;
                 if core.waiting() > 0 && last_msg.elapsed() >= flush_after {
                     let flushed = core.flush_pending()?;
                     out.send(flushed, &s);
@@ -116,7 +117,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                     continue;
                 }
                 // a look-ahead set through the parameter services applies from the next label on
-                apply_look_ahead(&s, &mut core, &mut out)?;
+                apply_look_ahead(&s, &params, &mut core, &mut out)?;
                 match core.push(&e) {
                     Ok(pushed) => {
                         if let Some(why) = pushed.reset {
