@@ -148,7 +148,8 @@ mod tests {
             i64::from(m2v_node_logic::embedder::MAX_IMAGE_SIDE)
         );
         let mut p = Params::defaults(segmenter());
-        p.set("look_ahead", &ParamValue::Integer(5)).unwrap_or_default();
+        p.set("look_ahead", &ParamValue::Integer(5))
+            .unwrap_or_default();
         let s = SegmenterParams::read(&p);
         assert_eq!((s.look_ahead, s.check_model_id), (5, true));
         // each typed name is declared, with the QoS overrides and `model` beside them

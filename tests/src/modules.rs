@@ -377,6 +377,57 @@ pub fn circles(graph: &BTreeMap<ModPath, BTreeSet<ModPath>>) -> Vec<Vec<ModPath>
     s.out
 }
 
+/// The functions of a file's code (tests left out) with their length in lines, from
+/// the `fn` line to the closing brace: `(name, first line (1-based), lines)`.
+pub fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
+    let code = code_of(text);
+    let lines: Vec<&str> = code.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let t = line.trim_start();
+        let t = t
+            .trim_start_matches("pub(crate) ")
+            .trim_start_matches("pub(super) ")
+            .trim_start_matches("pub ")
+            .trim_start_matches("const ")
+            .trim_start_matches("async ")
+            .trim_start_matches("unsafe ");
+        let Some(rest) = t.strip_prefix("fn ") else {
+            continue;
+        };
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect();
+        // the body: from the first `{` after the signature to its matching `}`
+        let (mut depth, mut opened) = (0usize, false);
+        let mut end = None;
+        'scan: for (j, l) in lines.iter().enumerate().skip(i) {
+            for c in l.chars() {
+                match c {
+                    ';' if !opened && depth == 0 => break 'scan,
+                    '{' => {
+                        depth += 1;
+                        opened = true;
+                    }
+                    '}' => {
+                        depth = depth.saturating_sub(1);
+                        if opened && depth == 0 {
+                            end = Some(j);
+                            break 'scan;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if let Some(end) = end {
+            out.push((name, i + 1, end - i + 1));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -431,6 +482,15 @@ mod tests {
             BTreeSet::from([vec!["message".to_owned()]])
         );
         assert!(circles(&g).is_empty());
+    }
+
+    #[test]
+    fn function_lengths_count_from_fn_to_the_closing_brace() {
+        let text = "fn a() {\n    let x = 1;\n}\npub async fn b(\n    y: u8,\n) -> u8 {\n    if y > 0 { y } else { 0 }\n}\ntrait T { fn c(&self); }\n#[cfg(test)]\nfn t() {\n}\n";
+        assert_eq!(
+            function_lengths(text),
+            vec![("a".to_owned(), 1, 3), ("b".to_owned(), 4, 5)]
+        );
     }
 
     #[test]

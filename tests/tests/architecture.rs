@@ -293,3 +293,29 @@ fn no_module_import_circles() {
     }
     assert!(found.is_empty(), "import circles:\n{}", found.join("\n"));
 }
+
+/// The longest a function may be outside tests (lines from `fn` to its closing brace).
+const MAX_FUNCTION_LINES: usize = 100;
+
+/// No function of any crate's `src/` (binaries included) is over 100 lines.
+#[test]
+fn no_function_over_100_lines() {
+    let mut long = Vec::new();
+    for dir in crate_src_dirs() {
+        for (rel, text) in sources(&dir) {
+            for (name, line, n) in m2v_tests::modules::function_lengths(&text) {
+                if n > MAX_FUNCTION_LINES {
+                    long.push(format!(
+                        "{}/{rel}:{line}: {name} is {n} lines",
+                        dir.display()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        long.is_empty(),
+        "functions over {MAX_FUNCTION_LINES} lines:\n{}",
+        long.join("\n")
+    );
+}

@@ -713,62 +713,59 @@ impl EmbedConfig {
 
     /// Checks every value; `file` names the source in errors.
     pub fn validate(&self, file: &str) -> Result<()> {
-        let bad = |detail: String| {
-            Err(ModelError::Config {
-                file: file.into(),
-                detail,
-            })
-        };
-        let pos = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                bad(format!("{name} = {v}: must be a finite number > 0"))
-            }
-        };
-        let nonneg = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                bad(format!("{name} = {v}: must be a finite number >= 0"))
-            }
-        };
-        pos("data.fps", self.data.fps)?;
-        pos("loss.margin", self.loss.margin)?;
-        pos("loss.tcn_positive_s", self.loss.tcn_positive_s)?;
-        pos("loss.tcn_negative_s", self.loss.tcn_negative_s)?;
-        pos("loss.tcc_temperature", self.loss.tcc_temperature)?;
-        nonneg("loss.tcc_variance_lambda", self.loss.tcc_variance_lambda)?;
-        nonneg("loss.m2vt_weight", self.loss.m2vt_weight)?;
-        pos("train.lr", self.train.lr)?;
-        nonneg("train.weight_decay", self.train.weight_decay)?;
-        nonneg("augment.brightness", self.augment.brightness)?;
-        nonneg("augment.contrast", self.augment.contrast)?;
-        nonneg("augment.saturation", self.augment.saturation)?;
+        self.check_scalars(file)?;
+        self.check_upper_bounds(file)?;
+        self.check_batches(file)?;
+        self.check_parts(file)
+    }
+
+    /// The loss, training and augmentation numbers: finite, positive where they must be.
+    fn check_scalars(&self, file: &str) -> Result<()> {
+        pos(file, "data.fps", self.data.fps)?;
+        pos(file, "loss.margin", self.loss.margin)?;
+        pos(file, "loss.tcn_positive_s", self.loss.tcn_positive_s)?;
+        pos(file, "loss.tcn_negative_s", self.loss.tcn_negative_s)?;
+        pos(file, "loss.tcc_temperature", self.loss.tcc_temperature)?;
+        nonneg(
+            file,
+            "loss.tcc_variance_lambda",
+            self.loss.tcc_variance_lambda,
+        )?;
+        nonneg(file, "loss.m2vt_weight", self.loss.m2vt_weight)?;
+        pos(file, "train.lr", self.train.lr)?;
+        nonneg(file, "train.weight_decay", self.train.weight_decay)?;
+        nonneg(file, "augment.brightness", self.augment.brightness)?;
+        nonneg(file, "augment.contrast", self.augment.contrast)?;
+        nonneg(file, "augment.saturation", self.augment.saturation)?;
         if self.loss.tcn_negative_s <= self.loss.tcn_positive_s {
-            return bad(format!(
-                "loss.tcn_negative_s = {} must exceed loss.tcn_positive_s = {}",
-                self.loss.tcn_negative_s, self.loss.tcn_positive_s
-            ));
+            return bad(
+                file,
+                format!(
+                    "loss.tcn_negative_s = {} must exceed loss.tcn_positive_s = {}",
+                    self.loss.tcn_negative_s, self.loss.tcn_positive_s
+                ),
+            );
         }
         if !(self.augment.crop_scale_min > 0.0 && self.augment.crop_scale_min <= 1.0) {
-            return bad(format!(
-                "augment.crop_scale_min = {}: must be in (0, 1]",
-                self.augment.crop_scale_min
-            ));
+            return bad(
+                file,
+                format!(
+                    "augment.crop_scale_min = {}: must be in (0, 1]",
+                    self.augment.crop_scale_min
+                ),
+            );
         }
         if self.train.epochs == 0 {
-            return bad("train.epochs = 0: nothing to train".into());
+            return bad(file, "train.epochs = 0: nothing to train".into());
         }
-        // upper bounds: what a run can do at all, checked before anything is allocated
-        let at_most = |name: &str, v: f64, max: f64, why: &str| -> Result<()> {
-            if v <= max {
-                Ok(())
-            } else {
-                bad(format!("{name} = {v}: must be at most {max} ({why})"))
-            }
-        };
+        Ok(())
+    }
+
+    /// What a run can do at all, checked before anything is allocated: input sizes,
+    /// layer widths and counts.
+    fn check_upper_bounds(&self, file: &str) -> Result<()> {
         at_most(
+            file,
             "data.fps",
             self.data.fps,
             1000.0,
@@ -779,9 +776,16 @@ impl EmbedConfig {
             ("augment.contrast", self.augment.contrast),
             ("augment.saturation", self.augment.saturation),
         ] {
-            at_most(name, v, 1.0, "the factor 1 +- this must not turn negative")?;
+            at_most(
+                file,
+                name,
+                v,
+                1.0,
+                "the factor 1 +- this must not turn negative",
+            )?;
         }
         at_most(
+            file,
             "segmenter.input_noise",
             self.segmenter.input_noise,
             1.0,
@@ -792,10 +796,13 @@ impl EmbedConfig {
         if !(crate::limits::MIN_INPUT_SIDE..=side).contains(&w)
             || !(crate::limits::MIN_INPUT_SIDE..=side).contains(&h)
         {
-            return bad(format!(
-                "model.size = {w}x{h}: each side must be in {}..={side}",
-                crate::limits::MIN_INPUT_SIDE
-            ));
+            return bad(
+                file,
+                format!(
+                    "model.size = {w}x{h}: each side must be in {}..={side}",
+                    crate::limits::MIN_INPUT_SIDE
+                ),
+            );
         }
         let width = crate::limits::MAX_WIDTH;
         for (name, v) in [
@@ -805,7 +812,7 @@ impl EmbedConfig {
             ("segmenter.hidden", self.segmenter.hidden),
         ] {
             if v > width {
-                return bad(format!("{name} = {v}: at most {width}"));
+                return bad(file, format!("{name} = {v}: at most {width}"));
             }
         }
         for (name, v, max) in [
@@ -829,30 +836,43 @@ impl EmbedConfig {
             ("semi.epochs", self.semi.epochs, 100_000),
         ] {
             if v > max {
-                return bad(format!("{name} = {v}: at most {max}"));
+                return bad(file, format!("{name} = {v}: at most {max}"));
             }
         }
+        Ok(())
+    }
+
+    /// The data's fold and held-out slice, and what one batch holds.
+    fn check_batches(&self, file: &str) -> Result<()> {
+        let (w, h) = (self.model.size.width, self.model.size.height);
         if let Some(c) = &self.data.crossfit
             && let Err(detail) = parse_crossfit(c)
         {
-            return bad(format!("data.crossfit = {c:?}: {detail}"));
+            return bad(file, format!("data.crossfit = {c:?}: {detail}"));
         }
         if self.data.eval_frames == 0 {
             return bad(
+                file,
                 "data.eval_frames = 0: at least 1 (the held-out 1-NN of every epoch)".into(),
             );
         }
         // one batch of float images must fit in memory (16 GiB, far beyond a CPU run)
         let batch_bytes = self.train.batch as u64 * u64::from(w) * u64::from(h) * 3 * 4;
         if batch_bytes > 16 << 30 {
-            return bad(format!(
-                "train.batch = {} of {w}x{h} images is {:.1} GiB of input alone: at most 16 GiB",
-                self.train.batch,
-                batch_bytes as f64 / f64::from(1u32 << 30)
-            ));
+            return bad(
+                file,
+                format!(
+                    "train.batch = {} of {w}x{h} images is {:.1} GiB of input alone: at most 16 GiB",
+                    self.train.batch,
+                    batch_bytes as f64 / f64::from(1u32 << 30)
+                ),
+            );
         }
         if self.train.batch < 4 {
-            return bad(format!("train.batch = {}: at least 4", self.train.batch));
+            return bad(
+                file,
+                format!("train.batch = {}: at least 4", self.train.batch),
+            );
         }
         let class_batches = matches!(
             self.loss.kind,
@@ -862,58 +882,118 @@ impl EmbedConfig {
             && (self.loss.classes_per_batch < 2
                 || self.loss.classes_per_batch > self.train.batch / 2)
         {
-            return bad(format!(
-                "loss.classes_per_batch = {}: between 2 and batch / 2",
-                self.loss.classes_per_batch
-            ));
+            return bad(
+                file,
+                format!(
+                    "loss.classes_per_batch = {}: between 2 and batch / 2",
+                    self.loss.classes_per_batch
+                ),
+            );
         }
         if self.loss.kind == LossKind::Tcc
             && (self.loss.tcc_frames < 2 || 2 * self.loss.tcc_frames > self.train.batch)
         {
-            return bad(format!(
-                "loss.tcc_frames = {}: between 2 and batch / 2",
-                self.loss.tcc_frames
-            ));
+            return bad(
+                file,
+                format!(
+                    "loss.tcc_frames = {}: between 2 and batch / 2",
+                    self.loss.tcc_frames
+                ),
+            );
         }
         if self.model.embedding_dim < 1 || self.model.head_channels < 1 || self.model.head_fc < 1 {
-            return bad("model.embedding_dim, head_channels and head_fc must be >= 1".into());
+            return bad(
+                file,
+                "model.embedding_dim, head_channels and head_fc must be >= 1".into(),
+            );
         }
         if self.model.small_channels.iter().any(|&c| c < 1) {
-            return bad("model.small_channels must be >= 1".into());
+            return bad(file, "model.small_channels must be >= 1".into());
         }
-        pos("segmenter.lr", self.segmenter.lr)?;
-        nonneg("segmenter.input_noise", self.segmenter.input_noise)?;
-        nonneg("segmenter.causal_weight", self.segmenter.causal_weight)?;
-        pos("pose.lr", self.pose.lr)?;
-        nonneg("pose.noise_variance", self.pose.noise_variance)?;
-        nonneg("semi.tolerance", self.semi.tolerance)?;
+        Ok(())
+    }
+
+    /// The segmenter's, pose network's and semi-supervision's settings, and the split.
+    fn check_parts(&self, file: &str) -> Result<()> {
+        pos(file, "segmenter.lr", self.segmenter.lr)?;
+        nonneg(file, "segmenter.input_noise", self.segmenter.input_noise)?;
+        nonneg(
+            file,
+            "segmenter.causal_weight",
+            self.segmenter.causal_weight,
+        )?;
+        pos(file, "pose.lr", self.pose.lr)?;
+        nonneg(file, "pose.noise_variance", self.pose.noise_variance)?;
+        nonneg(file, "semi.tolerance", self.semi.tolerance)?;
         if self.segmenter.hidden < 1
             || self.segmenter.window < 2
             || self.segmenter.batch < 1
             || self.segmenter.steps < 1
         {
-            return bad("segmenter.hidden, batch, steps must be >= 1 and window >= 2".into());
+            return bad(
+                file,
+                "segmenter.hidden, batch, steps must be >= 1 and window >= 2".into(),
+            );
         }
         if self.pose.steps < 1 || self.pose.batch < 1 || self.pose.noise_passes < 1 {
-            return bad("pose.steps, batch and noise_passes must be >= 1".into());
+            return bad(
+                file,
+                "pose.steps, batch and noise_passes must be >= 1".into(),
+            );
         }
         if self.semi.max_rounds < 1 || self.semi.top_k < 1 {
-            return bad("semi.max_rounds and top_k must be >= 1".into());
+            return bad(file, "semi.max_rounds and top_k must be >= 1".into());
         }
         if self.semi.epochs == 0 && !self.semi.segmenter_pseudo {
-            return bad("semi.epochs = 0 keeps the embedding, and with semi.segmenter_pseudo = false the segmenter would retrain on the same labels each round: set segmenter_pseudo = true, or epochs >= 1".into());
+            return bad(file, "semi.epochs = 0 keeps the embedding, and with semi.segmenter_pseudo = false the segmenter would retrain on the same labels each round: set segmenter_pseudo = true, or epochs >= 1".into());
         }
         let c = self.semi.min_confidence;
         if !(0.0..=1.0).contains(&c) {
-            return bad(format!(
-                "semi.min_confidence = {c}: a probability, between 0 and 1"
-            ));
+            return bad(
+                file,
+                format!("semi.min_confidence = {c}: a probability, between 0 and 1"),
+            );
         }
         parse_split(&self.data.split).map_err(|detail| ModelError::Config {
             file: file.into(),
             detail,
         })?;
         Ok(())
+    }
+}
+
+/// A [`ModelError::Config`] about `file`.
+fn bad<T>(file: &str, detail: String) -> Result<T> {
+    Err(ModelError::Config {
+        file: file.into(),
+        detail,
+    })
+}
+
+/// `v` must be finite and > 0.
+fn pos(file: &str, name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        bad(file, format!("{name} = {v}: must be a finite number > 0"))
+    }
+}
+
+/// `v` must be finite and >= 0.
+fn nonneg(file: &str, name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        bad(file, format!("{name} = {v}: must be a finite number >= 0"))
+    }
+}
+
+/// `v` must be at most `max` (`why` says why).
+fn at_most(file: &str, name: &str, v: f64, max: f64, why: &str) -> Result<()> {
+    if v <= max {
+        Ok(())
+    } else {
+        bad(file, format!("{name} = {v}: must be at most {max} ({why})"))
     }
 }
 
