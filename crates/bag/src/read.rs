@@ -402,23 +402,8 @@ impl<'a> Bag<'a> {
                 _ => {} // indexes, attachments, unknown records: not needed to read messages
             }
         }
-        match footer_end {
-            Some(end) if data.len() - end == 8 && &data[end..] == MAGIC => bag.complete = true,
-            Some(end) => {
-                return Err(BagError::Format {
-                    path: name.to_owned(),
-                    offset: end as u64,
-                    detail: "the footer is not followed by the closing MCAP magic".into(),
-                });
-            }
-            None => {
-                return Err(truncated(
-                    name,
-                    data.len() as u64,
-                    "data section (no footer)",
-                ));
-            }
-        }
+        check_closed(data, footer_end, name)?;
+        bag.complete = true;
         bag.discover_chunk_channels();
         Ok(bag)
     }
@@ -766,5 +751,23 @@ impl<'a> Iterator for Messages<'_, 'a> {
             }
         }
         self.heap.pop().map(|Reverse(ByKey(_, m))| Ok(m))
+    }
+}
+
+/// The file must end with the closing magic right after its footer (`footer_end`): an
+/// error when something else follows the footer, or when there is none.
+fn check_closed(data: &[u8], footer_end: Option<usize>, name: &str) -> Result<(), BagError> {
+    match footer_end {
+        Some(end) if data.len() - end == 8 && &data[end..] == MAGIC => Ok(()),
+        Some(end) => Err(BagError::Format {
+            path: name.to_owned(),
+            offset: end as u64,
+            detail: "the footer is not followed by the closing MCAP magic".into(),
+        }),
+        None => Err(truncated(
+            name,
+            data.len() as u64,
+            "data section (no footer)",
+        )),
     }
 }

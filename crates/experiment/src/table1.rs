@@ -495,27 +495,7 @@ fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> anyh
         }
     }
     pb.finish_and_clear();
-    // the table shows every cell its OUT holds: cells of earlier runs with other --rows or
-    // --columns (same settings: experiment.json) are read back, not dropped
-    for &seed in &seeds {
-        for (ri, row) in ROWS.iter().enumerate() {
-            for (ci, kind) in COLUMNS.iter().enumerate() {
-                if rows.contains(row) && columns.contains(kind) {
-                    continue;
-                }
-                let json = c
-                    .cell_dir(row.name(), seed)
-                    .join(format!("{}.json", kind.name()));
-                if json.is_file() {
-                    let text = std::fs::read_to_string(&json)
-                        .with_context(|| format!("reading {}", json.display()))?;
-                    let r: EvalReport = serde_json::from_str(&text)
-                        .with_context(|| format!("{}: not a cell's report", json.display()))?;
-                    reports.entry((ri, ci)).or_default().push(r);
-                }
-            }
-        }
-    }
+    read_earlier_cells(c, &seeds, rows, columns, &mut reports)?;
     let mut cells: BTreeMap<String, BTreeMap<String, CellScore>> = BTreeMap::new();
     let (mut test_trials, mut test_frames) = (0, 0);
     for ((ri, ci), rs) in &reports {
@@ -544,6 +524,37 @@ fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> anyh
         cells,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// The table shows every cell its OUT holds: the cells of earlier runs with other
+/// `--rows` or `--columns` (same settings: experiment.json) are read back, not dropped.
+fn read_earlier_cells(
+    c: &Common,
+    seeds: &[u64],
+    rows: &[Row],
+    columns: &[Kind],
+    reports: &mut BTreeMap<(usize, usize), Vec<EvalReport>>,
+) -> anyhow::Result<()> {
+    for &seed in seeds {
+        for (ri, row) in ROWS.iter().enumerate() {
+            for (ci, kind) in COLUMNS.iter().enumerate() {
+                if rows.contains(row) && columns.contains(kind) {
+                    continue;
+                }
+                let json = c
+                    .cell_dir(row.name(), seed)
+                    .join(format!("{}.json", kind.name()));
+                if json.is_file() {
+                    let text = std::fs::read_to_string(&json)
+                        .with_context(|| format!("reading {}", json.display()))?;
+                    let r: EvalReport = serde_json::from_str(&text)
+                        .with_context(|| format!("{}: not a cell's report", json.display()))?;
+                    reports.entry((ri, ci)).or_default().push(r);
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// LOUO figures published on JIGSAWS Suturing video, to sit beside ours: Lea et al.'s

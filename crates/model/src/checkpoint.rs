@@ -337,26 +337,7 @@ pub fn validate(m: &ModelToml, path: &Path) -> Result<()> {
         }
     }
     if let Some(p) = &m.pose {
-        if p.keys.is_empty() {
-            return bad("[pose] keys: no network".into());
-        }
-        let finite = p.scale.mean.iter().flatten().all(|v| v.is_finite())
-            && p.scale
-                .std
-                .iter()
-                .flatten()
-                .all(|v| v.is_finite() && *v > 0.0);
-        if !finite {
-            return bad(
-                "[pose.scale]: means must be finite, standard deviations finite and > 0".into(),
-            );
-        }
-        if !(p.noise_variance.is_finite() && (0.0..=1.0).contains(&p.noise_variance)) {
-            return bad(format!(
-                "[pose] noise_variance = {}: must be in 0..=1 (images are in [0, 1])",
-                p.noise_variance
-            ));
-        }
+        validate_pose(p, path)?;
     }
     if let Some(s) = &m.segmenter
         && !(s.test_accuracy.is_finite() && (0.0..=1.0).contains(&s.test_accuracy))
@@ -370,6 +351,32 @@ pub fn validate(m: &ModelToml, path: &Path) -> Result<()> {
     m.training
         .config
         .validate(&format!("{} [training.config]", path.display()))
+}
+
+/// The `[pose]` part of a model.toml.
+fn validate_pose(p: &PosePart, path: &Path) -> Result<()> {
+    let bad = |detail: String| Err(checkpoint_err(path, detail));
+    if p.keys.is_empty() {
+        return bad("[pose] keys: no network".into());
+    }
+    let finite = p.scale.mean.iter().flatten().all(|v| v.is_finite())
+        && p.scale
+            .std
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite() && *v > 0.0);
+    if !finite {
+        return bad(
+            "[pose.scale]: means must be finite, standard deviations finite and > 0".into(),
+        );
+    }
+    if !(p.noise_variance.is_finite() && (0.0..=1.0).contains(&p.noise_variance)) {
+        return bad(format!(
+            "[pose] noise_variance = {}: must be in 0..=1 (images are in [0, 1])",
+            p.noise_variance
+        ));
+    }
+    Ok(())
 }
 
 /// The path of a part's file.

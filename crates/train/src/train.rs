@@ -238,37 +238,46 @@ fn batch_loss(
                 )?)
             }
         }
-        LossKind::Tcc => {
-            let f = l.tcc_frames;
-            let mut total: Option<Tensor> = None;
-            let pairs = n / (2 * f);
-            for k in 0..pairs {
-                let (u0, v0) = (2 * k * f, (2 * k + 1) * f);
-                let steps = |lo: usize| -> Result<Tensor> {
-                    let s: Vec<f32> = refs[lo..lo + f]
-                        .iter()
-                        .map(|&(v, i)| i as f32 / set.videos[v].len().max(1) as f32)
-                        .collect();
-                    Ok(Tensor::f_from_slice(&s)?.f_to_device(emb.device())?)
-                };
-                let loss = tcc::tcc_loss(
-                    &emb.f_narrow(0, u0 as i64, f as i64)?,
-                    &emb.f_narrow(0, v0 as i64, f as i64)?,
-                    &steps(u0)?,
-                    &steps(v0)?,
-                    l.tcc_temperature,
-                    l.tcc_variance_lambda,
-                )?;
-                total = Some(match total {
-                    None => loss,
-                    Some(t) => t.f_add(&loss)?,
-                });
-            }
-            match total {
-                Some(t) => Some(t.f_div_scalar(pairs as f64)?),
-                None => None,
-            }
-        }
+        LossKind::Tcc => tcc_batch_loss(l, emb, refs, set)?,
+    })
+}
+
+/// TCC over consecutive pairs of `tcc_frames`-frame clips of the batch, averaged.
+fn tcc_batch_loss(
+    l: &m2v_model::config::LossConfig,
+    emb: &Tensor,
+    refs: &[FrameRef],
+    set: &FrameSet,
+) -> Result<Option<Tensor>> {
+    let n = refs.len();
+    let f = l.tcc_frames;
+    let mut total: Option<Tensor> = None;
+    let pairs = n / (2 * f);
+    for k in 0..pairs {
+        let (u0, v0) = (2 * k * f, (2 * k + 1) * f);
+        let steps = |lo: usize| -> Result<Tensor> {
+            let s: Vec<f32> = refs[lo..lo + f]
+                .iter()
+                .map(|&(v, i)| i as f32 / set.videos[v].len().max(1) as f32)
+                .collect();
+            Ok(Tensor::f_from_slice(&s)?.f_to_device(emb.device())?)
+        };
+        let loss = tcc::tcc_loss(
+            &emb.f_narrow(0, u0 as i64, f as i64)?,
+            &emb.f_narrow(0, v0 as i64, f as i64)?,
+            &steps(u0)?,
+            &steps(v0)?,
+            l.tcc_temperature,
+            l.tcc_variance_lambda,
+        )?;
+        total = Some(match total {
+            None => loss,
+            Some(t) => t.f_add(&loss)?,
+        });
+    }
+    Ok(match total {
+        Some(t) => Some(t.f_div_scalar(pairs as f64)?),
+        None => None,
     })
 }
 
