@@ -492,13 +492,6 @@ pub fn with_habits(
     seconds: f64,
     rng: &mut ChaCha8Rng,
 ) -> SegmentPlan {
-    let rnd3 = |rng: &mut ChaCha8Rng, z0: f64| {
-        Vector3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(z0..1.0),
-        )
-    };
     // this time's scatter of the targets around the habitual ones, of the moments the
     // tool reaches them, and of how hard the jaws close or how far they open
     for keys in &mut plan.keys {
@@ -518,9 +511,46 @@ pub fn with_habits(
             keys[i].t = t.clamp(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo));
         }
     }
-    // corrective moves: an offset wandering between random points every period,
-    // from and back to zero, added to the path (it never splits the gesture's moves);
-    // a resting tool may instead stay still
+    add_wander(&mut plan, style, seconds, rng);
+    // the first long move goes round by the surgeon's side of approach, and wanders
+    for (a, keys) in plan.keys.iter_mut().enumerate() {
+        let len = match keys.get(1) {
+            Some(k1) => (k1.pos - keys[0].pos).norm(),
+            None => continue,
+        };
+        if len < 0.004 {
+            continue;
+        }
+        let mid = interp(keys, keys[1].t * 0.5);
+        let off = Vector3::from(style.approach[a]) * len + rnd3(rng, 0.0) * style.detour_m;
+        keys.insert(
+            1,
+            Key {
+                pos: mid.pos + off,
+                ..mid
+            },
+        );
+    }
+    add_regrasps(&mut plan, style, rng);
+    plan.pause = rng
+        .random_bool(style.hesitation.clamp(0.0, 1.0))
+        .then(|| (rng.random_range(0.2..0.7), rng.random_range(0.15..0.35)));
+    plan
+}
+
+/// A random vector, x and y in -1..1, z in z0..1.
+fn rnd3(rng: &mut ChaCha8Rng, z0: f64) -> Vector3<f64> {
+    Vector3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(z0..1.0),
+    )
+}
+
+/// Corrective moves: an offset wandering between random points every period, from and
+/// back to zero, added to the path (it never splits the gesture's moves); a resting tool
+/// may instead stay still.
+fn add_wander(plan: &mut SegmentPlan, style: &SurgeonStyle, seconds: f64, rng: &mut ChaCha8Rng) {
     for (a, keys) in plan.keys.iter().enumerate() {
         let path: f64 = keys.windows(2).map(|w| (w[1].pos - w[0].pos).norm()).sum();
         let resting = path < 0.004;
@@ -556,26 +586,10 @@ pub fn with_habits(
         knots.push(Key { t: 1.0, ..knots[0] });
         plan.wander[a] = knots;
     }
-    // the first long move goes round by the surgeon's side of approach, and wanders
-    for (a, keys) in plan.keys.iter_mut().enumerate() {
-        let len = match keys.get(1) {
-            Some(k1) => (k1.pos - keys[0].pos).norm(),
-            None => continue,
-        };
-        if len < 0.004 {
-            continue;
-        }
-        let mid = interp(keys, keys[1].t * 0.5);
-        let off = Vector3::from(style.approach[a]) * len + rnd3(rng, 0.0) * style.detour_m;
-        keys.insert(
-            1,
-            Key {
-                pos: mid.pos + off,
-                ..mid
-            },
-        );
-    }
-    // a grasp that slips: the jaws open, the tool backs off and closes again
+}
+
+/// A grasp that slips: the jaws open, the tool backs off and closes again.
+fn add_regrasps(plan: &mut SegmentPlan, style: &SurgeonStyle, rng: &mut ChaCha8Rng) {
     for keys in &mut plan.keys {
         if !rng.random_bool(style.regrasp.clamp(0.0, 1.0)) {
             continue;
@@ -603,10 +617,6 @@ pub fn with_habits(
             );
         }
     }
-    plan.pause = rng
-        .random_bool(style.hesitation.clamp(0.0, 1.0))
-        .then(|| (rng.random_range(0.2..0.7), rng.random_range(0.15..0.35)));
-    plan
 }
 
 /// Segment time with the hesitation: time stands still for `len` from `at`.

@@ -225,7 +225,36 @@ pub fn compute(
             t.kinematics.len()
         )));
     }
-    // labels
+    let labels = label_stats(all, fps);
+    let (tip_speed_mm_s, gripper_rad) = motion_stats(all, fps);
+    let (knn_accuracy, majority_accuracy, test_frames) = nearest_neighbour(all, train, test)?;
+    Ok(Stats {
+        fps,
+        trials: all.len(),
+        gestures_per_trial: labels.segments as f64 / all.len() as f64,
+        mean_segment_s: labels.mean_segment_s,
+        share_of_frames: labels.share_of_frames,
+        transitions: labels.transitions,
+        tip_speed_mm_s,
+        gripper_rad,
+        knn_accuracy,
+        gradient_boosting_accuracy: None,
+        majority_accuracy,
+        test_frames,
+    })
+}
+
+/// The annotations' statistics of a set.
+struct LabelStats {
+    segments: usize,
+    mean_segment_s: BTreeMap<String, f64>,
+    share_of_frames: BTreeMap<String, f64>,
+    transitions: Vec<(String, usize)>,
+}
+
+/// Segments, their mean length per gesture, each gesture's share of the frames and the
+/// transitions between gestures, most frequent first.
+fn label_stats(all: &[TrialSeries], fps: f64) -> LabelStats {
     let mut frames: BTreeMap<Gesture, usize> = BTreeMap::new();
     let mut seg_frames: BTreeMap<Gesture, (usize, usize)> = BTreeMap::new();
     let mut transitions: BTreeMap<(Gesture, Gesture), usize> = BTreeMap::new();
@@ -260,8 +289,17 @@ pub fn compute(
         .map(|((a, b), n)| (format!("{}>{}", a.code(), b.code()), n))
         .collect();
     transitions.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    LabelStats {
+        segments,
+        mean_segment_s,
+        share_of_frames,
+        transitions,
+    }
+}
 
-    // motion
+/// The tool tips' speed percentiles (10, 50, 90 %, mm/s) and the grippers' angle
+/// percentiles (5, 95 %, rad), both arms.
+fn motion_stats(all: &[TrialSeries], fps: f64) -> ([f64; 3], [f64; 2]) {
     let mut speeds = Vec::new();
     let mut grippers = Vec::new();
     for t in all {
@@ -290,8 +328,20 @@ pub fn compute(
         percentile(&mut grippers, 0.05),
         percentile(&mut grippers, 0.95),
     ];
+    (tip_speed_mm_s, gripper_rad)
+}
 
-    // classifiers
+/// The 1-NN classifier on standardised kinematics rows (train trials -> test trials),
+/// and the majority class, as accuracies over the test frames, and their number.
+fn nearest_neighbour(
+    all: &[TrialSeries],
+    train: &[usize],
+    test: &[usize],
+) -> Result<(f64, f64, usize), DataError> {
+    let bad = |detail: String| DataError::Layout {
+        path: "stats".into(),
+        detail,
+    };
     if train.is_empty() || test.is_empty() {
         return Err(bad(
             "the paper split needs at least 2 trials per surgeon (a train and a test trial)".into(),
@@ -339,20 +389,11 @@ pub fn compute(
             n_test += 1;
         }
     }
-    Ok(Stats {
-        fps,
-        trials: all.len(),
-        gestures_per_trial: segments as f64 / all.len() as f64,
-        mean_segment_s,
-        share_of_frames,
-        transitions,
-        tip_speed_mm_s,
-        gripper_rad,
-        knn_accuracy: ok_knn as f64 / n_test.max(1) as f64,
-        gradient_boosting_accuracy: None,
-        majority_accuracy: ok_major as f64 / n_test.max(1) as f64,
-        test_frames: n_test,
-    })
+    Ok((
+        ok_knn as f64 / n_test.max(1) as f64,
+        ok_major as f64 / n_test.max(1) as f64,
+        n_test,
+    ))
 }
 
 /// One statistic beside the real figure.

@@ -308,6 +308,30 @@ fn copy_tree(from: &Path, to: &Path, skipped: &[&str]) -> Result<(), DataError> 
     Ok(())
 }
 
+/// The meta file and the splits of `source`, without the lines of skipped trials.
+fn copy_setup(
+    ds: &Dataset,
+    source: &Path,
+    out: &Path,
+    task_dir: &Path,
+    report: &TwinReport,
+) -> Result<(), DataError> {
+    let skipped: Vec<&str> = report.skipped.iter().map(|s| s.0.as_str()).collect();
+    let meta = ds.task_dir().join("meta_file_Suturing.txt");
+    if meta.is_file() {
+        let text = std::fs::read_to_string(&meta).map_err(io_err(&meta))?;
+        write_new(
+            &task_dir.join("meta_file_Suturing.txt"),
+            &without(&text, &skipped),
+        )?;
+    }
+    let setup = source.join("Experimental_setup");
+    if setup.is_dir() {
+        copy_tree(&setup, &out.join("Experimental_setup"), &skipped)?;
+    }
+    Ok(())
+}
+
 /// Writes the twin of `source` under `out` (`out/Suturing/...`; never over an existing
 /// one) with videos of `width` x `height` at 30 fps; `progress(done, total)` in frames.
 /// A trial whose files are malformed, or that cannot be placed in the scene, is skipped
@@ -400,19 +424,6 @@ pub fn twin(
         report.maps.push((t.name.clone(), map));
     }
     progress(total, total);
-    // the meta file and the splits, without the lines of skipped trials
-    let skipped: Vec<&str> = report.skipped.iter().map(|s| s.0.as_str()).collect();
-    let meta = ds.task_dir().join("meta_file_Suturing.txt");
-    if meta.is_file() {
-        let text = std::fs::read_to_string(&meta).map_err(io_err(&meta))?;
-        write_new(
-            &task_dir.join("meta_file_Suturing.txt"),
-            &without(&text, &skipped),
-        )?;
-    }
-    let setup = source.join("Experimental_setup");
-    if setup.is_dir() {
-        copy_tree(&setup, &out.join("Experimental_setup"), &skipped)?;
-    }
+    copy_setup(&ds, source, out, &task_dir, &report)?;
     Ok(report)
 }

@@ -56,54 +56,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .map(|b| b.file_metadata(&rel));
         match complete {
             Some(md) => parts.push((rel, md)),
-            None => {
-                // unfinished (SIGKILL: no summary, no footer): recover it into a new file
-                let stem = rel.trim_end_matches(".mcap").to_owned();
-                let out_path = dir.join(format!("{stem}.reindexed.mcap"));
-                if out_path.exists() {
-                    // an earlier reindex recovered it already: index that file
-                    let done = std::fs::read(&out_path)
-                        .with_context(|| format!("reading {}", out_path.display()))?;
-                    let rel = file_name(&out_path);
-                    match Bag::parse(&done, &out_path.display().to_string()) {
-                        Ok(b) if b.complete => {
-                            println!("{}: recovered earlier into {rel}", file.display());
-                            parts.push((rel.clone(), b.file_metadata(&rel)));
-                            continue;
-                        }
-                        _ => bail!(
-                            "{}: exists but is not a complete bag: remove it to recover {} again",
-                            out_path.display(),
-                            file.display()
-                        ),
-                    }
-                }
-                let (reports, summary) =
-                    match m2v_bag::recover_into(&[(bytes, name.clone())], &out_path) {
-                        Ok(r) => r,
-                        Err(e) => {
-                            // nothing in it could be kept (killed before its first chunk
-                            // closed): the other files are still indexed
-                            eprintln!("{}: skipped: {e:#}", file.display());
-                            continue;
-                        }
-                    };
-                let (messages, chunks) = reports
-                    .iter()
-                    .fold((0, 0), |(m, c), (_, r)| (m + r.messages, c + r.chunks_ok));
-                println!(
-                    "{}: unfinished; recovered {messages} messages from {chunks} chunks into {}",
-                    file.display(),
-                    out_path.display()
-                );
-                let rel = file_name(&out_path);
-                let mut md = summary.metadata;
-                md.relative_file_paths = vec![rel.clone()];
-                for f in &mut md.files {
-                    f.path.clone_from(&rel);
-                }
-                parts.push((rel, md));
-            }
+            None => parts.extend(recover_part(dir, file, bytes, &name, &rel)?),
         }
     }
     let Some(md) = BagMetadata::merge(&parts) else {
@@ -122,4 +75,61 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         md.relative_file_paths.join(", ")
     );
     Ok(())
+}
+
+/// An unfinished storage file (SIGKILL: no summary, no footer) recovered into
+/// `<stem>.reindexed.mcap` (or the one an earlier reindex wrote), with its metadata;
+/// `None` when nothing in it could be kept.
+fn recover_part(
+    dir: &Path,
+    file: &Path,
+    bytes: Vec<u8>,
+    name: &str,
+    rel: &str,
+) -> anyhow::Result<Option<(String, BagMetadata)>> {
+    // unfinished (SIGKILL: no summary, no footer): recover it into a new file
+    let stem = rel.trim_end_matches(".mcap").to_owned();
+    let out_path = dir.join(format!("{stem}.reindexed.mcap"));
+    if out_path.exists() {
+        // an earlier reindex recovered it already: index that file
+        let done =
+            std::fs::read(&out_path).with_context(|| format!("reading {}", out_path.display()))?;
+        let rel = file_name(&out_path);
+        match Bag::parse(&done, &out_path.display().to_string()) {
+            Ok(b) if b.complete => {
+                println!("{}: recovered earlier into {rel}", file.display());
+                let md = b.file_metadata(&rel);
+                return Ok(Some((rel, md)));
+            }
+            _ => bail!(
+                "{}: exists but is not a complete bag: remove it to recover {} again",
+                out_path.display(),
+                file.display()
+            ),
+        }
+    }
+    let (reports, summary) = match m2v_bag::recover_into(&[(bytes, name.to_owned())], &out_path) {
+        Ok(r) => r,
+        Err(e) => {
+            // nothing in it could be kept (killed before its first chunk
+            // closed): the other files are still indexed
+            eprintln!("{}: skipped: {e:#}", file.display());
+            return Ok(None);
+        }
+    };
+    let (messages, chunks) = reports
+        .iter()
+        .fold((0, 0), |(m, c), (_, r)| (m + r.messages, c + r.chunks_ok));
+    println!(
+        "{}: unfinished; recovered {messages} messages from {chunks} chunks into {}",
+        file.display(),
+        out_path.display()
+    );
+    let rel = file_name(&out_path);
+    let mut md = summary.metadata;
+    md.relative_file_paths = vec![rel.clone()];
+    for f in &mut md.files {
+        f.path.clone_from(&rel);
+    }
+    Ok(Some((rel, md)))
 }
