@@ -18,7 +18,7 @@ use crate::formats::{Arm, ArmState};
 use crate::layout::{Dataset, TrialFiles};
 use crate::resample::aligned_len;
 use crate::video::{ResampledReader, probe};
-use m2v_bag::{BagWriter, Compression, Qos, WriteConfig};
+use m2v_bag::{BagWriter, ChannelId, Compression, FileOut, Qos, WriteConfig};
 use motion2vec_msgs::RosMessage as _;
 use motion2vec_msgs::{
     builtin_interfaces::Time, geometry_msgs, motion2vec::Segment, sensor_msgs, std_msgs::Header,
@@ -121,50 +121,9 @@ pub fn convert(
     };
     let mut bag = BagWriter::create(out, cfg)?;
     let qos = Qos::default();
-    let cams = match images {
-        None => [
-            bag.add_topic::<sensor_msgs::Image>(topics::LEFT_IMAGE, &qos)?,
-            bag.add_topic::<sensor_msgs::Image>(topics::RIGHT_IMAGE, &qos)?,
-        ],
-        Some(_) => [
-            bag.add_topic::<sensor_msgs::CompressedImage>(
-                &topics::compressed(topics::LEFT_IMAGE),
-                &qos,
-            )?,
-            bag.add_topic::<sensor_msgs::CompressedImage>(
-                &topics::compressed(topics::RIGHT_IMAGE),
-                &qos,
-            )?,
-        ],
-    };
-    let arms = [
-        (
-            Arm::PsmL,
-            "/PSM1/measured_cp",
-            "/PSM1/jaw/measured_js",
-            "jaw",
-        ),
-        (
-            Arm::PsmR,
-            "/PSM2/measured_cp",
-            "/PSM2/jaw/measured_js",
-            "jaw",
-        ),
-        (
-            Arm::MtmL,
-            "/MTML/measured_cp",
-            "/MTML/gripper/measured_js",
-            "gripper",
-        ),
-        (
-            Arm::MtmR,
-            "/MTMR/measured_cp",
-            "/MTMR/gripper/measured_js",
-            "gripper",
-        ),
-    ];
+    let cams = add_cameras(&mut bag, images, &qos)?;
     let mut arm_ch = Vec::new();
-    for (_, cp, js, _) in &arms {
+    for (_, cp, js, _) in &ARMS {
         arm_ch.push((
             bag.add_topic::<geometry_msgs::PoseStamped>(cp, &qos)?,
             bag.add_topic::<sensor_msgs::JointState>(js, &qos)?,
@@ -184,35 +143,9 @@ pub fn convert(
             }
         }
         let stamp = (s as f64 * 1e9 / info[0].fps).round() as u64;
-        for (i, ch) in cams.iter().enumerate() {
-            let frame = if i == 0 {
-                "camera_left_optical"
-            } else {
-                "camera_right_optical"
-            };
-            match images {
-                None => {
-                    let img = sensor_msgs::Image::packed(
-                        header(stamp, frame),
-                        w,
-                        h,
-                        "rgb8",
-                        bufs[i].clone(),
-                    )?;
-                    bag.write(*ch, stamp, &img)?;
-                }
-                Some(c) => {
-                    let img = sensor_msgs::CompressedImage {
-                        header: header(stamp, frame),
-                        format: c.format_string().to_owned(),
-                        data: c.encode(&bufs[i], w, h)?,
-                    };
-                    bag.write(*ch, stamp, &img)?;
-                }
-            }
-        }
+        write_images(&mut bag, &cams, images, stamp, &bufs, (w, h))?;
         let row = &data.kinematics[s];
-        for ((arm, _, _, jname), (cp, js)) in arms.iter().zip(&arm_ch) {
+        for ((arm, _, _, jname), (cp, js)) in ARMS.iter().zip(&arm_ch) {
             let st = ArmState::from_row(row, *arm);
             bag.write(*cp, stamp, &pose(stamp, &st))?;
             bag.write(*js, stamp, &jaw(stamp, jname, st.gripper_angle))?;
@@ -233,6 +166,98 @@ pub fn convert(
     }
     bag.finish()?;
     Ok(written)
+}
+
+/// The arms of a JIGSAWS kinematics row: their pose topic, jaw or gripper topic, and
+/// the joint name of the jaw or gripper.
+const ARMS: [(Arm, &str, &str, &str); 4] = [
+    (
+        Arm::PsmL,
+        "/PSM1/measured_cp",
+        "/PSM1/jaw/measured_js",
+        "jaw",
+    ),
+    (
+        Arm::PsmR,
+        "/PSM2/measured_cp",
+        "/PSM2/jaw/measured_js",
+        "jaw",
+    ),
+    (
+        Arm::MtmL,
+        "/MTML/measured_cp",
+        "/MTML/gripper/measured_js",
+        "gripper",
+    ),
+    (
+        Arm::MtmR,
+        "/MTMR/measured_cp",
+        "/MTMR/gripper/measured_js",
+        "gripper",
+    ),
+];
+
+/// The two camera topics: raw images, or image_transport's compressed ones.
+fn add_cameras(
+    bag: &mut BagWriter<FileOut>,
+    images: Option<Compress>,
+    qos: &Qos,
+) -> Result<[ChannelId; 2], DataError> {
+    Ok(match images {
+        None => [
+            bag.add_topic::<sensor_msgs::Image>(topics::LEFT_IMAGE, qos)?,
+            bag.add_topic::<sensor_msgs::Image>(topics::RIGHT_IMAGE, qos)?,
+        ],
+        Some(_) => [
+            bag.add_topic::<sensor_msgs::CompressedImage>(
+                &topics::compressed(topics::LEFT_IMAGE),
+                qos,
+            )?,
+            bag.add_topic::<sensor_msgs::CompressedImage>(
+                &topics::compressed(topics::RIGHT_IMAGE),
+                qos,
+            )?,
+        ],
+    })
+}
+
+/// Both cameras' images of one frame (`bufs`: RGB8 of `size`), raw or compressed.
+fn write_images(
+    bag: &mut BagWriter<FileOut>,
+    cams: &[ChannelId; 2],
+    images: Option<Compress>,
+    stamp: u64,
+    bufs: &[Vec<u8>; 2],
+    (w, h): (u32, u32),
+) -> Result<(), DataError> {
+    for (i, ch) in cams.iter().enumerate() {
+        let frame = if i == 0 {
+            "camera_left_optical"
+        } else {
+            "camera_right_optical"
+        };
+        match images {
+            None => {
+                let img = sensor_msgs::Image::packed(
+                    header(stamp, frame),
+                    w,
+                    h,
+                    "rgb8",
+                    bufs[i].clone(),
+                )?;
+                bag.write(*ch, stamp, &img)?;
+            }
+            Some(c) => {
+                let img = sensor_msgs::CompressedImage {
+                    header: header(stamp, frame),
+                    format: c.format_string().to_owned(),
+                    data: c.encode(&bufs[i], w, h)?,
+                };
+                bag.write(*ch, stamp, &img)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// What [`compress_bag`] wrote.
