@@ -326,57 +326,73 @@ pub fn fit_predict(
             log::info!("CRF: NLL per frame {:?}", hist.last());
             labels_only(test.iter().map(|s| crf.viterbi(&z.apply(&s.x))).collect())
         }
-        Kind::Knn => {
-            let refs: Vec<tch::Tensor> = with_labels.iter().map(|s| to_tensor(&s.x)).collect();
-            let reference = tch::Tensor::f_cat(&refs, 0)?;
-            let labels: Vec<usize> = with_labels
-                .iter()
-                .flat_map(|s| s.y.iter().copied())
-                .collect();
-            anyhow::ensure!(
-                o.k <= labels.len(),
-                "--k {}: more neighbours than the {} labelled reference frames",
-                o.k,
-                labels.len()
-            );
-            labels_only(
-                test.iter()
-                    .map(|s| {
-                        m2v_train::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k)
-                    })
-                    .collect::<Result<_, _>>()?,
-            )
-        }
-        Kind::Rnn => {
-            let seqs: Vec<TrialSeq> = train
-                .iter()
-                .zip(labelled)
-                .map(|(s, l)| trial_seq(s, *l))
-                .collect();
-            let targets: Targets<'_> = seqs
-                .iter()
-                .filter(|s| s.labelled)
-                .map(|s| (s, s.truth.iter().map(|c| Some(*c)).collect()))
-                .collect();
-            let seg = train_segmenter(
-                &targets,
-                classes.len(),
-                &o.rnn,
-                o.seed,
-                &indicatif::ProgressBar::hidden(),
-            )?;
-            test.iter()
-                .map(|s| {
-                    let x = to_tensor(&s.x);
-                    let labels = match o.rnn_look_ahead {
-                        None => label_offline(&seg, &x)?,
-                        Some(l) => label_online(&seg, &x, l)?,
-                    };
-                    Ok(Predicted::from_frames(labels))
-                })
-                .collect::<anyhow::Result<_>>()?
-        }
+        Kind::Knn => knn_fit_predict(&with_labels, test, o)?,
+        Kind::Rnn => rnn_fit_predict(train, labelled, test, classes, o)?,
     })
+}
+
+/// k-NN of each test frame among the labelled training frames.
+fn knn_fit_predict(
+    with_labels: &[&Seq],
+    test: &[Seq],
+    o: &SeqOptions,
+) -> anyhow::Result<Vec<Predicted>> {
+    let labels_only = |ls: Vec<Vec<usize>>| ls.into_iter().map(Predicted::from).collect();
+    let refs: Vec<tch::Tensor> = with_labels.iter().map(|s| to_tensor(&s.x)).collect();
+    let reference = tch::Tensor::f_cat(&refs, 0)?;
+    let labels: Vec<usize> = with_labels
+        .iter()
+        .flat_map(|s| s.y.iter().copied())
+        .collect();
+    anyhow::ensure!(
+        o.k <= labels.len(),
+        "--k {}: more neighbours than the {} labelled reference frames",
+        o.k,
+        labels.len()
+    );
+    Ok(labels_only(
+        test.iter()
+            .map(|s| m2v_train::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k))
+            .collect::<Result<_, _>>()?,
+    ))
+}
+
+/// The biLSTM trained on the labelled trials, labelling each test trial (offline, or
+/// online with `o.rnn_look_ahead`).
+fn rnn_fit_predict(
+    train: &[Seq],
+    labelled: &[bool],
+    test: &[Seq],
+    classes: &ClassMap,
+    o: &SeqOptions,
+) -> anyhow::Result<Vec<Predicted>> {
+    let seqs: Vec<TrialSeq> = train
+        .iter()
+        .zip(labelled)
+        .map(|(s, l)| trial_seq(s, *l))
+        .collect();
+    let targets: Targets<'_> = seqs
+        .iter()
+        .filter(|s| s.labelled)
+        .map(|s| (s, s.truth.iter().map(|c| Some(*c)).collect()))
+        .collect();
+    let seg = train_segmenter(
+        &targets,
+        classes.len(),
+        &o.rnn,
+        o.seed,
+        &indicatif::ProgressBar::hidden(),
+    )?;
+    test.iter()
+        .map(|s| {
+            let x = to_tensor(&s.x);
+            let labels = match o.rnn_look_ahead {
+                None => label_offline(&seg, &x)?,
+                Some(l) => label_online(&seg, &x, l)?,
+            };
+            Ok(Predicted::from_frames(labels))
+        })
+        .collect::<anyhow::Result<_>>()
 }
 
 /// Per-column standardisation (mean 0, variance 1 over the fitted rows; a constant
