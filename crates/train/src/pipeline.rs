@@ -345,49 +345,14 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     for round in 1..=req.config.semi.max_rounds {
         let unl: Vec<&TrialSeq> = train.iter().filter(|s| !s.labelled).collect();
         let (pseudo, preds) = pseudo_labels(&seg, &unl, &req.config.semi)?;
-        let total: usize = unl.iter().map(|s| s.len()).sum();
-        let agree: usize = unl
-            .iter()
-            .zip(&preds)
-            .map(|(s, p)| s.truth.iter().zip(p).filter(|(a, b)| a == b).count())
-            .sum();
-        let (mut kept_right, mut kept_n) = (0, 0);
-        for s in &unl {
-            for (i, p) in pseudo[&s.trial].iter().enumerate() {
-                if let Some(c) = p {
-                    kept_n += 1;
-                    kept_right += usize::from(*c == s.truth[i]);
-                }
-            }
-        }
-        let changed = match &prev {
-            None => 1.0,
-            Some(old) => {
-                let diff: usize = old
-                    .iter()
-                    .zip(&preds)
-                    .map(|(a, b)| a.iter().zip(b).filter(|(x, y)| x != y).count())
-                    .sum();
-                diff as f64 / total.max(1) as f64
-            }
-        };
+        let ag = agreement(&unl, &pseudo, &preds, prev.as_deref());
         let out = semi_dir.join(format!("round{round}"));
         let seg_pseudo = req.config.semi.segmenter_pseudo.then(|| pseudo.clone());
         if keep_embedding {
             std::fs::create_dir_all(&out).map_err(io_err(&out))?;
         } else {
             // retrain the embedding from the current weights on labelled + pseudo-labelled frames
-            let mut cfg = ctx.m.training.config.clone();
-            cfg.train.epochs = req.config.semi.epochs;
-            let mut treq =
-                TrainRequest::new(req.root.clone(), out.clone(), cfg, req.commit.clone());
-            treq.progress = req.progress;
-            treq.init_from = Some(net_dir.clone());
-            treq.labelled = Some(labelled.clone());
-            treq.pseudo = pseudo;
-            train_embedding(&treq)?;
-            let (_, n2) = checkpoint::load_embedding(&out, device())?;
-            net = n2;
+            net = retrain_embedding(req, &ctx.m, &net_dir, &out, &labelled, pseudo)?;
             net_dir = out.clone();
             train = embed_set(&net, &ctx.train, user_of(&ctx.ds))?;
             test = embed_set(&net, &ctx.test, user_of(&ctx.ds))?;
@@ -402,10 +367,10 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
         final_online = online_causal_accuracy(&seg, &test)?;
         let r = SemiRound {
             round,
-            pseudo_agreement: agree as f64 / total.max(1) as f64,
-            kept_agreement: kept_right as f64 / kept_n.max(1) as f64,
-            kept_frames: kept_n,
-            changed,
+            pseudo_agreement: ag.pseudo,
+            kept_agreement: ag.kept,
+            kept_frames: ag.kept_frames,
+            changed: ag.changed,
             test_accuracy: acc,
             test_accuracy_online_causal: final_online,
         };
@@ -418,26 +383,18 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
                 r.pseudo_agreement,
                 r.kept_frames,
                 r.kept_agreement,
-                100.0 * changed
+                100.0 * ag.changed
             );
         }
         rounds.push(r);
-        let stop = changed < req.config.semi.tolerance;
+        let stop = ag.changed < req.config.semi.tolerance;
         prev = Some(preds);
         if stop {
             break;
         }
     }
-    // the last round's embedding and segmenter become the model's; the supervised ones stay in semi/supervised/
-    let keep = semi_dir.join("supervised");
-    std::fs::create_dir_all(&keep).map_err(io_err(&keep))?;
-    for f in [
-        checkpoint::EMBED_FILE,
-        SEGMENTER_FILE,
-        checkpoint::MODEL_TOML,
-    ] {
-        std::fs::copy(req.dir.join(f), keep.join(f)).map_err(io_err(&keep))?;
-    }
+    // the last round's embedding and segmenter become the model's
+    keep_supervised(&req.dir, &semi_dir)?;
     let mut m = ctx.m.clone();
     if !keep_embedding {
         m.embed.sha256 = checkpoint::write_part(&req.dir, checkpoint::EMBED_FILE, |p| net.save(p))?;
@@ -453,6 +410,93 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     };
     write_json(&req.dir.join("semi.json"), &report)?;
     Ok(report)
+}
+
+/// How one round's pseudo-labels compare with the truth (which semi-supervision never
+/// reads: this is the report's) and with the round before.
+struct Agreement {
+    /// Of every unlabelled frame's prediction.
+    pseudo: f64,
+    /// Of the kept (confident) pseudo-labels.
+    kept: f64,
+    kept_frames: usize,
+    /// The fraction of predictions that changed since the previous round (1 in the first).
+    changed: f64,
+}
+
+fn agreement(
+    unl: &[&TrialSeq],
+    pseudo: &BTreeMap<String, Vec<Option<usize>>>,
+    preds: &[Vec<usize>],
+    prev: Option<&[Vec<usize>]>,
+) -> Agreement {
+    let total: usize = unl.iter().map(|s| s.len()).sum();
+    let agree: usize = unl
+        .iter()
+        .zip(preds)
+        .map(|(s, p)| s.truth.iter().zip(p).filter(|(a, b)| a == b).count())
+        .sum();
+    let (mut kept_right, mut kept_n) = (0, 0);
+    for s in unl {
+        for (i, p) in pseudo[&s.trial].iter().enumerate() {
+            if let Some(c) = p {
+                kept_n += 1;
+                kept_right += usize::from(*c == s.truth[i]);
+            }
+        }
+    }
+    let changed = match prev {
+        None => 1.0,
+        Some(old) => {
+            let diff: usize = old
+                .iter()
+                .zip(preds)
+                .map(|(a, b)| a.iter().zip(b).filter(|(x, y)| x != y).count())
+                .sum();
+            diff as f64 / total.max(1) as f64
+        }
+    };
+    Agreement {
+        pseudo: agree as f64 / total.max(1) as f64,
+        kept: kept_right as f64 / kept_n.max(1) as f64,
+        kept_frames: kept_n,
+        changed,
+    }
+}
+
+/// The embedding retrained from `from`'s weights on labelled and pseudo-labelled frames
+/// into `out`.
+fn retrain_embedding(
+    req: &StageRequest,
+    m: &checkpoint::ModelToml,
+    from: &Path,
+    out: &Path,
+    labelled: &BTreeSet<String>,
+    pseudo: BTreeMap<String, Vec<Option<usize>>>,
+) -> Result<EmbeddingNet> {
+    let mut cfg = m.training.config.clone();
+    cfg.train.epochs = req.config.semi.epochs;
+    let mut treq = TrainRequest::new(req.root.clone(), out.to_owned(), cfg, req.commit.clone());
+    treq.progress = req.progress;
+    treq.init_from = Some(from.to_owned());
+    treq.labelled = Some(labelled.clone());
+    treq.pseudo = pseudo;
+    train_embedding(&treq)?;
+    Ok(checkpoint::load_embedding(out, device())?.1)
+}
+
+/// The supervised embedding, segmenter and model.toml copied to `semi/supervised/`.
+fn keep_supervised(dir: &Path, semi_dir: &Path) -> Result<()> {
+    let keep = semi_dir.join("supervised");
+    std::fs::create_dir_all(&keep).map_err(io_err(&keep))?;
+    for f in [
+        checkpoint::EMBED_FILE,
+        SEGMENTER_FILE,
+        checkpoint::MODEL_TOML,
+    ] {
+        std::fs::copy(dir.join(f), keep.join(f)).map_err(io_err(&keep))?;
+    }
+    Ok(())
 }
 
 /// The pose stage's figures.
