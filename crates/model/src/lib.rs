@@ -41,6 +41,7 @@ pub mod embed_dir;
 pub mod ensemble;
 pub mod error;
 pub mod imitation;
+pub mod inspect;
 pub mod limits;
 pub mod nets;
 pub mod npy;
