@@ -111,19 +111,29 @@ pub struct ImageBench {
     pub png_bytes: usize,
 }
 
-/// A smooth frame with mild noise, like an endoscope's.
-fn scene(w: u32, h: u32) -> Vec<u8> {
-    let mut noise = 0x2545_F491_u32;
+/// A frame like an endoscope's: smooth shading, two instrument-like discs that move
+/// with `k` (the right camera's view shifted by 3 % of the width), a little sensor noise
+/// (xorshift: JPEG compresses it as it would a real scene). The benchmarks' input.
+pub fn endoscope_frame(w: u32, h: u32, k: u64, right: bool) -> Vec<u8> {
+    let (wf, hf) = (f64::from(w), f64::from(h));
+    let shift = if right { 0.03 * wf } else { 0.0 };
+    let t = k as f64 * 0.2;
+    let discs = [
+        (0.35 + 0.1 * t.sin(), 0.5 + 0.1 * t.cos(), 0.08),
+        (0.65 - 0.1 * t.cos(), 0.45 + 0.1 * t.sin(), 0.06),
+    ];
     let mut out = Vec::with_capacity((w * h * 3) as usize);
+    let mut noise = 0x9E37_79B9_u32 ^ (k as u32);
     for y in 0..h {
         for x in 0..w {
-            let (fx, fy) = (f64::from(x) / f64::from(w), f64::from(y) / f64::from(h));
-            let disc = ((fx - 0.4).powi(2) + (fy - 0.5).powi(2)).sqrt() < 0.1;
-            let px = if disc {
-                [190.0, 190.0, 200.0]
-            } else {
-                [150.0 + 60.0 * fx, 60.0 + 40.0 * fy, 50.0 + 30.0 * fx * fy]
-            };
+            let (fx, fy) = ((f64::from(x) + shift) / wf, f64::from(y) / hf);
+            let mut px = [150.0 + 60.0 * fx, 60.0 + 40.0 * fy, 50.0 + 30.0 * (fx * fy)];
+            for (cx, cy, r) in discs {
+                let d = ((fx - cx).powi(2) + ((fy - cy) * hf / wf).powi(2)).sqrt();
+                if d < r {
+                    px = [190.0, 190.0, 200.0];
+                }
+            }
             for c in px {
                 noise ^= noise << 13;
                 noise ^= noise >> 17;
@@ -159,7 +169,7 @@ pub fn image_stages(
     };
     let mut rows = Vec::new();
     for &(w, h) in sizes {
-        let src = scene(w, h);
+        let src = endoscope_frame(w, h, 0, false);
         let a = resize_rgb8_reference(&src, w, h, to.0, to.1).map_err(layout)?;
         let b = resize_rgb8(&src, w, h, to.0, to.1).map_err(layout)?;
         let diff = a

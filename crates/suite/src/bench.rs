@@ -17,19 +17,14 @@
 //!
 //! It measures; it does not pass or fail.
 
-use crate::suite::{
-    NodeProc, SuiteConfig, nodes_dir, quantile, run_suite, spawn_node, stop_nodes, wait_ready,
-};
-use anyhow::Context as _;
-use m2v_data::codec::{Codec, Compress};
+use crate::harness::{Harness, JPEG_QUALITY, Stream, advance};
+use crate::suite::{NodeProc, SuiteConfig, nodes_dir, quantile, run_suite, spawn_node, stop_nodes};
+use m2v_data::codec::Codec;
 use m2v_node_logic::embedder::{EmbedCore, Fusion, Rgb, StereoRgb};
 use m2v_ros::qos::TopicQos;
-use m2v_ros::transport::{self, DdsConfig, now_ns};
-use m2v_ros::typed::{Incoming, TypedPublisher, subscribe};
-use motion2vec_msgs::builtin_interfaces::Time;
+use m2v_ros::transport::now_ns;
+use m2v_ros::typed::{Incoming, subscribe};
 use motion2vec_msgs::motion2vec::{Embedding, Segment};
-use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
-use motion2vec_msgs::std_msgs::Header;
 use motion2vec_msgs::topics;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -61,9 +56,6 @@ pub struct BenchConfig {
     /// The offered rate of the fast scenarios (default 30 Hz).
     pub rate_hz: f64,
 }
-
-/// JPEG quality of the compressed stream (as common camera drivers).
-const JPEG_QUALITY: u8 = 90;
 
 impl BenchConfig {
     fn model(&self) -> &Path {
@@ -108,39 +100,6 @@ pub struct LookAheadRow {
     pub image_to_segment_ms: [Option<f64>; 2],
 }
 
-/// A frame like an endoscope's: smooth shading, two instrument-like discs that move
-/// with `k`, a little sensor noise (JPEG compresses it as it would a real scene).
-fn pattern(w: u32, h: u32, k: u64, right: bool) -> Vec<u8> {
-    let (wf, hf) = (f64::from(w), f64::from(h));
-    let shift = if right { 0.03 * wf } else { 0.0 };
-    let t = k as f64 * 0.2;
-    let discs = [
-        (0.35 + 0.1 * t.sin(), 0.5 + 0.1 * t.cos(), 0.08),
-        (0.65 - 0.1 * t.cos(), 0.45 + 0.1 * t.sin(), 0.06),
-    ];
-    let mut out = Vec::with_capacity((w * h * 3) as usize);
-    let mut noise = 0x9E37_79B9_u32 ^ (k as u32);
-    for y in 0..h {
-        for x in 0..w {
-            let (fx, fy) = ((f64::from(x) + shift) / wf, f64::from(y) / hf);
-            let mut px = [150.0 + 60.0 * fx, 60.0 + 40.0 * fy, 50.0 + 30.0 * (fx * fy)];
-            for (cx, cy, r) in discs {
-                let d = ((fx - cx).powi(2) + ((fy - cy) * hf / wf).powi(2)).sqrt();
-                if d < r {
-                    px = [190.0, 190.0, 200.0];
-                }
-            }
-            for c in px {
-                noise ^= noise << 13;
-                noise ^= noise >> 17;
-                noise ^= noise << 5;
-                out.push((c + f64::from(noise % 7) - 3.0).clamp(0.0, 255.0) as u8);
-            }
-        }
-    }
-    out
-}
-
 /// Everything one `m2v suite-bench` run measured (its JSON).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BenchReport {
@@ -169,8 +128,48 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
         "bare forward: {} pairs of {w}x{h} ({transport})",
         args.pairs
     );
-    let mut core = EmbedCore::load(args.model())?;
     let stream = Stream::new(w, h, args.compressed)?;
+    let bare = bare_forward(args, &stream)?;
+    let rt = m2v_ros::runtime::runtime()?;
+    let fast = args.rate_hz;
+    let plan = [
+        ("3 Hz stereo, embed every pair".to_owned(), 3.0, 0.0),
+        (
+            format!("{fast} Hz stereo, embed at the model's 3 Hz"),
+            fast,
+            0.0,
+        ),
+        (format!("{fast} Hz stereo, embed every pair"), fast, 1000.0),
+        (
+            "closed loop: 2 pairs in flight, embed every pair".to_owned(),
+            0.0,
+            1000.0,
+        ),
+    ];
+    let mut scenarios = Vec::new();
+    for (name, hz, embed_rate) in &plan {
+        let (name, hz, embed_rate) = (name.as_str(), *hz, *embed_rate);
+        eprintln!("nodes: {name} ({hz:.1} Hz for {} s)", args.seconds);
+        // 0 Hz: a closed loop
+        scenarios.push(rt.block_on(scenario(args, &stream, name, hz, embed_rate))?);
+    }
+    let rows = look_ahead_rows(&rt, args)?;
+    Ok(BenchReport {
+        bare,
+        scenarios,
+        look_ahead: rows,
+        size: [w, h],
+        transport: transport.into(),
+        jpeg_bytes: stream.jpeg_bytes(),
+        bag_rate: args.bag_rate,
+    })
+}
+
+/// The embedding network alone on the stream's pairs (decode included for JPEG), after
+/// 5 warm-up pairs.
+fn bare_forward(args: &BenchConfig, stream: &Stream) -> anyhow::Result<Bare> {
+    let (w, h) = args.size;
+    let mut core = EmbedCore::load(args.model())?;
     let mut times = Vec::new();
     for k in 0..(args.pairs + 5) as u64 {
         let f = stream.frame(k);
@@ -210,29 +209,14 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
         p99_ms: quantile(&times, 0.99).unwrap_or(f64::NAN),
         pairs_per_s: 1e3 / mean,
     };
-    let rt = m2v_ros::runtime::runtime()?;
-    let fast = args.rate_hz;
-    let plan = [
-        ("3 Hz stereo, embed every pair".to_owned(), 3.0, 0.0),
-        (
-            format!("{fast} Hz stereo, embed at the model's 3 Hz"),
-            fast,
-            0.0,
-        ),
-        (format!("{fast} Hz stereo, embed every pair"), fast, 1000.0),
-        (
-            "closed loop: 2 pairs in flight, embed every pair".to_owned(),
-            0.0,
-            1000.0,
-        ),
-    ];
-    let mut scenarios = Vec::new();
-    for (name, hz, embed_rate) in &plan {
-        let (name, hz, embed_rate) = (name.as_str(), *hz, *embed_rate);
-        eprintln!("nodes: {name} ({hz:.1} Hz for {} s)", args.seconds);
-        // 0 Hz: a closed loop
-        scenarios.push(rt.block_on(scenario(args, &stream, name, hz, embed_rate))?);
-    }
+    Ok(bare)
+}
+
+/// The suite on the bag at each look-ahead: accuracy and latency.
+fn look_ahead_rows(
+    rt: &tokio::runtime::Runtime,
+    args: &BenchConfig,
+) -> anyhow::Result<Vec<LookAheadRow>> {
     let mut rows = Vec::new();
     for &l in &args.look_aheads {
         eprintln!(
@@ -261,60 +245,7 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
             image_to_segment_ms: s.image_to_segment_ms,
         });
     }
-    Ok(BenchReport {
-        bare,
-        scenarios,
-        look_ahead: rows,
-        size: [w, h],
-        transport: transport.into(),
-        jpeg_bytes: stream.jpeg_bytes(),
-        bag_rate: args.bag_rate,
-    })
-}
-
-/// One stereo frame of the benchmark's stream, raw and (for `compressed`) as JPEG.
-pub(crate) struct StreamFrame {
-    raw: [Vec<u8>; 2],
-    jpeg: Option<[Vec<u8>; 2]>,
-}
-
-/// The 8 stereo frames the benchmark streams in a loop, encoded before it starts.
-pub(crate) struct Stream {
-    frames: Vec<StreamFrame>,
-}
-
-impl Stream {
-    pub(crate) fn new(w: u32, h: u32, compressed: bool) -> anyhow::Result<Self> {
-        let jpeg = Compress::Jpeg {
-            quality: JPEG_QUALITY,
-        };
-        let frames = (0..8u64)
-            .map(|k| {
-                let raw = [pattern(w, h, k, false), pattern(w, h, k, true)];
-                let jpeg = if compressed {
-                    Some([jpeg.encode(&raw[0], w, h)?, jpeg.encode(&raw[1], w, h)?])
-                } else {
-                    None
-                };
-                Ok(StreamFrame { raw, jpeg })
-            })
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        Ok(Self { frames })
-    }
-
-    pub(crate) fn frame(&self, k: u64) -> &StreamFrame {
-        &self.frames[(k % self.frames.len() as u64) as usize]
-    }
-
-    fn jpeg_bytes(&self) -> Option<u64> {
-        let sizes: Vec<u64> = self
-            .frames
-            .iter()
-            .filter_map(|f| f.jpeg.as_ref())
-            .flat_map(|j| j.iter().map(|b| b.len() as u64))
-            .collect();
-        (!sizes.is_empty()).then(|| sizes.iter().sum::<u64>() / sizes.len() as u64)
-    }
+    Ok(rows)
 }
 
 impl BenchReport {
@@ -472,24 +403,15 @@ async fn measure(
     h: u32,
     nodes: &mut [NodeProc],
 ) -> anyhow::Result<Scenario> {
-    let dds = DdsConfig {
-        domain_id: args.domain_id,
-        loopback_only: true,
-    };
-    let ctx = transport::context(&dds)?;
-    let mut node = transport::node(&ctx, "suite_bench")?;
-    let _spin = transport::spawn_spinner(&mut node)?;
+    let mut hn = Harness::open(args.domain_id, "suite_bench", args.compressed)?;
     let q = TopicQos::default();
-    let cams = Cameras::new(&mut node, args.compressed, &q)?;
     let (etx, mut erx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(4096);
     let (stx, mut srx) = tokio::sync::mpsc::channel::<((), Incoming<Segment>)>(4096);
     let _subs = [
-        subscribe(&mut node, topics::EMBEDDING, &q, (), etx)?,
-        subscribe(&mut node, topics::SEGMENT, &q, (), stx)?,
+        subscribe(&mut hn.node, topics::EMBEDDING, &q, (), etx)?,
+        subscribe(&mut hn.node, topics::SEGMENT, &q, (), stx)?,
     ];
-    wait_ready(nodes).await?;
-    cams.wait_subscribed(&node).await?;
-    tokio::time::sleep(Duration::from_millis(1000)).await;
+    hn.ready(nodes, Duration::from_millis(1000)).await?;
     let mut sent: BTreeMap<u64, u64> = BTreeMap::new();
     let (mut to_emb, mut to_seg) = (Vec::new(), Vec::new());
     let (mut n_emb, mut n_seg) = (0u64, 0u64);
@@ -516,13 +438,10 @@ async fn measure(
         tokio::select! {
             _ = tokio::time::sleep_until(next), if publishing && (!closed_loop || k < n_emb + 2) => {
                 let stamp = now_ns();
-                cams.publish(stream.frame(k), stamp, w, h)?;
+                hn.cams.publish(stream.frame(k), stamp, w, h)?;
                 sent.insert(stamp, stamp);
                 k += 1;
-                next += period;
-                if next < tokio::time::Instant::now() {
-                    next = tokio::time::Instant::now();
-                }
+                advance(&mut next, period);
             }
             Some(((), Incoming::Msg(d))) = erx.recv() => {
                 quiet_since = None;
@@ -568,90 +487,4 @@ async fn measure(
         image_to_segment_ms: [quantile(&to_seg, 0.5), quantile(&to_seg, 0.99)],
         embedder: None,
     })
-}
-
-/// The two camera publishers of one transport.
-pub(crate) enum Cameras {
-    Raw([TypedPublisher<Image>; 2]),
-    Compressed([TypedPublisher<CompressedImage>; 2]),
-}
-
-impl Cameras {
-    pub(crate) fn new(
-        node: &mut ros2_client::Node,
-        compressed: bool,
-        q: &TopicQos,
-    ) -> anyhow::Result<Self> {
-        let [l, r] = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
-        Ok(if compressed {
-            Self::Compressed([
-                TypedPublisher::new(node, &topics::compressed(l), q)?,
-                TypedPublisher::new(node, &topics::compressed(r), q)?,
-            ])
-        } else {
-            Self::Raw([
-                TypedPublisher::new(node, l, q)?,
-                TypedPublisher::new(node, r, q)?,
-            ])
-        })
-    }
-
-    fn subscribed(&self, node: &ros2_client::Node) -> bool {
-        match self {
-            Self::Raw(p) => p.iter().all(|p| p.subscription_count(node) > 0),
-            Self::Compressed(p) => p.iter().all(|p| p.subscription_count(node) > 0),
-        }
-    }
-
-    /// Waits (30 s at most) until the embedder subscribes to both cameras.
-    pub(crate) async fn wait_subscribed(&self, node: &ros2_client::Node) -> anyhow::Result<()> {
-        let t0 = Instant::now();
-        while !self.subscribed(node) {
-            anyhow::ensure!(
-                t0.elapsed() < Duration::from_secs(30),
-                "the embedder did not subscribe to the images within 30 s"
-            );
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-        Ok(())
-    }
-
-    pub(crate) fn publish(
-        &self,
-        f: &StreamFrame,
-        stamp_ns: u64,
-        w: u32,
-        h: u32,
-    ) -> anyhow::Result<()> {
-        let frames = [topics::LEFT_OPTICAL_FRAME, topics::RIGHT_OPTICAL_FRAME];
-        let header = |i: usize| Header {
-            stamp: Time::from_nanos(stamp_ns),
-            frame_id: frames[i].into(),
-        };
-        for i in 0..2 {
-            match (self, &f.jpeg) {
-                (Self::Compressed(p), Some(j)) => p[i].publish(CompressedImage {
-                    header: header(i),
-                    format: Compress::Jpeg {
-                        quality: JPEG_QUALITY,
-                    }
-                    .format_string()
-                    .into(),
-                    data: j[i].clone(),
-                }),
-                (Self::Raw(p), _) => p[i].publish(Image {
-                    header: header(i),
-                    height: h,
-                    width: w,
-                    encoding: "rgb8".into(),
-                    is_bigendian: 0,
-                    step: w * 3,
-                    data: f.raw[i].clone(),
-                }),
-                (Self::Compressed(_), None) => anyhow::bail!("no JPEG frames encoded"),
-            }
-            .context("publishing")?;
-        }
-        Ok(())
-    }
 }

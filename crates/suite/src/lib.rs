@@ -7,6 +7,7 @@
 //!   (`m2v predict --bag`).
 
 pub mod bench;
+mod harness;
 pub mod offline;
 pub mod soak;
 pub mod suite;

@@ -5,12 +5,12 @@
 //! window (5 minutes, or a sixth of a shorter soak). It measures; it does not pass or
 //! fail.
 
-use crate::bench::{Cameras, Stream};
-use crate::suite::{NodeProc, nodes_dir, quantile, spawn_node, stop_nodes, wait_ready};
+use crate::harness::{Harness, Stream, advance};
+use crate::suite::{NodeProc, nodes_dir, quantile, spawn_node, stop_nodes};
 use m2v_node_logic::intake::EmbedderCounts;
 use m2v_node_logic::stereo::RateGate;
 use m2v_ros::qos::TopicQos;
-use m2v_ros::transport::{self, DdsConfig, now_ns};
+use m2v_ros::transport::now_ns;
 use m2v_ros::typed::{Incoming, subscribe};
 use motion2vec_msgs::motion2vec::Segment;
 use motion2vec_msgs::sensor_msgs::JointState;
@@ -98,6 +98,63 @@ fn rss_mib(pid: u32) -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// The soak's window: 5 minutes, or a sixth of a soak shorter than 30 minutes.
+fn window_s(seconds: f64) -> f64 {
+    if seconds >= 1800.0 {
+        300.0
+    } else {
+        (seconds / 6.0).max(1.0)
+    }
+}
+
+impl SoakWindow {
+    /// Windows of `window_s` from 0 to `seconds` (the last one shorter).
+    fn cover(seconds: f64, window_s: f64) -> Vec<Self> {
+        let n = (seconds / window_s).ceil().max(1.0) as usize;
+        (0..n)
+            .map(|i| Self {
+                from_s: i as f64 * window_s,
+                to_s: ((i + 1) as f64 * window_s).min(seconds),
+                ..Self::default()
+            })
+            .collect()
+    }
+
+    /// The image -> segment latency percentiles (50, 90, 99 %) of the window's labels.
+    fn set_latencies(&mut self, ms: &mut [f64]) {
+        ms.sort_by(f64::total_cmp);
+        self.image_to_segment_ms = [quantile(ms, 0.5), quantile(ms, 0.9), quantile(ms, 0.99)];
+    }
+}
+
+/// Each node's resident memory now (`at_s` into the soak).
+fn sample_rss(
+    pids: &[(&'static str, Option<u32>)],
+    at_s: f64,
+    rss: &mut BTreeMap<String, RssTrace>,
+) {
+    for (name, pid) in pids {
+        if let Some(mib) = pid.and_then(rss_mib) {
+            rss.entry((*name).to_owned())
+                .or_default()
+                .samples
+                .push((at_s, mib));
+        }
+    }
+}
+
+impl RssTrace {
+    /// The baseline: the first sample from `baseline_s` on; and the largest growth over
+    /// it since.
+    fn settle(&mut self, baseline_s: f64) {
+        let after = || self.samples.iter().filter(|(at, _)| *at >= baseline_s);
+        self.baseline_mib = after().next().map(|s| s.1);
+        self.max_growth = self
+            .baseline_mib
+            .and_then(|b| after().map(|s| s.1 / b - 1.0).max_by(f64::total_cmp));
+    }
+}
+
 /// Runs the soak (see the module docs).
 pub fn run_soak(args: &SoakConfig) -> anyhow::Result<SoakReport> {
     let (w, h) = args.size;
@@ -161,31 +218,18 @@ async fn soak_loop(
     nodes: &mut [NodeProc],
 ) -> anyhow::Result<SoakReport> {
     let (w, h) = args.size;
-    let dds = DdsConfig {
-        domain_id: args.domain_id,
-        loopback_only: true,
-    };
-    let ctx = transport::context(&dds)?;
-    let mut node = transport::node(&ctx, "suite_soak")?;
-    let _spin = transport::spawn_spinner(&mut node)?;
+    let mut hn = Harness::open(args.domain_id, "suite_soak", args.compressed)?;
     let q = TopicQos::default();
-    let cams = Cameras::new(&mut node, args.compressed, &q)?;
     let (stx, mut srx) = tokio::sync::mpsc::channel::<((), Incoming<Segment>)>(4096);
     let (jtx, mut jrx) = tokio::sync::mpsc::channel::<((), Incoming<JointState>)>(4096);
     let _subs = [
-        subscribe(&mut node, topics::SEGMENT, &q, (), stx)?,
-        subscribe(&mut node, topics::JOINT_STATES, &q, (), jtx)?,
+        subscribe(&mut hn.node, topics::SEGMENT, &q, (), stx)?,
+        subscribe(&mut hn.node, topics::JOINT_STATES, &q, (), jtx)?,
     ];
-    wait_ready(nodes).await?;
-    cams.wait_subscribed(&node).await?;
-    tokio::time::sleep(Duration::from_millis(1500)).await;
+    hn.ready(nodes, Duration::from_millis(1500)).await?;
     let pids: Vec<(&'static str, Option<u32>)> =
         nodes.iter().map(|n| (n.name(), n.pid())).collect();
-    let window_s = if args.seconds >= 1800.0 {
-        300.0
-    } else {
-        (args.seconds / 6.0).max(1.0)
-    };
+    let window_s = window_s(args.seconds);
     let baseline_s = 60.0f64.min(args.seconds / 3.0);
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
     let start = tokio::time::Instant::now();
@@ -199,14 +243,8 @@ async fn soak_loop(
     // are matched to any pair sent, and the loss is the difference of the counts)
     let mut sent: BTreeMap<u64, usize> = BTreeMap::new();
     let mut expected_total = 0u64;
-    let n_windows = (args.seconds / window_s).ceil().max(1.0) as usize;
-    let mut windows: Vec<SoakWindow> = (0..n_windows)
-        .map(|i| SoakWindow {
-            from_s: i as f64 * window_s,
-            to_s: ((i + 1) as f64 * window_s).min(args.seconds),
-            ..SoakWindow::default()
-        })
-        .collect();
+    let mut windows = SoakWindow::cover(args.seconds, window_s);
+    let n_windows = windows.len();
     let mut latencies: Vec<Vec<f64>> = vec![Vec::new(); n_windows];
     let mut rss: BTreeMap<String, RssTrace> = BTreeMap::new();
     let (mut k, mut labels, mut joints) = (0u64, 0u64, 0u64);
@@ -223,7 +261,7 @@ async fn soak_loop(
         tokio::select! {
             _ = tokio::time::sleep_until(next), if publishing => {
                 let stamp = now_ns();
-                cams.publish(stream.frame(k), stamp, w, h)?;
+                hn.cams.publish(stream.frame(k), stamp, w, h)?;
                 let at_s = stamp.saturating_sub(start_ns) as f64 / 1e9;
                 let win = ((at_s / window_s) as usize).min(n_windows - 1);
                 windows[win].pairs_sent += 1;
@@ -234,18 +272,10 @@ async fn soak_loop(
                 }
                 k += 1;
                 bar.set_position(at_s as u64);
-                next += period;
-                if next < tokio::time::Instant::now() {
-                    next = tokio::time::Instant::now();
-                }
+                advance(&mut next, period);
             }
             _ = tokio::time::sleep_until(next_rss) => {
-                let at_s = start.elapsed().as_secs_f64();
-                for (name, pid) in &pids {
-                    if let Some(mib) = pid.and_then(rss_mib) {
-                        rss.entry((*name).to_owned()).or_default().samples.push((at_s, mib));
-                    }
-                }
+                sample_rss(&pids, start.elapsed().as_secs_f64(), &mut rss);
                 next_rss += Duration::from_secs(10);
             }
             Some(((), Incoming::Msg(d))) = srx.recv() => {
@@ -263,22 +293,10 @@ async fn soak_loop(
     }
     bar.finish_and_clear();
     for (win, l) in windows.iter_mut().zip(latencies.iter_mut()) {
-        l.sort_by(f64::total_cmp);
-        win.image_to_segment_ms = [quantile(l, 0.5), quantile(l, 0.9), quantile(l, 0.99)];
+        win.set_latencies(l);
     }
     for t in rss.values_mut() {
-        t.baseline_mib = t
-            .samples
-            .iter()
-            .find(|(at, _)| *at >= baseline_s)
-            .map(|s| s.1);
-        t.max_growth = t.baseline_mib.and_then(|b| {
-            t.samples
-                .iter()
-                .filter(|(at, _)| *at >= baseline_s)
-                .map(|s| s.1 / b - 1.0)
-                .max_by(f64::total_cmp)
-        });
+        t.settle(baseline_s);
     }
     Ok(SoakReport {
         size: [w, h],

@@ -520,31 +520,7 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
         .with_context(|| format!("the model {}", args.model.display()))?;
     let model_toml = m2v_model::checkpoint::read_model(&model)?;
     let plan = plan_bag(&bag, model_toml.fps)?;
-    if let Some(r) = &args.record
-        && r.exists()
-    {
-        bail!(
-            "{}: already exists (refusing to overwrite a recording)",
-            r.display()
-        );
-    }
-    // outputs checked before the run, not after it
-    for out in args.record.iter().chain(&args.json) {
-        let parent = match out.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-            _ => PathBuf::from("."),
-        };
-        let probe = tempfile::Builder::new()
-            .prefix(".m2v-write-check-")
-            .tempfile_in(&parent);
-        if let Err(e) = probe {
-            bail!(
-                "{}: cannot write there ({}: {e})",
-                out.display(),
-                parent.display()
-            );
-        }
-    }
+    check_outputs(args)?;
     let dds = {
         let mut d = DdsConfig::default();
         if let Some(id) = args.domain_id {
@@ -619,6 +595,36 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
         .and_then(|t| serde_json::from_str(&t).ok());
     account(&mut summary);
     Ok(summary)
+}
+
+/// The recording must not exist, and the recording and the JSON summary must be writable
+/// where they go: checked before the run, not after it.
+fn check_outputs(args: &SuiteConfig) -> anyhow::Result<()> {
+    if let Some(r) = &args.record
+        && r.exists()
+    {
+        bail!(
+            "{}: already exists (refusing to overwrite a recording)",
+            r.display()
+        );
+    }
+    for out in args.record.iter().chain(&args.json) {
+        let parent = match out.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        let probe = tempfile::Builder::new()
+            .prefix(".m2v-write-check-")
+            .tempfile_in(&parent);
+        if let Err(e) = probe {
+            bail!(
+                "{}: cannot write there ({}: {e})",
+                out.display(),
+                parent.display()
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The embedder's image subscriptions as the suite's replay asks them, RELIABLE, as a ROS 2

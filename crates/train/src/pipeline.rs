@@ -311,25 +311,8 @@ fn keep_pseudo(
 pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     let t0 = std::time::Instant::now();
     let ctx = open_ctx(req)?;
-    let Some(seg_part) = &ctx.m.segmenter else {
-        return Err(ModelError::Checkpoint {
-            path: req.dir.display().to_string(),
-            detail: "--stage semi needs a segmenter: run --stage segmenter first".into(),
-        }
-        .into());
-    };
-    let supervised = seg_part.test_accuracy;
+    let (supervised, semi_dir) = semi_can_start(req, &ctx)?;
     let labelled: BTreeSet<String> = ctx.m.training.labelled_trials.iter().cloned().collect();
-    if ctx.train.videos.iter().all(|v| v.labelled) {
-        return Err(ModelError::TrainingSet("every training trial is labelled: semi-supervision needs unlabelled trials (--labelled N or FRACTION)".into()).into());
-    }
-    let semi_dir = req.dir.join("semi");
-    if semi_dir.exists() {
-        return Err(ModelError::Exists {
-            path: semi_dir.display().to_string(),
-        }
-        .into());
-    }
     let (_, mut seg) = checkpoint::load_segmenter(&req.dir, device())?;
     let mut net_dir = req.dir.clone();
     let mut net = ctx.net;
@@ -410,6 +393,30 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     };
     write_json(&req.dir.join("semi.json"), &report)?;
     Ok(report)
+}
+
+/// The model's supervised test accuracy and `semi/`, when semi-supervision can start: a
+/// segmenter trained, unlabelled trials to pseudo-label, no `semi/` of an earlier run.
+fn semi_can_start(req: &StageRequest, ctx: &Ctx) -> Result<(f64, PathBuf)> {
+    let Some(seg_part) = &ctx.m.segmenter else {
+        return Err(ModelError::Checkpoint {
+            path: req.dir.display().to_string(),
+            detail: "--stage semi needs a segmenter: run --stage segmenter first".into(),
+        }
+        .into());
+    };
+    let supervised = seg_part.test_accuracy;
+    if ctx.train.videos.iter().all(|v| v.labelled) {
+        return Err(ModelError::TrainingSet("every training trial is labelled: semi-supervision needs unlabelled trials (--labelled N or FRACTION)".into()).into());
+    }
+    let semi_dir = req.dir.join("semi");
+    if semi_dir.exists() {
+        return Err(ModelError::Exists {
+            path: semi_dir.display().to_string(),
+        }
+        .into());
+    }
+    Ok((supervised, semi_dir))
 }
 
 /// How one round's pseudo-labels compare with the truth (which semi-supervision never

@@ -110,19 +110,12 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
     }
     drop((raw_tx, comp_tx));
     let publisher = s.publisher::<Embedding>(topics::EMBEDDING)?;
-    s.log.info(&format!(
-        "ready: model {} ({}, input {}x{}), {} + {} ({}) -> {} at {} Hz, fusion {:?}, when behind: {:?}",
-        core.model_id(),
-        model_dir.display(),
-        core.input_size().0,
-        core.input_size().1,
-        names[0],
-        names[1],
-        if set.compressed { "compressed" } else { "raw" },
-        s.topic(topics::EMBEDDING),
-        set.rate_hz,
-        set.fusion,
-        set.backlog
+    s.log.info(&ready_message(
+        &core,
+        &model_dir,
+        &names,
+        &set,
+        &s.topic(topics::EMBEDDING),
     ));
     let shared: SharedQueue = Arc::new((
         Mutex::new(Shared {
@@ -172,20 +165,56 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         &faults,
     ));
     if let Some(f) = &set.counts_file {
-        let counts = EmbedderCounts {
-            image_transport: if set.compressed { "compressed" } else { "raw" }.into(),
-            rate_hz: set.rate_hz,
-            intake: intake.counts(),
-            dropped_by_queue: dropped,
-            embedded: done.embedded,
-            batches: done.batches,
-            failed: done.failed,
-            faults: faults.counts().clone(),
-        };
-        let text = serde_json::to_string_pretty(&counts)? + "\n";
-        std::fs::write(f, text).with_context(|| format!("counts_file {}", f.display()))?;
+        write_counts(f, &set, &intake, dropped, &done, &faults)?;
     }
     drop(spin);
+    Ok(())
+}
+
+/// The log line of a node ready to embed.
+fn ready_message(
+    core: &EmbedCore,
+    model_dir: &std::path::Path,
+    names: &[String; 2],
+    set: &Settings,
+    out: &str,
+) -> String {
+    format!(
+        "ready: model {} ({}, input {}x{}), {} + {} ({}) -> {out} at {} Hz, fusion {:?}, when behind: {:?}",
+        core.model_id(),
+        model_dir.display(),
+        core.input_size().0,
+        core.input_size().1,
+        names[0],
+        names[1],
+        if set.compressed { "compressed" } else { "raw" },
+        set.rate_hz,
+        set.fusion,
+        set.backlog
+    )
+}
+
+/// Every stage's counts as JSON in `counts_file` (at shutdown).
+fn write_counts(
+    f: &std::path::Path,
+    set: &Settings,
+    intake: &Intake,
+    dropped: u64,
+    done: &Done,
+    faults: &Faults,
+) -> anyhow::Result<()> {
+    let counts = EmbedderCounts {
+        image_transport: if set.compressed { "compressed" } else { "raw" }.into(),
+        rate_hz: set.rate_hz,
+        intake: intake.counts(),
+        dropped_by_queue: dropped,
+        embedded: done.embedded,
+        batches: done.batches,
+        failed: done.failed,
+        faults: faults.counts().clone(),
+    };
+    let text = serde_json::to_string_pretty(&counts)? + "\n";
+    std::fs::write(f, text).with_context(|| format!("counts_file {}", f.display()))?;
     Ok(())
 }
 
