@@ -378,7 +378,7 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     }
     // the last round's embedding and segmenter become the model's
     keep_supervised(&req.dir, &semi_dir)?;
-    let mut m = ctx.m.clone();
+    let mut m = ctx.m;
     if !keep_embedding {
         m.embed.sha256 = checkpoint::write_part(&req.dir, checkpoint::EMBED_FILE, |p| net.save(p))?;
     }
