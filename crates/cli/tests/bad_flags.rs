@@ -156,8 +156,7 @@ fn every_numeric_flag_refuses_nan_inf_negative_and_meaningless_zero() {
     let mut cmds = Vec::new();
     leaves(Vec::new(), &mut cmds);
     assert!(cmds.len() > 20, "{cmds:?}");
-    let mut checked = 0;
-    let mut failures = Vec::new();
+    let mut runs = Vec::new();
     for path in &cmds {
         for (flag, ph) in numeric_flags(&help(path)) {
             for value in ["nan", "inf", "-1", "0"] {
@@ -165,27 +164,33 @@ fn every_numeric_flag_refuses_nan_inf_negative_and_meaningless_zero() {
                 args.push(format!("{flag}={value}"));
                 // an unknown flag after it: a value clap accepts ends in that error, not in a run
                 args.push("--no-such-flag-zz".into());
-                let (code, err, _) = run_limited(&args, Duration::from_secs(5));
-                checked += 1;
-                let named = err.contains("invalid value") && err.contains(&flag);
-                let accepted = err.contains("--no-such-flag-zz");
-                let ok = code == Some(2)
-                    && !err.contains("panicked")
-                    && if value == "0" && ZERO_OK.contains(&flag.as_str()) {
-                        named || accepted
-                    } else {
-                        named
-                    };
-                if !ok {
-                    failures.push(format!(
-                        "m2v {} ({ph}): {code:?} {}",
-                        args.join(" "),
-                        err.lines().next().unwrap_or("")
-                    ));
-                }
+                runs.push((args, flag.clone(), ph.clone(), value));
             }
         }
     }
+    let checked = runs.len();
+    let failures: Vec<String> = common::par_map(&runs, |(args, flag, ph, value)| {
+        let (code, err, _) = run_limited(args, Duration::from_secs(5));
+        let named = err.contains("invalid value") && err.contains(flag.as_str());
+        let accepted = err.contains("--no-such-flag-zz");
+        let ok = code == Some(2)
+            && !err.contains("panicked")
+            && if *value == "0" && ZERO_OK.contains(&flag.as_str()) {
+                named || accepted
+            } else {
+                named
+            };
+        (!ok).then(|| {
+            format!(
+                "m2v {} ({ph}): {code:?} {}",
+                args.join(" "),
+                err.lines().next().unwrap_or("")
+            )
+        })
+    })
+    .into_iter()
+    .flatten()
+    .collect();
     assert!(
         checked > 100,
         "only {checked} checks: is the help parsing broken?"
@@ -282,43 +287,51 @@ fn absurd_config_fields_fail_train_cleanly_and_write_nothing() {
     let text = common::m2v_ok(&["train", "--show-default-config"]);
     let fields = one_per_section(numeric_fields(&text));
     assert!(fields.len() >= 6, "{fields:?}");
-    let cfg = tmp.path().join("c.toml");
-    let out = tmp.path().join("out");
-    let mut accepted = Vec::new();
-    for (i, section, key) in &fields {
-        for v in ABSURD {
-            std::fs::write(&cfg, with_value(&text, *i, v)).unwrap();
-            let args = [
-                "train",
-                "--root",
-                "/nonexistent",
-                "--out",
-                out.to_str().unwrap(),
-                "--config",
-                cfg.to_str().unwrap(),
-            ];
-            let (code, err) = run_to_end(&args);
-            assert_ne!(code, 0, "{section}.{key} = {v}: {err}");
+    let runs: Vec<(usize, &(usize, String, String), &str)> = fields
+        .iter()
+        .flat_map(|f| ABSURD.iter().map(move |v| (f, *v)))
+        .enumerate()
+        .map(|(n, (f, v))| (n, f, v))
+        .collect();
+    // each run its own configuration file and output directory
+    let accepted: Vec<String> = common::par_map(&runs, |(n, (i, section, key), v)| {
+        let cfg = tmp.path().join(format!("c{n}.toml"));
+        let out = tmp.path().join(format!("out{n}"));
+        std::fs::write(&cfg, with_value(&text, *i, v)).unwrap();
+        let args = [
+            "train",
+            "--root",
+            "/nonexistent",
+            "--out",
+            out.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+        ];
+        let (code, err) = run_to_end(&args);
+        assert_ne!(code, 0, "{section}.{key} = {v}: {err}");
+        assert!(
+            !out.exists(),
+            "{section}.{key} = {v} left {}",
+            out.display()
+        );
+        if err.contains("/nonexistent") {
+            // NaN, infinities and negatives are never a configuration
             assert!(
-                !out.exists(),
-                "{section}.{key} = {v} left {}",
-                out.display()
+                !["nan", "inf", "-1"].contains(v),
+                "{section}.{key} = {v} was accepted: {err}"
             );
-            if err.contains("/nonexistent") {
-                accepted.push(format!("{section}.{key} = {v}"));
-                // NaN, infinities and negatives are never a configuration
-                assert!(
-                    !["nan", "inf", "-1"].contains(&v),
-                    "{section}.{key} = {v} was accepted: {err}"
-                );
-            } else {
-                assert!(
-                    err.contains(key.as_str()) && err.contains(cfg.to_str().unwrap()),
-                    "{section}.{key} = {v}: {err}"
-                );
-            }
+            Some(format!("{section}.{key} = {v}"))
+        } else {
+            assert!(
+                err.contains(key.as_str()) && err.contains(cfg.to_str().unwrap()),
+                "{section}.{key} = {v}: {err}"
+            );
+            None
         }
-    }
+    })
+    .into_iter()
+    .flatten()
+    .collect();
     eprintln!("accepted (meaningful) values: {accepted:?}");
 }
 

@@ -1,6 +1,7 @@
 //! `m2v bag play` -> DDS on loopback -> `m2v bag record`, across processes:
-//! 30 Hz stereo 640x480 rgb8 for 60 s (M2V_ROUNDTRIP_SECONDS to change), no message
-//! lost, and the recorded bag equals the source in content, topic by topic.
+//! 30 Hz stereo 640x480 rgb8 for 20 s (1,200 images, far past any queue the transport
+//! holds; M2V_ROUNDTRIP_SECONDS to change), no message lost, and the recorded bag equals
+//! the source in content, topic by topic.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -72,7 +73,7 @@ fn play_to_record_over_dds_loses_nothing_at_30hz_stereo_vga() {
     let seconds: u64 = std::env::var("M2V_ROUNDTRIP_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(60);
+        .unwrap_or(20);
     let tmp = tempfile::tempdir().unwrap();
     let src = tmp.path().join("source.mcap");
     let n = source_bag(&src, seconds);

@@ -13,7 +13,7 @@
 //! Training and evaluation stay apart: every score is read back from the saved
 //! embeddings (`m2v embed` format) and prediction CSVs (`m2v eval`'s input).
 
-use anyhow::{Context as _, bail};
+use crate::error::{AtPath as _, ExperimentError, InCell as _, Result};
 use m2v_data::layout::Dataset;
 use m2v_model::config::{EmbedConfig, LossKind, Split};
 use m2v_model::embed::{CameraPolicy, EmbedRequest, TrialSelection, embed_trials};
@@ -92,7 +92,7 @@ impl Common {
 
     /// The embedding configuration of this size for `loss` and `seed`, with
     /// [`Common::embed_set`] written over it.
-    pub fn embed_config(&self, loss: LossKind, seed: u64) -> anyhow::Result<EmbedConfig> {
+    pub fn embed_config(&self, loss: LossKind, seed: u64) -> Result<EmbedConfig> {
         let mut c = if self.paper {
             EmbedConfig::paper()
         } else if self.quick {
@@ -105,11 +105,11 @@ impl Common {
         for (key, _) in &self.embed_set {
             let table = key.split('.').next().unwrap_or_default();
             if !EMBED_SET_TABLES.contains(&table) || EMBED_SET_OWNED.contains(&key.as_str()) {
-                anyhow::bail!(
+                return Err(ExperimentError::Invalid(format!(
                     "--embed-set {key}: only the embedding's own settings can be set ([{}], except {}: the experiment sets those per cell)",
                     EMBED_SET_TABLES.join("], ["),
                     EMBED_SET_OWNED.join(", ")
-                );
+                )));
             }
         }
         c = c.with_settings(&self.embed_set, "--embed-set")?;
@@ -191,7 +191,7 @@ impl Common {
     /// What `--paper` will run, and how long it should take on one GPU: `trained` trained
     /// embeddings per seed over `ds`'s training frames, then every trial embedded. The
     /// rates are assumptions, said as such (no GPU here to measure them on).
-    pub fn paper_plan(&self, ds: &Dataset, trained: usize) -> anyhow::Result<String> {
+    pub fn paper_plan(&self, ds: &Dataset, trained: usize) -> Result<String> {
         /// Inception-v3 to Mixed_5d at 320x240, fp32, batch 128, forward + backward
         /// (an A100/H100-class GPU; assumed, not measured).
         const TRAIN_IMAGES_S: f64 = 500.0;
@@ -240,24 +240,22 @@ impl Common {
     }
 
     /// The (train, test) trials of this OUT's split.
-    pub fn split_trials(&self, ds: &Dataset) -> anyhow::Result<(Vec<String>, Vec<String>)> {
+    pub fn split_trials(&self, ds: &Dataset) -> Result<(Vec<String>, Vec<String>)> {
         Ok(m2v_model::data::split_trials(ds, self.split)?)
     }
 
     /// Opens OUT for one experiment: takes its lock (one experiment at a time per OUT)
     /// and records or checks the shared settings.
-    pub fn open_out(&self) -> anyhow::Result<OutLock> {
-        std::fs::create_dir_all(&self.out)
-            .with_context(|| format!("creating {}", self.out.display()))?;
+    pub fn open_out(&self) -> Result<OutLock> {
+        std::fs::create_dir_all(&self.out).at(&self.out)?;
         let lock = OutLock::take(&self.out)?;
         settings(&self.out, &self.settings_json())?;
         Ok(lock)
     }
 
     /// Opens the root.
-    pub fn dataset(&self) -> anyhow::Result<Dataset> {
-        Dataset::open(&self.root, "Suturing")
-            .with_context(|| format!("opening {}", self.root.display()))
+    pub fn dataset(&self) -> Result<Dataset> {
+        Ok(Dataset::open(&self.root, "Suturing")?)
     }
 }
 
@@ -269,22 +267,24 @@ pub struct OutLock {
 }
 
 impl OutLock {
-    fn take(out: &Path) -> anyhow::Result<Self> {
+    fn take(out: &Path) -> Result<Self> {
         let path = out.join(".lock");
         let file = std::fs::File::options()
             .create(true)
             .truncate(false)
             .write(true)
             .open(&path)
-            .with_context(|| format!("opening {}", path.display()))?;
+            .at(&path)?;
         match file.try_lock() {
             Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => bail!(
-                "{}: another m2v experiment is running in this directory (one at a time: they share its cells)",
-                out.display()
-            ),
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(ExperimentError::Invalid(format!(
+                    "{}: another m2v experiment is running in this directory (one at a time: they share its cells)",
+                    out.display()
+                )));
+            }
             Err(std::fs::TryLockError::Error(e)) => {
-                return Err(e).with_context(|| format!("locking {}", path.display()));
+                return Err(e).at(&path);
             }
         }
         Ok(Self { _file: file })
@@ -292,41 +292,38 @@ impl OutLock {
 }
 
 /// Records the settings in `out/experiment.json`, or checks them against an earlier run.
-pub fn settings(out: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+pub fn settings(out: &Path, value: &serde_json::Value) -> Result<()> {
+    std::fs::create_dir_all(out).at(out)?;
     let path = out.join("experiment.json");
     let text = serde_json::to_string_pretty(value)?;
     if path.exists() {
-        let old = std::fs::read_to_string(&path)
-            .with_context(|| format!("reading {}", path.display()))?;
-        let old: serde_json::Value =
-            serde_json::from_str(&old).with_context(|| format!("{}: not JSON", path.display()))?;
+        let old = std::fs::read_to_string(&path).at(&path)?;
+        let old: serde_json::Value = serde_json::from_str(&old).at(&path)?;
         if &old != value {
-            bail!(
+            return Err(ExperimentError::Invalid(format!(
                 "{}: this directory holds a run with other settings ({}); choose a new --out",
                 path.display(),
                 serde_json::to_string(&old)?
-            );
+            )));
         }
         return Ok(());
     }
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+    std::fs::write(&path, text).at(&path)
 }
 
 /// `dir`, made once: `fill` writes into `dir.partial`, which becomes `dir` when it
 /// returns. A leftover `.partial` of an interrupted run is removed first. Returns
 /// whether it ran.
-pub fn once(dir: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<bool> {
+pub fn once(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<bool> {
     if dir.exists() {
         return Ok(false);
     }
     let tmp = partial(dir);
     if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+        std::fs::remove_dir_all(&tmp).at(&tmp)?;
     }
     fill(&tmp)?;
-    std::fs::rename(&tmp, dir)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), dir.display()))?;
+    std::fs::rename(&tmp, dir).at(dir)?;
     Ok(true)
 }
 
@@ -339,49 +336,42 @@ pub fn write_result<T: serde::Serialize>(
     result: &T,
     md: &str,
     report: &mut dyn std::io::Write,
-) -> anyhow::Result<PathBuf> {
-    std::fs::write(
-        out.join(format!("{stem}.json")),
-        serde_json::to_string_pretty(result)?,
-    )?;
-    std::fs::write(out.join(format!("{stem}.md")), md)?;
-    write!(report, "{md}")?;
+) -> Result<PathBuf> {
+    let json = out.join(format!("{stem}.json"));
+    std::fs::write(&json, serde_json::to_string_pretty(result)?).at(&json)?;
+    let md_path = out.join(format!("{stem}.md"));
+    std::fs::write(&md_path, md).at(&md_path)?;
+    write!(report, "{md}").map_err(ExperimentError::Report)?;
     let figs = out.join("figures");
-    std::fs::create_dir_all(&figs)?;
+    std::fs::create_dir_all(&figs).at(&figs)?;
     Ok(figs)
 }
 
 /// The last line of an experiment's report: where its figures are and how long it took.
-pub fn report_figures(
-    report: &mut dyn std::io::Write,
-    figs: &Path,
-    seconds: f64,
-) -> std::io::Result<()> {
+pub fn report_figures(report: &mut dyn std::io::Write, figs: &Path, seconds: f64) -> Result<()> {
     writeln!(
         report,
         "figures: {}; {:.1} min",
         figs.display(),
         seconds / 60.0
     )
+    .map_err(ExperimentError::Report)
 }
 
 /// A JSON file, written once: `make` computes it unless it exists, in which case it is
 /// read back.
 pub fn once_json<T: serde::Serialize + serde::de::DeserializeOwned>(
     path: &Path,
-    make: impl FnOnce() -> anyhow::Result<T>,
-) -> anyhow::Result<T> {
+    make: impl FnOnce() -> Result<T>,
+) -> Result<T> {
     if path.exists() {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        return serde_json::from_str(&text)
-            .with_context(|| format!("{}: not a result", path.display()));
+        let text = std::fs::read_to_string(path).at(path)?;
+        return serde_json::from_str(&text).at(path);
     }
     let v = make()?;
     let tmp = path.with_extension("json.partial");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&v)?)
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {}", tmp.display()))?;
+    std::fs::write(&tmp, serde_json::to_string_pretty(&v)?).at(&tmp)?;
+    std::fs::rename(&tmp, path).at(&tmp)?;
     Ok(v)
 }
 
@@ -393,36 +383,26 @@ fn partial(dir: &Path) -> PathBuf {
 
 /// A trained embedding model directory, made once; an interrupted training continues
 /// from its last finished epoch. `commit` is recorded in it.
-pub fn trained_model(
-    dir: &Path,
-    root: &Path,
-    cfg: &EmbedConfig,
-    commit: &str,
-) -> anyhow::Result<()> {
+pub fn trained_model(dir: &Path, root: &Path, cfg: &EmbedConfig, commit: &str) -> Result<()> {
     if dir.exists() {
         return Ok(());
     }
     let tmp = partial(dir);
     let resume = tmp.join("train_state.json").is_file();
     if tmp.exists() && !resume {
-        std::fs::remove_dir_all(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+        std::fs::remove_dir_all(&tmp).at(&tmp)?;
     }
     let mut req = TrainRequest::new(root.to_owned(), tmp.clone(), cfg.clone(), commit.to_owned());
     req.resume = resume;
     req.progress = false;
-    train_embedding(&req).with_context(|| format!("training {}", tmp.display()))?;
-    std::fs::rename(&tmp, dir).with_context(|| format!("renaming {}", tmp.display()))?;
+    train_embedding(&req).in_cell(|| format!("training {}", tmp.display()))?;
+    std::fs::rename(&tmp, dir).at(&tmp)?;
     Ok(())
 }
 
 /// The untrained network's model directory ("Images"), made once. `commit` is recorded
 /// in it.
-pub fn untrained_model(
-    dir: &Path,
-    root: &Path,
-    cfg: &EmbedConfig,
-    commit: &str,
-) -> anyhow::Result<()> {
+pub fn untrained_model(dir: &Path, root: &Path, cfg: &EmbedConfig, commit: &str) -> Result<()> {
     once(dir, |tmp| {
         let req = TrainRequest::new(
             root.to_owned(),
@@ -436,7 +416,7 @@ pub fn untrained_model(
 }
 
 /// Every trial embedded with `model` (fused cameras) into `dir`, made once.
-pub fn embedded(dir: &Path, model: &Path, root: &Path, cache: Option<&Path>) -> anyhow::Result<()> {
+pub fn embedded(dir: &Path, model: &Path, root: &Path, cache: Option<&Path>) -> Result<()> {
     once(dir, |tmp| {
         embed_trials(&EmbedRequest {
             model: model.to_owned(),
@@ -510,7 +490,7 @@ mod tests {
             .seed_list(4)
             .into_iter()
             .map(|s| c.embed_config(LossKind::Triplet, s).map(|e| e.train.seed))
-            .collect::<anyhow::Result<_>>()
+            .collect::<Result<_>>()
             .unwrap();
         assert_eq!(seeds, vec![2, 3]);
     }

@@ -11,8 +11,8 @@
 //! Text needs a TrueType font: DejaVu Sans (Debian's `fonts-dejavu-core`, which
 //! `scripts/setup.sh` installs) or the file `M2V_FONT` names.
 
+use crate::error::{AtPath as _, ExperimentError, Result};
 use crate::seqmodel::{Kind, load};
-use anyhow::{Context as _, bail};
 use m2v_data::classes::{ClassMap, Gesture};
 use m2v_data::layout::Dataset;
 use m2v_eval::score::{EvalReport, parse_predictions};
@@ -25,7 +25,7 @@ use std::path::Path;
 const FONT: &str = "sans-serif";
 
 /// Registers the font once per process.
-fn font() -> anyhow::Result<()> {
+fn font() -> Result<()> {
     static DONE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
     DONE.get_or_init(|| {
         let candidates: Vec<String> = std::env::var("M2V_FONT")
@@ -53,7 +53,7 @@ fn font() -> anyhow::Result<()> {
         ))
     })
     .clone()
-    .map_err(anyhow::Error::msg)
+    .map_err(ExperimentError::Invalid)
 }
 
 /// A colour per class index (11 classes), distinguishable in print.
@@ -76,8 +76,11 @@ pub fn class_colour(c: usize) -> RGBColor {
     RGBColor(r, g, b)
 }
 
-fn err<E: std::fmt::Debug>(path: &Path) -> impl FnOnce(E) -> anyhow::Error + '_ {
-    move |e| anyhow::anyhow!("{}: drawing: {e:?}", path.display())
+fn err<E: std::fmt::Debug>(path: &Path) -> impl FnOnce(E) -> ExperimentError + '_ {
+    move |e| ExperimentError::Draw {
+        path: path.display().to_string(),
+        detail: format!("{e:?}"),
+    }
 }
 
 /// Fig. 1: t-SNE of the test trials' embeddings in `embed` (every `stride`-th frame so
@@ -89,7 +92,7 @@ pub fn tsne_png(
     max_points: usize,
     title: &str,
     out: &Path,
-) -> anyhow::Result<f64> {
+) -> Result<f64> {
     font()?;
     let classes = ClassMap::suturing();
     let (_, test) = ds.paper_split();
@@ -99,10 +102,13 @@ pub fn tsne_png(
         .iter()
         .filter(|n| embed.join(format!("{n}.npy")).is_file())
         .map(|n| load(embed, ds, n, &classes))
-        .collect::<anyhow::Result<_>>()?;
+        .collect::<Result<_>>()?;
     let total: usize = seqs.iter().map(|s| s.y.len()).sum();
     if total == 0 {
-        bail!("{}: no test embeddings", embed.display());
+        return Err(ExperimentError::Invalid(format!(
+            "{}: no test embeddings",
+            embed.display()
+        )));
     }
     let stride = total.div_ceil(max_points.max(1)).max(1);
     let mut k = 0usize;
@@ -175,17 +181,15 @@ pub fn tsne_png(
 }
 
 /// Fig. 2: ribbons, one row per labelling (ground truth first), a colour per surgeme.
-pub fn ribbons_png(
-    title: &str,
-    rows: &[(String, Vec<usize>)],
-    fps: f64,
-    out: &Path,
-) -> anyhow::Result<()> {
+pub fn ribbons_png(title: &str, rows: &[(String, Vec<usize>)], fps: f64, out: &Path) -> Result<()> {
     font()?;
     let classes = ClassMap::suturing();
     let n = rows.iter().map(|r| r.1.len()).max().unwrap_or(0);
     if n == 0 {
-        bail!("{}: nothing to draw", out.display());
+        return Err(ExperimentError::Invalid(format!(
+            "{}: nothing to draw",
+            out.display()
+        )));
     }
     let h = 90 + 50 * rows.len() as u32 + 60;
     let root = BitMapBackend::new(out, (1200, h)).into_drawing_area();
@@ -254,12 +258,15 @@ pub fn ribbons_png(
 }
 
 /// Fig. 3: the confusion matrix of an `m2v eval` report, rows normalised to 1.
-pub fn confusion_png(r: &EvalReport, title: &str, out: &Path) -> anyhow::Result<()> {
+pub fn confusion_png(r: &EvalReport, title: &str, out: &Path) -> Result<()> {
     font()?;
     let (labels, counts) = &r.confusion;
     let k = labels.len();
     if k == 0 {
-        bail!("{}: empty confusion matrix", out.display());
+        return Err(ExperimentError::Invalid(format!(
+            "{}: empty confusion matrix",
+            out.display()
+        )));
     }
     let names: Vec<String> = labels
         .iter()
@@ -345,7 +352,7 @@ pub fn pose_png(
     time_s: &[f64],
     series: &[(String, Vec<[[f64; 3]; 2]>)],
     out: &Path,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     font()?;
     let root = BitMapBackend::new(out, (1200, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(err(out))?;
@@ -408,11 +415,7 @@ pub fn pose_png(
 }
 
 /// Fig. 5: accuracy against the labelled fraction, one line per method.
-pub fn curve_png(
-    title: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-    out: &Path,
-) -> anyhow::Result<()> {
+pub fn curve_png(title: &str, series: &[(String, Vec<(f64, f64)>)], out: &Path) -> Result<()> {
     font()?;
     let root = BitMapBackend::new(out, (900, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(err(out))?;
@@ -465,17 +468,17 @@ pub fn curve_png(
 }
 
 /// Reads a prediction CSV's labels as class indices.
-pub fn csv_labels(path: &Path) -> anyhow::Result<Vec<usize>> {
+pub fn csv_labels(path: &Path) -> Result<Vec<usize>> {
     let classes = ClassMap::suturing();
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = std::fs::read_to_string(path).at(path)?;
     let p = parse_predictions(&text, &path.display().to_string(), &classes)?;
     p.labels
         .iter()
         .map(|g| {
-            classes
-                .index(*g)
-                .with_context(|| format!("{}: {} is not a class", path.display(), g.code()))
+            classes.index(*g).ok_or_else(|| ExperimentError::Store {
+                path: path.display().to_string(),
+                detail: format!("{} is not a class", g.code()),
+            })
         })
         .collect()
 }
@@ -489,12 +492,12 @@ pub fn table1_figures(
     label: &str,
     columns: &[Kind],
     figs: &Path,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     let embed = cell.join("embed");
     tsne_png(&embed, ds, 1500, label, &figs.join("fig1_tsne.png"))?;
     let (_, test) = ds.paper_split();
     let Some(trial) = test.first() else {
-        bail!("no test trial");
+        return Err(ExperimentError::Invalid("no test trial".to_string()));
     };
     let classes = ClassMap::suturing();
     let truth = load(&embed, ds, trial, &classes)?;
@@ -519,10 +522,8 @@ pub fn table1_figures(
         columns.last().copied().unwrap_or(Kind::Rnn)
     };
     let path = cell.join(format!("{}.json", col.name()));
-    let r: EvalReport = serde_json::from_str(
-        &std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?,
-    )
-    .with_context(|| format!("{}: not an m2v eval report", path.display()))?;
+    let r: EvalReport =
+        serde_json::from_str(&std::fs::read_to_string(&path).at(&path)?).at(&path)?;
     confusion_png(
         &r,
         &format!(

@@ -28,9 +28,9 @@
 use crate::cells::{
     Common, cells_bar, embedded, mean_std, once, once_json, trained_model, write_result,
 };
+use crate::error::{AtPath as _, ExperimentError, InCell as _, Result};
 use crate::seqmodel::{HmmCache, Kind, Predicted, load_split, to_tensor, write_predictions};
 use crate::table1::{Row, column_score, row_embedding};
-use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
 use m2v_eval::scoring::score_dir;
 use m2v_model::checkpoint::{EMBED_FILE, MODEL_TOML, load_segmenter, read_model};
@@ -177,30 +177,36 @@ fn tag(l: Labelled) -> String {
 
 /// Optimiser steps per epoch of a trained model: its first epoch's batches, used and
 /// skipped, from `metrics.jsonl`.
-fn steps_per_epoch(model: &Path) -> anyhow::Result<usize> {
+fn steps_per_epoch(model: &Path) -> Result<usize> {
     let p = model.join("metrics.jsonl");
-    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-    let first = text
-        .lines()
-        .next()
-        .with_context(|| format!("{}: no epoch recorded", p.display()))?;
-    let v: serde_json::Value =
-        serde_json::from_str(first).with_context(|| format!("{}: line 1", p.display()))?;
+    let text = std::fs::read_to_string(&p).at(&p)?;
+    let first = text.lines().next().ok_or_else(|| ExperimentError::Store {
+        path: p.display().to_string(),
+        detail: "no epoch recorded".into(),
+    })?;
+    let v: serde_json::Value = serde_json::from_str(first).at(&p)?;
     let n = |k: &str| v[k].as_u64();
     match (n("steps"), n("skipped_batches")) {
-        (Some(s), skipped) => Ok(usize::try_from(s + skipped.unwrap_or(0))?),
-        (None, _) => anyhow::bail!("{}: line 1 has no \"steps\"", p.display()),
+        (Some(s), skipped) => {
+            usize::try_from(s + skipped.unwrap_or(0)).map_err(|_| ExperimentError::Store {
+                path: p.display().to_string(),
+                detail: format!("steps = {s}: not a count"),
+            })
+        }
+        (None, _) => Err(ExperimentError::Store {
+            path: p.display().to_string(),
+            detail: "line 1 has no \"steps\"".into(),
+        }),
     }
 }
 
 /// The semi-supervised model of a fraction, made once: a copy of the triplet embedding,
 /// its biLSTM on the labelled trials, then the rounds.
-fn semi_model(model: &Path, dir: &Path, c: &Common, semi: SemiRecipe) -> anyhow::Result<()> {
+fn semi_model(model: &Path, dir: &Path, c: &Common, semi: SemiRecipe) -> Result<()> {
     once(dir, |tmp| {
-        std::fs::create_dir_all(tmp)?;
+        std::fs::create_dir_all(tmp).at(tmp)?;
         for f in [MODEL_TOML, EMBED_FILE, "config.toml"] {
-            std::fs::copy(model.join(f), tmp.join(f))
-                .with_context(|| format!("copying {}", model.join(f).display()))?;
+            std::fs::copy(model.join(f), tmp.join(f)).at(&model.join(f))?;
         }
         let mut config = read_model(model)?.training.config;
         // the biLSTM recipe of triplet-rnn (the size's, --rnn-steps, --rnn-noise)
@@ -245,7 +251,7 @@ pub fn run(
     fractions: Option<&[Labelled]>,
     semi: SemiRecipe,
     report: &mut dyn Write,
-) -> anyhow::Result<Fig5> {
+) -> Result<Fig5> {
     let t0 = std::time::Instant::now();
     let semi = semi.canonical(c.quick);
     let ds = c.dataset()?;
@@ -314,7 +320,7 @@ fn points(
 /// `fig5.json`, `fig5.md` and the curve PNG (`fig5<suffix>.*` and
 /// `fig5_labeled_fraction<suffix>.png` for another semi-supervised recipe, so that no
 /// recipe's figure replaces another's); the table and the figure's place to `report`.
-fn write_fig(c: &Common, fig: &Fig5, report: &mut dyn Write) -> anyhow::Result<()> {
+fn write_fig(c: &Common, fig: &Fig5, report: &mut dyn Write) -> Result<()> {
     let sfx = fig.semi.suffix();
     let figs = write_result(&c.out, &format!("fig5{sfx}"), fig, &markdown(fig), report)?;
     let series: Vec<(String, Vec<(f64, f64)>)> = METHODS
@@ -356,7 +362,7 @@ struct Shares<'a> {
 impl Shares<'_> {
     /// Every share of one seed: the svTCN embedding and the 100 % triplet embedding
     /// first (its steps per epoch are every share's), then each share's cells.
-    fn seed(&mut self, seed: u64, fractions: &[Labelled]) -> anyhow::Result<()> {
+    fn seed(&mut self, seed: u64, fractions: &[Labelled]) -> Result<()> {
         let c = self.c;
         self.pb.set_message(format!("svTCN seed {seed}"));
         let svtcn = row_embedding(Row::Svtcn, seed, c, self.ds)?;
@@ -383,7 +389,7 @@ impl Shares<'_> {
         f: Labelled,
         full_steps: usize,
         svtcn: &Path,
-    ) -> anyhow::Result<()> {
+    ) -> Result<()> {
         let c = self.c;
         // with every trial labelled, the triplet embedding is Table I's M2V row
         let name = if f == Labelled::All {
@@ -392,7 +398,7 @@ impl Shares<'_> {
             format!("m2v-f{}", tag(f))
         };
         let cell = c.cell_dir(&name, seed);
-        std::fs::create_dir_all(&cell)?;
+        std::fs::create_dir_all(&cell).at(&cell)?;
         self.pb
             .set_message(format!("triplet, {f} labelled, seed {seed}"));
         let mut cfg = c.embed_config(LossKind::Triplet, seed)?;
@@ -443,7 +449,7 @@ impl Shares<'_> {
                 &t,
                 &mut self.hmm,
             )
-            .with_context(|| format!("{m}, {f} labelled, seed {seed}"))?;
+            .in_cell(|| format!("{m}, {f} labelled, seed {seed}"))?;
             self.put(m, fi, n, r.accuracy);
             self.pb.inc(1);
         }
@@ -462,7 +468,7 @@ impl Shares<'_> {
 
     /// The semi-supervised model of a share's cell (made once), its embedding, its
     /// biLSTM's offline predictions and their accuracy.
-    fn semi_accuracy(&self, cell: &Path, model: &Path) -> anyhow::Result<f64> {
+    fn semi_accuracy(&self, cell: &Path, model: &Path) -> Result<f64> {
         let c = self.c;
         let sfx = self.semi.suffix();
         let dir = cell.join(format!("ss{sfx}"));
@@ -486,7 +492,7 @@ impl Shares<'_> {
                         &to_tensor(&s.x),
                     )?))
                 })
-                .collect::<anyhow::Result<_>>()?;
+                .collect::<Result<_>>()?;
             write_predictions(tmp, &test, &p, &self.classes)
         })?;
         Ok(once_json(&cell.join(format!("ss{sfx}.json")), || {

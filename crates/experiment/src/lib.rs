@@ -10,12 +10,15 @@
 //! format) and prediction CSVs (`m2v eval`'s input). The `m2v` command line is a thin
 //! layer over this crate (`m2v seqmodel`, `m2v eval`, `m2v experiment`).
 //!
-//! Known follow-up: errors are still `anyhow` (as they were in the command line this code
-//! came from); typed errors (`thiserror`, as in `m2v-eval` and `m2v-learn`) are a later step.
+//! Errors are one [`ExperimentError`]: a cell's failure names the cell
+//! ([`ExperimentError::Cell`]), a file's its path.
 
 pub mod cells;
+mod error;
 pub mod figures;
 pub mod fraction;
 pub mod pose;
 pub mod seqmodel;
 pub mod table1;
+
+pub use error::{ExperimentError, Result};

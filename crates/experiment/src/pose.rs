@@ -15,8 +15,8 @@
 //! `figures/`.
 
 use crate::cells::{Common, cells_bar, once, trained_model, untrained_model, write_result};
+use crate::error::{AtPath as _, ExperimentError, InCell as _, Result};
 use crate::seqmodel::{Seq, load, load_split, to_tensor};
-use anyhow::Context as _;
 use m2v_data::cache::psm_pose_targets;
 use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
@@ -77,24 +77,23 @@ pub struct Table2 {
     pub seconds: f64,
 }
 
-fn copy_embedding(from: &Path, to: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
+fn copy_embedding(from: &Path, to: &Path) -> Result<()> {
+    std::fs::create_dir_all(to).at(to)?;
     for f in [MODEL_TOML, EMBED_FILE] {
-        std::fs::copy(from.join(f), to.join(f))
-            .with_context(|| format!("copying {} to {}", from.join(f).display(), to.display()))?;
+        std::fs::copy(from.join(f), to.join(f)).at(&from.join(f))?;
     }
     Ok(())
 }
 
-fn read_cell(dir: &Path, noise: f64, paper: (f64, f64)) -> anyhow::Result<PoseCell> {
+fn read_cell(dir: &Path, noise: f64, paper: (f64, f64)) -> Result<PoseCell> {
     let path = dir.join("pose.json");
-    let v: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?,
-    )
-    .with_context(|| format!("{}: not JSON", path.display()))?;
-    let pair = |k: &str| -> anyhow::Result<[f64; 2]> {
-        serde_json::from_value(v["test"][k].clone())
-            .with_context(|| format!("{}: test.{k}", path.display()))
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).at(&path)?).at(&path)?;
+    let pair = |k: &str| -> Result<[f64; 2]> {
+        serde_json::from_value(v["test"][k].clone()).map_err(|_| ExperimentError::Store {
+            path: path.display().to_string(),
+            detail: format!("no test.{k}"),
+        })
     };
     Ok(PoseCell {
         noise_variance: noise,
@@ -109,12 +108,12 @@ fn read_cell(dir: &Path, noise: f64, paper: (f64, f64)) -> anyhow::Result<PoseCe
 /// model directory) or, without it, from the M2V embedding trained here: `table2.json`,
 /// `table2.md` and Fig. 4. The markdown table and where the figures went are written to
 /// `report` (`m2v experiment pose` gives it stdout).
-pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::Result<Table2> {
+pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> Result<Table2> {
     let t0 = std::time::Instant::now();
     // every input checked before the first cell: a given model's embedding must load
     if let Some(m) = model {
         m2v_model::checkpoint::load_embedding(m, tch::Device::Cpu)
-            .with_context(|| format!("--model {}", m.display()))?;
+            .in_cell(|| format!("--model {}", m.display()))?;
     }
     let ds = c.dataset()?;
     let _lock = c.open_out()?;
@@ -168,7 +167,7 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
                     images_cell(c, &ds, &images, noise, &config, tmp)
                 }
             })
-            .with_context(|| format!("{label}, noise {noise}"))?;
+            .in_cell(|| format!("{label}, noise {noise}"))?;
             out.push(read_cell(&dir, noise, PAPER[ri][ni])?);
             pb.inc(1);
         }
@@ -182,7 +181,7 @@ pub fn run(c: &Common, model: Option<&Path>, report: &mut dyn Write) -> anyhow::
         seconds: t0.elapsed().as_secs_f64(),
     };
     let figs = write_result(&c.out, "table2", &table, &markdown(&table), report)?;
-    fig4(&ds, &cells, &figs.join("fig4_pose.png")).context("drawing Fig. 4")?;
+    fig4(&ds, &cells, &figs.join("fig4_pose.png")).in_cell(|| "Fig. 4".into())?;
     crate::cells::report_figures(report, &figs, table.seconds)?;
     Ok(table)
 }
@@ -198,16 +197,15 @@ pub struct Trace {
     pub position_cm: Vec<[[f64; 3]; 2]>,
 }
 
-fn first_test(ds: &Dataset) -> anyhow::Result<String> {
-    ds.paper_split().1.first().cloned().context("no test trial")
+fn first_test(ds: &Dataset) -> Result<String> {
+    ds.paper_split()
+        .1
+        .first()
+        .cloned()
+        .ok_or_else(|| ExperimentError::Invalid("no test trial".into()))
 }
 
-fn write_trace(
-    dir: &Path,
-    trial: &str,
-    frames: &[usize],
-    decoded: &[[[f64; 8]; 2]],
-) -> anyhow::Result<()> {
+fn write_trace(dir: &Path, trial: &str, frames: &[usize], decoded: &[[[f64; 8]; 2]]) -> Result<()> {
     let t = Trace {
         trial: trial.to_owned(),
         frames: frames.to_vec(),
@@ -216,12 +214,11 @@ fn write_trace(
             .map(|f| f.map(|a| [a[0] * 100.0, a[1] * 100.0, a[2] * 100.0]))
             .collect(),
     };
-    std::fs::write(dir.join("trace.json"), serde_json::to_string(&t)?)
-        .with_context(|| format!("writing {}", dir.join("trace.json").display()))
+    std::fs::write(dir.join("trace.json"), serde_json::to_string(&t)?).at(&dir.join("trace.json"))
 }
 
 /// The first test trial decoded by an M2V cell's pose networks (no noise on the frames).
-fn m2v_trace(c: &Common, ds: &Dataset, dir: &Path) -> anyhow::Result<()> {
+fn m2v_trace(c: &Common, ds: &Dataset, dir: &Path) -> Result<()> {
     let trial = first_test(ds)?;
     let emb = dir.join("trace-embed");
     embed_trials(&EmbedRequest {
@@ -236,13 +233,14 @@ fn m2v_trace(c: &Common, ds: &Dataset, dir: &Path) -> anyhow::Result<()> {
     let s = load(&emb, ds, &trial, &ClassMap::suturing())?;
     let user = ds.trial(&trial)?.user;
     let (_, models) = load_pose(dir, m2v_model::device())?;
-    let net = key_for(&models.nets, user).context("no pose network")?;
+    let net = key_for(&models.nets, user)
+        .ok_or_else(|| ExperimentError::Invalid(format!("no pose network for surgeon {user}")))?;
     let decoded = decode(net, &models.scale, &to_tensor(&s.x))?;
     write_trace(dir, &trial, &s.frames, &decoded)
 }
 
 /// A trial's embedding with its pose targets, for the pose networks.
-fn with_poses(s: &Seq, ds: &Dataset) -> anyhow::Result<TrialSeq> {
+fn with_poses(s: &Seq, ds: &Dataset) -> Result<TrialSeq> {
     let t = ds.trial(&s.name)?;
     let data = ds.load(t)?;
     let poses = s
@@ -272,7 +270,7 @@ fn images_cell(
     noise: f64,
     cfg: &m2v_model::config::EmbedConfig,
     dir: &Path,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     let cell = model.parent().map(Path::to_owned).unwrap_or_default();
     let embed = if noise > 0.0 {
         cell.join(format!("embed-noise{noise}"))
@@ -286,11 +284,11 @@ fn images_cell(
     let train: Vec<TrialSeq> = train
         .iter()
         .map(|s| with_poses(s, ds))
-        .collect::<anyhow::Result<_>>()?;
+        .collect::<Result<_>>()?;
     let test_seqs: Vec<TrialSeq> = test
         .iter()
         .map(|s| with_poses(s, ds))
-        .collect::<anyhow::Result<_>>()?;
+        .collect::<Result<_>>()?;
     let (scale, nets) = train_pose(
         &train,
         &cfg.pose,
@@ -298,39 +296,40 @@ fn images_cell(
         &indicatif::ProgressBar::hidden(),
     )?;
     let scores = evaluate(&nets, &scale, &test_seqs)?;
-    std::fs::create_dir_all(dir)?;
+    std::fs::create_dir_all(dir).at(dir)?;
+    let pose_json = dir.join("pose.json");
     std::fs::write(
-        dir.join("pose.json"),
+        &pose_json,
         serde_json::to_string_pretty(&serde_json::json!({
             "kind": "images-all",
             "noise_variance": noise,
             "embedding": embed.display().to_string(),
             "test": scores,
         }))?,
-    )?;
+    )
+    .at(&pose_json)?;
     let first = first_test(ds)?;
     let s = test
         .iter()
         .find(|s| s.name == first)
-        .context("the first test trial's embedding")?;
-    let net = key_for(&nets, ds.trial(&first)?.user).context("no pose network")?;
+        .ok_or_else(|| ExperimentError::Invalid("no embedding of the first test trial".into()))?;
+    let user = ds.trial(&first)?.user;
+    let net = key_for(&nets, user)
+        .ok_or_else(|| ExperimentError::Invalid(format!("no pose network for surgeon {user}")))?;
     let decoded = decode(net, &scale, &to_tensor(&s.x))?;
     write_trace(dir, &first, &s.frames, &decoded)
 }
 
 /// Fig. 4: the first test trial decoded by images-all and M2V-all (no noise), from the
 /// traces saved with their cells, against the recorded kinematics.
-fn fig4(ds: &Dataset, cells: &Path, out: &Path) -> anyhow::Result<()> {
+fn fig4(ds: &Dataset, cells: &Path, out: &Path) -> Result<()> {
     let mut series = Vec::new();
     let mut trial = String::new();
     let mut frames = Vec::new();
     for (name, label) in [("images-all", "images-all"), ("m2v-all", "M2V-all")] {
         let path = cells.join(format!("{name}-noise0")).join("trace.json");
-        let t: Trace = serde_json::from_str(
-            &std::fs::read_to_string(&path)
-                .with_context(|| format!("reading {}", path.display()))?,
-        )
-        .with_context(|| format!("{}: not a trace", path.display()))?;
+        let t: Trace =
+            serde_json::from_str(&std::fs::read_to_string(&path).at(&path)?).at(&path)?;
         trial.clone_from(&t.trial);
         frames.clone_from(&t.frames);
         series.push((label.to_owned(), t.position_cm));

@@ -23,7 +23,7 @@
 //! owned by the caller, keeps the last one fitted (EM is deterministic, so reuse changes
 //! nothing but time).
 
-use anyhow::{Context as _, bail};
+use crate::error::{AtPath as _, ExperimentError, Result};
 use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
 use m2v_eval::crf::{Crf, CrfTrain};
@@ -101,7 +101,7 @@ pub struct Seq {
 }
 
 /// Reads `dir/<name>.npy` and `dir/<name>_frames.npy` with the trial's labels at those frames.
-pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow::Result<Seq> {
+pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> Result<Seq> {
     let emb_dir = m2v_model::embed_dir::EmbedDir::new(dir);
     let t = emb_dir.read_trial(name)?;
     let fr_path = emb_dir.frames_path(name);
@@ -113,19 +113,20 @@ pub fn load(dir: &Path, ds: &Dataset, name: &str, classes: &ClassMap) -> anyhow:
         let f = usize::try_from(f)
             .ok()
             .filter(|f| *f < d.labels.len())
-            .with_context(|| {
-                format!(
-                    "{}: row {i}: frame {f} is not in {name} ({} frames)",
-                    fr_path.display(),
+            .ok_or_else(|| ExperimentError::Store {
+                path: fr_path.display().to_string(),
+                detail: format!(
+                    "row {i}: frame {f} is not in {name} ({} frames)",
                     d.labels.len()
-                )
+                ),
             })?;
         let g = d.labels[f];
-        y.push(
-            classes.index(g).with_context(|| {
-                format!("{name}: frame {f}: {} is not in the class set", g.code())
-            })?,
-        );
+        y.push(classes.index(g).ok_or_else(|| {
+            ExperimentError::Invalid(format!(
+                "{name}: frame {f}: {} is not in the class set",
+                g.code()
+            ))
+        })?);
         fs.push(f);
     }
     Ok(Seq {
@@ -168,7 +169,7 @@ impl Predicted {
 
 /// Writes one trial's predictions (never over an existing file): the base columns, and
 /// the class probabilities where `p` has them.
-pub fn write_csv(path: &Path, s: &Seq, p: &Predicted, classes: &ClassMap) -> anyhow::Result<()> {
+pub fn write_csv(path: &Path, s: &Seq, p: &Predicted, classes: &ClassMap) -> Result<()> {
     let fps = m2v_data::layout::SOURCE_FPS;
     let mut csv = match p.probs {
         Some(_) => m2v_eval::csv::PredictionCsv::create_full(path, classes, fps, 0)?,
@@ -198,7 +199,7 @@ pub fn load_split(
     ds: &Dataset,
     classes: &ClassMap,
     split: m2v_model::config::Split,
-) -> anyhow::Result<(Vec<Seq>, Vec<Seq>)> {
+) -> Result<(Vec<Seq>, Vec<Seq>)> {
     let (train_names, test_names) = m2v_model::data::split_trials(ds, split)?;
     // (present, absent) names: each file looked at once, nothing read before the checks
     let split = |names: Vec<String>| -> (Vec<String>, Vec<String>) {
@@ -209,12 +210,12 @@ pub fn load_split(
     let (train_here, missing_train) = split(train_names);
     let (test_here, missing_test) = split(test_names);
     if !test_here.is_empty() && !missing_test.is_empty() {
-        bail!(
+        return Err(ExperimentError::Invalid(format!(
             "{}: no embedding of the test trial(s) {} ({}.npy), so they cannot be scored; `m2v embed --trials all` writes every trial",
             embed.display(),
             missing_test.join(", "),
             missing_test[0]
-        );
+        )));
     }
     if !train_here.is_empty() && !missing_train.is_empty() {
         log::warn!(
@@ -223,31 +224,31 @@ pub fn load_split(
             missing_train.join(", ")
         );
     }
-    let load_all = |names: &[String]| -> anyhow::Result<Vec<Seq>> {
+    let load_all = |names: &[String]| -> Result<Vec<Seq>> {
         names.iter().map(|n| load(embed, ds, n, classes)).collect()
     };
     let train = load_all(&train_here)?;
     let test = load_all(&test_here)?;
     if train.is_empty() || test.is_empty() {
-        bail!(
+        return Err(ExperimentError::Invalid(format!(
             "{}: needs embeddings of the paper split's training and test trials (found {} and {}); `m2v embed --trials all` writes them",
             embed.display(),
             train.len(),
             test.len()
-        );
+        )));
     }
     if let Some(s) = train
         .iter()
         .chain(&test)
         .find(|s| s.x.ncols() != train.first().map_or(0, |t| t.x.ncols()))
     {
-        bail!(
+        return Err(ExperimentError::Invalid(format!(
             "{}: {} columns, but {} has {}: embeddings of different models?",
             embed.join(format!("{}.npy", s.name)).display(),
             s.x.ncols(),
             train[0].name,
             train[0].x.ncols()
-        );
+        )));
     }
     Ok((train, test))
 }
@@ -264,18 +265,19 @@ pub fn fit_predict(
     classes: &ClassMap,
     o: &SeqOptions,
     hmm: &mut HmmCache,
-) -> anyhow::Result<Vec<Predicted>> {
+) -> Result<Vec<Predicted>> {
     let with_labels: Vec<&Seq> = train
         .iter()
         .zip(labelled)
         .filter(|(_, l)| **l)
         .map(|(s, _)| s)
         .collect();
-    anyhow::ensure!(
-        !with_labels.is_empty(),
-        "no labelled training trial among {}",
-        train.len()
-    );
+    if with_labels.is_empty() {
+        return Err(ExperimentError::Invalid(format!(
+            "no labelled training trial among {}",
+            train.len()
+        )));
+    }
     let xs: Vec<DMatrix<f64>> = train.iter().map(|s| s.x.clone()).collect();
     let state_map = |paths: Vec<Vec<usize>>| -> Vec<usize> {
         let (p, l): (Vec<Vec<usize>>, Vec<Vec<usize>>) = paths
@@ -332,11 +334,7 @@ pub fn fit_predict(
 }
 
 /// k-NN of each test frame among the labelled training frames.
-fn knn_fit_predict(
-    with_labels: &[&Seq],
-    test: &[Seq],
-    o: &SeqOptions,
-) -> anyhow::Result<Vec<Predicted>> {
+fn knn_fit_predict(with_labels: &[&Seq], test: &[Seq], o: &SeqOptions) -> Result<Vec<Predicted>> {
     let labels_only = |ls: Vec<Vec<usize>>| ls.into_iter().map(Predicted::from).collect();
     let refs: Vec<tch::Tensor> = with_labels.iter().map(|s| to_tensor(&s.x)).collect();
     let reference = tch::Tensor::f_cat(&refs, 0)?;
@@ -344,12 +342,13 @@ fn knn_fit_predict(
         .iter()
         .flat_map(|s| s.y.iter().copied())
         .collect();
-    anyhow::ensure!(
-        o.k <= labels.len(),
-        "--k {}: more neighbours than the {} labelled reference frames",
-        o.k,
-        labels.len()
-    );
+    if o.k > labels.len() {
+        return Err(ExperimentError::Invalid(format!(
+            "--k {}: more neighbours than the {} labelled reference frames",
+            o.k,
+            labels.len()
+        )));
+    }
     Ok(labels_only(
         test.iter()
             .map(|s| m2v_train::knn::knn_predict(&reference, &labels, &to_tensor(&s.x), o.k))
@@ -365,7 +364,7 @@ fn rnn_fit_predict(
     test: &[Seq],
     classes: &ClassMap,
     o: &SeqOptions,
-) -> anyhow::Result<Vec<Predicted>> {
+) -> Result<Vec<Predicted>> {
     let seqs: Vec<TrialSeq> = train
         .iter()
         .zip(labelled)
@@ -392,7 +391,7 @@ fn rnn_fit_predict(
             };
             Ok(Predicted::from_frames(labels))
         })
-        .collect::<anyhow::Result<_>>()
+        .collect::<Result<_>>()
 }
 
 /// Per-column standardisation (mean 0, variance 1 over the fitted rows; a constant
@@ -515,8 +514,8 @@ pub fn write_predictions(
     test: &[Seq],
     predictions: &[Predicted],
     classes: &ClassMap,
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+) -> Result<()> {
+    std::fs::create_dir_all(out).at(out)?;
     for (s, p) in test.iter().zip(predictions) {
         write_csv(&out.join(format!("{}.csv", s.name)), s, p, classes)?;
     }
@@ -547,12 +546,15 @@ pub fn fit_predict_write(
     root: &Path,
     out: &Path,
     o: &SeqOptions,
-) -> anyhow::Result<Summary> {
+) -> Result<Summary> {
     let ds = Dataset::open(root, "Suturing")?;
     let classes = ClassMap::suturing();
     let (train, test) = load_split(embed, &ds, &classes, m2v_model::config::Split::Paper)?;
     if out.exists() {
-        bail!("{}: already exists (refusing to overwrite)", out.display());
+        return Err(ExperimentError::Invalid(format!(
+            "{}: already exists (refusing to overwrite)",
+            out.display()
+        )));
     }
     let t0 = std::time::Instant::now();
     let predictions = fit_predict(

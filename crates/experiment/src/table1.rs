@@ -10,8 +10,8 @@
 //! ribbons, Fig. 3 confusion of M2V + RNN, all of seed 0).
 
 use crate::cells::{Common, cells_bar, embedded, mean_std, once, once_json, write_result};
+use crate::error::{AtPath as _, ExperimentError, InCell as _, Result};
 use crate::seqmodel::{HmmCache, Kind, SeqOptions, fit_predict, load_split, write_predictions};
-use anyhow::Context as _;
 use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
 use m2v_eval::ipca::IncrementalPca;
@@ -161,7 +161,7 @@ pub struct Table1 {
 }
 
 /// Features of frames `idx` of video `v`, one row per frame.
-pub type Features<'a> = dyn FnMut(&FrameSet, usize, &[usize]) -> anyhow::Result<DMatrix<f64>> + 'a;
+pub type Features<'a> = dyn FnMut(&FrameSet, usize, &[usize]) -> Result<DMatrix<f64>> + 'a;
 
 /// Every trial of `ds` as 32 principal components of `features`, fitted incrementally
 /// (IncrementalPCA, batches of 256 frames) on the paper split's training frames of both
@@ -175,7 +175,7 @@ pub fn pca_embed(
     model_id: &str,
     features: &mut Features<'_>,
     out: &Path,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     const COMPONENTS: usize = 32;
     const BATCH: usize = 256;
     let classes = ClassMap::suturing();
@@ -207,10 +207,12 @@ pub fn pca_embed(
             }
             let m = features(&set, v, chunk)?;
             let p = pca.get_or_insert_with(|| IncrementalPca::new(COMPONENTS, m.ncols()));
-            p.partial_fit(&m).map_err(anyhow::Error::msg)?;
+            p.partial_fit(&m).map_err(ExperimentError::Invalid)?;
         }
     }
-    let pca = pca.context("no training frames to fit the principal components on")?;
+    let pca = pca.ok_or_else(|| {
+        ExperimentError::Invalid("no training frames to fit the principal components on".into())
+    })?;
     let emb_dir = m2v_model::embed_dir::EmbedDir::new(out);
     emb_dir.create_for(&names)?;
     let mut index = EmbedIndex {
@@ -263,7 +265,7 @@ pub fn pca_embed(
 /// Frames downsampled to 32 x 24 (area averaging), RGB in 0..1: iPCA's input.
 pub fn pixel_features(
     size: (u32, u32),
-) -> impl FnMut(&FrameSet, usize, &[usize]) -> anyhow::Result<DMatrix<f64>> {
+) -> impl FnMut(&FrameSet, usize, &[usize]) -> Result<DMatrix<f64>> {
     const W: u32 = 32;
     const H: u32 = 24;
     move |set, v, idx| {
@@ -272,7 +274,7 @@ pub fn pixel_features(
         for (r, &i) in idx.iter().enumerate() {
             let f = set.videos[v].cache.frame(i)?;
             let small = m2v_data::image::resize_rgb8(f, size.0, size.1, W, H)
-                .map_err(anyhow::Error::msg)?;
+                .map_err(ExperimentError::Invalid)?;
             for (j, b) in small.iter().enumerate() {
                 m[(r, j)] = f64::from(*b) / 255.0;
             }
@@ -288,7 +290,7 @@ pub fn pixel_features(
 pub fn backbone_features(
     net: &m2v_model::nets::EmbeddingNet,
     noise_std: Option<(f64, u64)>,
-) -> impl FnMut(&FrameSet, usize, &[usize]) -> anyhow::Result<DMatrix<f64>> + '_ {
+) -> impl FnMut(&FrameSet, usize, &[usize]) -> Result<DMatrix<f64>> + '_ {
     if let Some((_, seed)) = noise_std {
         tch::manual_seed(seed as i64);
     }
@@ -317,9 +319,9 @@ pub fn backbone_features(
 }
 
 /// The embedding directory of a row and seed, made once (training it first).
-pub fn row_embedding(row: Row, seed: u64, c: &Common, ds: &Dataset) -> anyhow::Result<PathBuf> {
+pub fn row_embedding(row: Row, seed: u64, c: &Common, ds: &Dataset) -> Result<PathBuf> {
     let cell = c.cell_dir(row.name(), seed);
-    std::fs::create_dir_all(&cell).with_context(|| format!("creating {}", cell.display()))?;
+    std::fs::create_dir_all(&cell).at(&cell)?;
     let embed = cell.join("embed");
     let model = cell.join("model");
     let base = c.embed_config(row.loss().unwrap_or(LossKind::Triplet), seed)?;
@@ -358,7 +360,7 @@ pub fn images_embedding(
     model: &Path,
     noise_std: Option<(f64, u64)>,
     embed: &Path,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     once(embed, |tmp| {
         let (m, net) = m2v_model::checkpoint::load_embedding(model, m2v_model::device())?;
         let size = (m.embed.net.input_width, m.embed.net.input_height);
@@ -389,7 +391,7 @@ pub fn column_score(
     out_dir: &Path,
     tag: &str,
     hmm: &mut HmmCache,
-) -> anyhow::Result<EvalReport> {
+) -> Result<EvalReport> {
     let pred = out_dir.join(format!("pred-{tag}"));
     once(&pred, |tmp| {
         let classes = ClassMap::suturing();
@@ -423,7 +425,7 @@ pub fn run(
     rows: Option<&[Row]>,
     columns: Option<&[Kind]>,
     report: &mut dyn Write,
-) -> anyhow::Result<Table1> {
+) -> Result<Table1> {
     let ds = c.dataset()?;
     let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
     let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
@@ -437,14 +439,14 @@ pub fn run(
     };
     let cell = c.cell_dir(shown.name(), c.first_seed);
     crate::figures::table1_figures(&ds, &cell, shown.label(), &columns, &figs)
-        .context("drawing the figures")?;
+        .in_cell(|| "the figures".into())?;
     crate::cells::report_figures(report, &figs, table.seconds)?;
     Ok(table)
 }
 
 /// The cells `rows` x `columns` of Table I in `c.out` (made once, on `c.split`) and the
 /// table of every cell that OUT holds.
-fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> anyhow::Result<Table1> {
+fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> Result<Table1> {
     let t0 = std::time::Instant::now();
     let seeds = c.seed_list(4);
     let _lock = c.open_out()?;
@@ -458,7 +460,7 @@ fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> anyh
             pb.set_message(format!("{} seed {seed}: embedding", row.label()));
             let t1 = std::time::Instant::now();
             let embed = row_embedding(row, seed, c, ds)
-                .with_context(|| format!("{} seed {seed}", row.label()))?;
+                .in_cell(|| format!("{} seed {seed}", row.label()))?;
             log::info!(
                 "{} seed {seed}: embedding ({:.1} s)",
                 row.label(),
@@ -481,7 +483,7 @@ fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> anyh
                     kind.name(),
                     &mut hmm,
                 )
-                .with_context(|| format!("{} + {} seed {seed}", row.label(), kind.name()))?;
+                .in_cell(|| format!("{} + {} seed {seed}", row.label(), kind.name()))?;
                 log::info!(
                     "{} + {} seed {seed}: accuracy {:.3} ({:.1} s)",
                     row.label(),
@@ -534,7 +536,7 @@ fn read_earlier_cells(
     rows: &[Row],
     columns: &[Kind],
     reports: &mut BTreeMap<(usize, usize), Vec<EvalReport>>,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     for &seed in seeds {
         for (ri, row) in ROWS.iter().enumerate() {
             for (ci, kind) in COLUMNS.iter().enumerate() {
@@ -545,10 +547,8 @@ fn read_earlier_cells(
                     .cell_dir(row.name(), seed)
                     .join(format!("{}.json", kind.name()));
                 if json.is_file() {
-                    let text = std::fs::read_to_string(&json)
-                        .with_context(|| format!("reading {}", json.display()))?;
-                    let r: EvalReport = serde_json::from_str(&text)
-                        .with_context(|| format!("{}: not a cell's report", json.display()))?;
+                    let text = std::fs::read_to_string(&json).at(&json)?;
+                    let r: EvalReport = serde_json::from_str(&text).at(&json)?;
                     reports.entry((ri, ci)).or_default().push(r);
                 }
             }
@@ -603,17 +603,17 @@ pub fn run_louo(
     rows: Option<&[Row]>,
     columns: Option<&[Kind]>,
     report: &mut dyn Write,
-) -> anyhow::Result<Louo> {
+) -> Result<Louo> {
     let t0 = std::time::Instant::now();
     let ds = c.dataset()?;
     let folds: Vec<usize> = (1..=8)
         .filter(|&k| ds.experimental_split("UserOut", k, false).is_ok())
         .collect();
     if folds.is_empty() {
-        anyhow::bail!(
+        return Err(ExperimentError::Invalid(format!(
             "{}: no UserOut fold under Experimental_setup/Suturing/unBalanced/GestureClassification/UserOut (JIGSAWS ships them, m2v synth writes them)",
             c.root.display()
-        );
+        )));
     }
     let rows: Vec<Row> = rows.map_or_else(|| ROWS.to_vec(), <[Row]>::to_vec);
     let columns: Vec<Kind> = columns.map_or_else(|| COLUMNS.to_vec(), <[Kind]>::to_vec);
@@ -625,11 +625,9 @@ pub fn run_louo(
             split: m2v_model::config::Split::Louo(k),
             ..c.clone()
         };
-        let t = cells_table(&ck, &ds, &rows, &columns).with_context(|| format!("LOUO fold {k}"))?;
-        std::fs::write(
-            ck.out.join("table1.json"),
-            serde_json::to_string_pretty(&t)?,
-        )?;
+        let t = cells_table(&ck, &ds, &rows, &columns).in_cell(|| format!("LOUO fold {k}"))?;
+        let json = ck.out.join("table1.json");
+        std::fs::write(&json, serde_json::to_string_pretty(&t)?).at(&json)?;
         log::info!("LOUO fold {k} of {}: done", folds.len());
         per_fold.push(t);
     }
@@ -666,7 +664,7 @@ pub fn run_louo(
         seconds: t0.elapsed().as_secs_f64(),
     };
     write_result(&c.out, "table1_louo", &louo, &markdown_louo(&louo), report)?;
-    writeln!(report, "{:.1} min", louo.seconds / 60.0)?;
+    writeln!(report, "{:.1} min", louo.seconds / 60.0).map_err(ExperimentError::Report)?;
     Ok(louo)
 }
 

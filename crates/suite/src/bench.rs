@@ -17,6 +17,7 @@
 //!
 //! It measures; it does not pass or fail.
 
+use crate::error::{Result, SuiteError};
 use crate::harness::{Harness, JPEG_QUALITY, Stream, advance};
 use crate::suite::{NodeProc, SuiteConfig, nodes_dir, quantile, run_suite, spawn_node, stop_nodes};
 use m2v_data::codec::Codec;
@@ -121,7 +122,7 @@ pub struct BenchReport {
 }
 
 /// Runs the three measurements of `m2v suite-bench` (see the module docs).
-pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
+pub fn run_bench(args: &BenchConfig) -> Result<BenchReport> {
     let (w, h) = args.size;
     let transport = if args.compressed { "compressed" } else { "raw" };
     eprintln!(
@@ -130,7 +131,7 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
     );
     let stream = Stream::new(w, h, args.compressed)?;
     let bare = bare_forward(args, &stream)?;
-    let rt = m2v_ros::runtime::runtime()?;
+    let rt = crate::error::runtime()?;
     let fast = args.rate_hz;
     let plan = [
         ("3 Hz stereo, embed every pair".to_owned(), 3.0, 0.0),
@@ -167,7 +168,7 @@ pub fn run_bench(args: &BenchConfig) -> anyhow::Result<BenchReport> {
 
 /// The embedding network alone on the stream's pairs (decode included for JPEG), after
 /// 5 warm-up pairs.
-fn bare_forward(args: &BenchConfig, stream: &Stream) -> anyhow::Result<Bare> {
+fn bare_forward(args: &BenchConfig, stream: &Stream) -> Result<Bare> {
     let (w, h) = args.size;
     let mut core = EmbedCore::load(args.model())?;
     let mut times = Vec::new();
@@ -176,12 +177,12 @@ fn bare_forward(args: &BenchConfig, stream: &Stream) -> anyhow::Result<Bare> {
         // raw frames are moved into the node's pair, not copied: copy them untimed
         let mut raw = f.jpeg.is_none().then(|| f.raw.clone());
         let t0 = Instant::now();
-        let mut rgb = |i: usize| -> anyhow::Result<Rgb> {
+        let mut rgb = |i: usize| -> Result<Rgb> {
             Ok(Rgb {
                 data: match (&f.jpeg, raw.as_mut()) {
                     (Some(j), _) => m2v_data::codec::decode_rgb8(Codec::Jpeg, &j[i], w.max(h))?.0,
                     (None, Some(r)) => std::mem::take(&mut r[i]),
-                    (None, None) => anyhow::bail!("no frame"),
+                    (None, None) => return Err(SuiteError::Publish("no frame".into())),
                 },
                 width: w,
                 height: h,
@@ -213,10 +214,7 @@ fn bare_forward(args: &BenchConfig, stream: &Stream) -> anyhow::Result<Bare> {
 }
 
 /// The suite on the bag at each look-ahead: accuracy and latency.
-fn look_ahead_rows(
-    rt: &tokio::runtime::Runtime,
-    args: &BenchConfig,
-) -> anyhow::Result<Vec<LookAheadRow>> {
+fn look_ahead_rows(rt: &tokio::runtime::Runtime, args: &BenchConfig) -> Result<Vec<LookAheadRow>> {
     let mut rows = Vec::new();
     for &l in &args.look_aheads {
         eprintln!(
@@ -336,14 +334,13 @@ async fn scenario(
     name: &str,
     hz: f64,
     embed_rate: f64,
-) -> anyhow::Result<Scenario> {
+) -> Result<Scenario> {
     let (w, h) = args.size;
-    let logs = tempfile::Builder::new()
-        .prefix("m2v-suite-bench-")
-        .tempdir()?;
+    let logs = crate::error::temp_dir("m2v-suite-bench-")?;
     let dir = nodes_dir(None)?;
     let counts_file = logs.path().join("embedder_counts.json");
-    let model = format!("model:={}", std::fs::canonicalize(args.model())?.display());
+    let model = std::fs::canonicalize(args.model()).map_err(crate::error::io_err(args.model()))?;
+    let model = format!("model:={}", model.display());
     // our RELIABLE cameras into RELIABLE image subscriptions, as the suite's replay
     let replay_qos = crate::suite::replay_qos_file()?;
     let mut nodes: Vec<NodeProc> = vec![
@@ -402,7 +399,7 @@ async fn measure(
     w: u32,
     h: u32,
     nodes: &mut [NodeProc],
-) -> anyhow::Result<Scenario> {
+) -> Result<Scenario> {
     let mut hn = Harness::open(args.domain_id, "suite_bench", args.compressed)?;
     let q = TopicQos::default();
     let (etx, mut erx) = tokio::sync::mpsc::channel::<((), Incoming<Embedding>)>(4096);

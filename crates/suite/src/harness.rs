@@ -2,8 +2,8 @@
 //! (raw, or JPEG encoded before it starts), the cameras that publish it, and the DDS
 //! participant, node and spinner that watch the nodes under test.
 
+use crate::error::{Result, SuiteError};
 use crate::suite::{NodeProc, wait_ready};
-use anyhow::Context as _;
 use m2v_data::bench::endoscope_frame;
 use m2v_data::codec::Compress;
 use m2v_ros::qos::TopicQos;
@@ -30,7 +30,7 @@ pub(crate) struct Stream {
 }
 
 impl Stream {
-    pub(crate) fn new(w: u32, h: u32, compressed: bool) -> anyhow::Result<Self> {
+    pub(crate) fn new(w: u32, h: u32, compressed: bool) -> Result<Self> {
         let jpeg = Compress::Jpeg {
             quality: JPEG_QUALITY,
         };
@@ -47,7 +47,7 @@ impl Stream {
                 };
                 Ok(StreamFrame { raw, jpeg })
             })
-            .collect::<anyhow::Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>>>()?;
         Ok(Self { frames })
     }
 
@@ -77,7 +77,7 @@ impl Cameras {
         node: &mut ros2_client::Node,
         compressed: bool,
         q: &TopicQos,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self> {
         let [l, r] = [topics::LEFT_IMAGE, topics::RIGHT_IMAGE];
         Ok(if compressed {
             Self::Compressed([
@@ -100,25 +100,21 @@ impl Cameras {
     }
 
     /// Waits (30 s at most) until the embedder subscribes to both cameras.
-    pub(crate) async fn wait_subscribed(&self, node: &ros2_client::Node) -> anyhow::Result<()> {
+    pub(crate) async fn wait_subscribed(&self, node: &ros2_client::Node) -> Result<()> {
         let t0 = Instant::now();
         while !self.subscribed(node) {
-            anyhow::ensure!(
-                t0.elapsed() < Duration::from_secs(30),
-                "the embedder did not subscribe to the images within 30 s"
-            );
+            if t0.elapsed() >= Duration::from_secs(30) {
+                return Err(SuiteError::Node {
+                    node: "embedder",
+                    detail: "did not subscribe to the images within 30 s".into(),
+                });
+            }
             tokio::time::sleep(Duration::from_millis(50)).await;
         }
         Ok(())
     }
 
-    pub(crate) fn publish(
-        &self,
-        f: &StreamFrame,
-        stamp_ns: u64,
-        w: u32,
-        h: u32,
-    ) -> anyhow::Result<()> {
+    pub(crate) fn publish(&self, f: &StreamFrame, stamp_ns: u64, w: u32, h: u32) -> Result<()> {
         let frames = [topics::LEFT_OPTICAL_FRAME, topics::RIGHT_OPTICAL_FRAME];
         let header = |i: usize| Header {
             stamp: Time::from_nanos(stamp_ns),
@@ -144,9 +140,10 @@ impl Cameras {
                     step: w * 3,
                     data: f.raw[i].clone(),
                 }),
-                (Self::Compressed(_), None) => anyhow::bail!("no JPEG frames encoded"),
-            }
-            .context("publishing")?;
+                (Self::Compressed(_), None) => {
+                    return Err(SuiteError::Publish("no JPEG frames encoded".into()));
+                }
+            }?;
         }
         Ok(())
     }
@@ -163,7 +160,7 @@ pub(crate) struct Harness {
 
 impl Harness {
     /// Joins `domain_id` as node `name` with the cameras of one transport.
-    pub(crate) fn open(domain_id: u16, name: &str, compressed: bool) -> anyhow::Result<Self> {
+    pub(crate) fn open(domain_id: u16, name: &str, compressed: bool) -> Result<Self> {
         let dds = DdsConfig {
             domain_id,
             loopback_only: true,
@@ -182,11 +179,7 @@ impl Harness {
 
     /// Waits until the nodes are ready and the embedder hears both cameras, then lets
     /// discovery settle for `settle`.
-    pub(crate) async fn ready(
-        &self,
-        nodes: &mut [NodeProc],
-        settle: Duration,
-    ) -> anyhow::Result<()> {
+    pub(crate) async fn ready(&self, nodes: &mut [NodeProc], settle: Duration) -> Result<()> {
         wait_ready(nodes).await?;
         self.cams.wait_subscribed(&self.node).await?;
         tokio::time::sleep(settle).await;

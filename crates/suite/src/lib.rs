@@ -7,7 +7,10 @@
 //!   (`m2v predict --bag`).
 
 pub mod bench;
+mod error;
 mod harness;
 pub mod offline;
 pub mod soak;
 pub mod suite;
+
+pub use error::{Result, SuiteError};

@@ -3,7 +3,7 @@
 //! decoders (raw `sensor_msgs/Image`, or image_transport's `CompressedImage` on
 //! `<topic>/compressed`), with what could not be paired or decoded counted.
 
-use anyhow::bail;
+use crate::error::{Result, SuiteError};
 use m2v_node_logic::embedder::{CameraImage, check_camera_image, decode_checked};
 use motion2vec_msgs::sensor_msgs::{CompressedImage, Image};
 use motion2vec_msgs::{RosMessage, topics};
@@ -33,7 +33,7 @@ pub struct StereoPairs {
 
 /// The camera topic of each side in a bag: the raw one where the bag has it, else its
 /// `/compressed` twin.
-pub fn camera_topics(path: &Path, here: &[String]) -> anyhow::Result<[String; 2]> {
+pub fn camera_topics(path: &Path, here: &[String]) -> Result<[String; 2]> {
     let pick = |base: &str| {
         let comp = topics::compressed(base);
         if here.iter().any(|t| t == base) {
@@ -41,19 +41,19 @@ pub fn camera_topics(path: &Path, here: &[String]) -> anyhow::Result<[String; 2]
         } else if here.contains(&comp) {
             Ok(comp)
         } else {
-            bail!(
+            Err(SuiteError::Input(format!(
                 "{}: neither {base} nor {comp} (it has: {}): predict needs both stereo cameras",
                 path.display(),
                 here.join(", ")
-            )
+            )))
         }
     };
     let [l, r] = [pick(topics::LEFT_IMAGE)?, pick(topics::RIGHT_IMAGE)?];
     if l.ends_with("/compressed") != r.ends_with("/compressed") {
-        bail!(
+        return Err(SuiteError::Input(format!(
             "{}: the cameras come through different transports ({l} and {r}); the embedder pairs one transport (image_transport:=raw or compressed)",
             path.display()
-        );
+        )));
     }
     Ok([l, r])
 }
@@ -64,7 +64,7 @@ pub fn camera_side(
     path: &Path,
     cams: &[String; 2],
     m: &m2v_bag::RawMessage<'_>,
-) -> anyhow::Result<Option<(usize, bool)>> {
+) -> Result<Option<(usize, bool)>> {
     let Some(cam) = cams.iter().position(|c| *c == m.channel.topic) else {
         return Ok(None);
     };
@@ -75,12 +75,12 @@ pub fn camera_side(
         Image::TYPE_NAME
     };
     if m.channel.type_name != want {
-        bail!(
+        return Err(SuiteError::Input(format!(
             "{}: {} has type {}, expected {want}",
             path.display(),
             m.channel.topic,
             m.channel.type_name,
-        );
+        )));
     }
     Ok(Some((cam, compressed)))
 }
@@ -90,10 +90,7 @@ pub fn camera_side(
 /// embedder's `max_image_side`; the two images of a pair the same size and through the
 /// same transport), each image resized to `resize_to` as it is read (the network's input:
 /// the embedder resizes the same way, and a bag of HD frames is not held at full size).
-pub fn read_stereo_pairs(
-    path: &Path,
-    resize_to: Option<(u32, u32)>,
-) -> anyhow::Result<StereoPairs> {
+pub fn read_stereo_pairs(path: &Path, resize_to: Option<(u32, u32)>) -> Result<StereoPairs> {
     let file = m2v_bag::BagFile::open(path)?;
     let bag = file.bag()?;
     let topics_here: Vec<String> = bag.topics().iter().map(|t| t.topic.clone()).collect();
@@ -144,15 +141,16 @@ pub fn read_stereo_pairs(
         let (Some((l, ls)), Some((r, rs))) = (sides[0].remove(s), sides[1].remove(s)) else {
             continue;
         };
-        anyhow::ensure!(
-            ls == rs,
-            "{}: left {}x{} and right {}x{} images at {s} ns differ in size",
-            path.display(),
-            ls.0,
-            ls.1,
-            rs.0,
-            rs.1
-        );
+        if ls != rs {
+            return Err(SuiteError::Input(format!(
+                "{}: left {}x{} and right {}x{} images at {s} ns differ in size",
+                path.display(),
+                ls.0,
+                ls.1,
+                rs.0,
+                rs.1
+            )));
+        }
         pairs.push(([l, r], ls));
     }
     Ok(StereoPairs {

@@ -5,6 +5,7 @@
 //! window (5 minutes, or a sixth of a shorter soak). It measures; it does not pass or
 //! fail.
 
+use crate::error::Result;
 use crate::harness::{Harness, Stream, advance};
 use crate::suite::{NodeProc, nodes_dir, quantile, spawn_node, stop_nodes};
 use m2v_node_logic::intake::EmbedderCounts;
@@ -156,22 +157,20 @@ impl RssTrace {
 }
 
 /// Runs the soak (see the module docs).
-pub fn run_soak(args: &SoakConfig) -> anyhow::Result<SoakReport> {
+pub fn run_soak(args: &SoakConfig) -> Result<SoakReport> {
     let (w, h) = args.size;
     let stream = Stream::new(w, h, args.compressed)?;
-    let logs = tempfile::Builder::new()
-        .prefix("m2v-soak-")
-        .tempdir()?
-        .keep();
+    let logs = crate::error::temp_dir("m2v-soak-")?.keep();
     let counts_file = logs.join("embedder_counts.json");
     let dir = nodes_dir(None)?;
-    let model = format!("model:={}", std::fs::canonicalize(&args.model)?.display());
+    let model = std::fs::canonicalize(&args.model).map_err(crate::error::io_err(&args.model))?;
+    let model = format!("model:={}", model.display());
     let model_fps = m2v_model::checkpoint::read_model(&args.model)?.fps;
     let transport = if args.compressed { "compressed" } else { "raw" };
     let p = |v: String| ["-p".to_owned(), v];
     // our RELIABLE cameras into RELIABLE image subscriptions, as the suite's replay
     let replay_qos = crate::suite::replay_qos_file()?;
-    let rt = m2v_ros::runtime::runtime()?;
+    let rt = crate::error::runtime()?;
     let mut report = rt.block_on(async {
         let mut nodes = vec![
             spawn_node(
@@ -216,7 +215,7 @@ async fn soak_loop(
     stream: &Stream,
     model_fps: f64,
     nodes: &mut [NodeProc],
-) -> anyhow::Result<SoakReport> {
+) -> Result<SoakReport> {
     let (w, h) = args.size;
     let mut hn = Harness::open(args.domain_id, "suite_soak", args.compressed)?;
     let q = TopicQos::default();

@@ -5,7 +5,7 @@
 //! bag's `/jigsaws/gesture`. Node binaries built from other sources than this library
 //! (another clone, an older commit) are refused before anything starts (`m2v_home`).
 
-use anyhow::{Context as _, bail};
+use crate::error::{Result, SuiteError, io_err};
 use m2v_node_logic::intake::EmbedderCounts;
 use m2v_ros::qos::TopicQos;
 use m2v_ros::transport::{self, DdsConfig};
@@ -178,7 +178,7 @@ pub struct BagPlan {
 
 /// The camera transport and the expected pairs of `bag` at `fps`, as the embedder
 /// with its default parameters pairs and gates them.
-pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
+pub fn plan_bag(bag: &Path, fps: f64) -> Result<BagPlan> {
     let file = m2v_bag::BagFile::open(bag)?;
     let b = file.bag()?;
     let here: Vec<String> = b.topics().iter().map(|t| t.topic.clone()).collect();
@@ -193,7 +193,11 @@ pub fn plan_bag(bag: &Path, fps: f64) -> anyhow::Result<BagPlan> {
         };
         // both types begin with their header: the stamp without copying the pixels
         let header: motion2vec_msgs::std_msgs::Header = motion2vec_msgs::cdr::from_slice(m.data())
-            .with_context(|| format!("{}: a {} message", bag.display(), m.channel.topic))?;
+            .map_err(|source| SuiteError::Message {
+                bag: bag.display().to_string(),
+                topic: m.channel.topic.clone(),
+                source,
+            })?;
         stamps[i].push(header.stamp.to_nanos());
     }
     // the embedder's pairs (equal stamps) through its gate, in the order it receives them
@@ -363,7 +367,7 @@ pub fn spawn_node(
     ros_args: &[String],
     domain: u16,
     logs: &Path,
-) -> anyhow::Result<NodeProc> {
+) -> Result<NodeProc> {
     let exe = node_binary(dir, name)?;
     let mut child = tokio::process::Command::new(&exe)
         .arg("--ros-args")
@@ -373,10 +377,13 @@ pub fn spawn_node(
         .stderr(std::process::Stdio::piped())
         .kill_on_drop(true)
         .spawn()
-        .with_context(|| format!("starting {}", exe.display()))?;
+        .map_err(io_err(&exe))?;
     let log = logs.join(format!("{name}.log"));
-    let mut file = std::fs::File::create(&log).with_context(|| log.display().to_string())?;
-    let stderr = child.stderr.take().context("node stderr")?;
+    let mut file = std::fs::File::create(&log).map_err(io_err(&log))?;
+    let stderr = child.stderr.take().ok_or_else(|| SuiteError::Node {
+        node: name,
+        detail: "started without its stderr".into(),
+    })?;
     let (tx, rx) = tokio::sync::oneshot::channel();
     tokio::spawn(async move {
         let mut tx = Some(tx);
@@ -401,7 +408,15 @@ pub fn spawn_node(
     })
 }
 
-pub async fn wait_ready(nodes: &mut [NodeProc]) -> anyhow::Result<()> {
+/// A node that exited before it was ready, with the end of its log.
+fn exited(n: &NodeProc, st: std::process::ExitStatus) -> SuiteError {
+    SuiteError::Node {
+        node: n.name,
+        detail: format!("exited before it was ready ({st}):\n{}", tail(&n.log, 8)),
+    }
+}
+
+pub async fn wait_ready(nodes: &mut [NodeProc]) -> Result<()> {
     let deadline = Instant::now() + Duration::from_secs(120);
     for n in nodes.iter_mut() {
         let Some(mut rx) = n.ready.take() else {
@@ -411,20 +426,23 @@ pub async fn wait_ready(nodes: &mut [NodeProc]) -> anyhow::Result<()> {
             tokio::select! {
                 r = &mut rx => {
                     if r.is_err() {
-                        let st = n.child.wait().await?;
-                        bail!("the {} node exited before it was ready ({st}):\n{}", n.name, tail(&n.log, 8));
+                        let st = n.child.wait().await.map_err(io_err(&n.log))?;
+                        return Err(exited(n, st));
                     }
                     break;
                 }
                 st = n.child.wait() => {
-                    let st = st?;
+                    let st = st.map_err(io_err(&n.log))?;
                     // give the log reader a moment to write the last lines
                     tokio::time::sleep(Duration::from_millis(100)).await;
-                    bail!("the {} node exited before it was ready ({st}):\n{}", n.name, tail(&n.log, 8));
+                    return Err(exited(n, st));
                 }
                 _ = tokio::time::sleep(Duration::from_millis(200)) => {
                     if Instant::now() > deadline {
-                        bail!("the {} node was not ready after 120 s (log: {})", n.name, n.log.display());
+                        return Err(SuiteError::Node {
+                            node: n.name,
+                            detail: format!("was not ready after 120 s (log: {})", n.log.display()),
+                        });
                     }
                 }
             }
@@ -459,29 +477,34 @@ pub async fn stop_nodes(nodes: &mut [NodeProc]) {
 
 /// The node binary `name` in `dir`, checked to be built from the same sources as this
 /// `m2v` (`m2v_home::BUILD_ID`); an error that says what to run otherwise.
-pub fn node_binary(dir: &Path, name: &str) -> anyhow::Result<PathBuf> {
+pub fn node_binary(dir: &Path, name: &str) -> Result<PathBuf> {
     let exe = dir.join(name);
     if !exe.is_file() {
-        bail!(
+        return Err(SuiteError::NodeBinary(format!(
             "node binary {} not found: build the suite with `cargo build --workspace --bins` (scripts/run.sh does), or pass --nodes-dir",
             exe.display()
-        );
+        )));
     }
     if let Err(why) = m2v_home::check_same_build(&exe) {
-        bail!(
+        return Err(SuiteError::NodeBinary(format!(
             "refusing to start the {name} node: {why}; rebuild with `cargo build --workspace --bins` (scripts/run.sh does), or pass --nodes-dir"
-        );
+        )));
     }
     Ok(exe)
 }
 
 /// Where the node binaries are.
-pub fn nodes_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
+pub fn nodes_dir(given: Option<&Path>) -> Result<PathBuf> {
     if let Some(d) = given {
         return Ok(d.to_owned());
     }
-    let exe = std::env::current_exe()?;
-    let dir = exe.parent().context("m2v's directory")?;
+    let exe = std::env::current_exe().map_err(io_err(Path::new("m2v")))?;
+    let Some(dir) = exe.parent() else {
+        return Err(SuiteError::NodeBinary(format!(
+            "{}: no directory to find the node binaries in: pass --nodes-dir",
+            exe.display()
+        )));
+    };
     // `cargo test` runs m2v from target/debug; its deps/ holds test binaries only
     Ok(if dir.ends_with("deps") {
         dir.parent().unwrap_or(dir).to_owned()
@@ -495,29 +518,30 @@ pub const NODES: [&str; 3] = ["segmenter", "pose", "embedder"];
 
 /// The bag is a file or directory and the model a directory with a `model.toml`: one line
 /// naming the path and what to pass otherwise.
-pub fn check_inputs(bag: &Path, model: &Path) -> anyhow::Result<()> {
+pub fn check_inputs(bag: &Path, model: &Path) -> Result<()> {
     if !bag.exists() {
-        bail!("the bag {} does not exist: pass --bag FILE", bag.display());
+        return Err(SuiteError::Input(format!(
+            "the bag {} does not exist: pass --bag FILE",
+            bag.display()
+        )));
     }
     if m2v_model::ensemble::is_ensemble(model) {
         // its message names a member to pass instead
         m2v_model::checkpoint::read_model(model)?;
     }
     if !model.join("model.toml").is_file() {
-        bail!(
+        return Err(SuiteError::Input(format!(
             "the model {} is not a model directory (no model.toml): pass --model DIR",
             model.display()
-        );
+        )));
     }
     Ok(())
 }
 
 /// Runs the suite once (nodes, player, monitor, recorder) and returns its summary.
-pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
-    let bag = std::fs::canonicalize(&args.bag)
-        .with_context(|| format!("the bag {}", args.bag.display()))?;
-    let model = std::fs::canonicalize(&args.model)
-        .with_context(|| format!("the model {}", args.model.display()))?;
+pub async fn run_suite(args: &SuiteConfig) -> Result<Summary> {
+    let bag = std::fs::canonicalize(&args.bag).map_err(io_err(&args.bag))?;
+    let model = std::fs::canonicalize(&args.model).map_err(io_err(&args.model))?;
     let model_toml = m2v_model::checkpoint::read_model(&model)?;
     let plan = plan_bag(&bag, model_toml.fps)?;
     check_outputs(args)?;
@@ -531,13 +555,10 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
     };
     let logs = match &args.logs {
         Some(l) => {
-            std::fs::create_dir_all(l).with_context(|| l.display().to_string())?;
+            std::fs::create_dir_all(l).map_err(io_err(l))?;
             l.clone()
         }
-        None => tempfile::Builder::new()
-            .prefix("m2v-suite-logs-")
-            .tempdir()?
-            .keep(),
+        None => crate::error::temp_dir("m2v-suite-logs-")?.keep(),
     };
     let dir = nodes_dir(args.nodes_dir.as_deref())?;
     for n in NODES {
@@ -599,14 +620,13 @@ pub async fn run_suite(args: &SuiteConfig) -> anyhow::Result<Summary> {
 
 /// The recording must not exist, and the recording and the JSON summary must be writable
 /// where they go: checked before the run, not after it.
-fn check_outputs(args: &SuiteConfig) -> anyhow::Result<()> {
+fn check_outputs(args: &SuiteConfig) -> Result<()> {
     if let Some(r) = &args.record
         && r.exists()
     {
-        bail!(
-            "{}: already exists (refusing to overwrite a recording)",
-            r.display()
-        );
+        return Err(SuiteError::Exists {
+            path: r.display().to_string(),
+        });
     }
     for out in args.record.iter().chain(&args.json) {
         let parent = match out.parent() {
@@ -616,12 +636,12 @@ fn check_outputs(args: &SuiteConfig) -> anyhow::Result<()> {
         let probe = tempfile::Builder::new()
             .prefix(".m2v-write-check-")
             .tempfile_in(&parent);
-        if let Err(e) = probe {
-            bail!(
-                "{}: cannot write there ({}: {e})",
-                out.display(),
-                parent.display()
-            );
+        if let Err(source) = probe {
+            return Err(SuiteError::NotWritable {
+                path: out.display().to_string(),
+                dir: parent.display().to_string(),
+                source,
+            });
         }
     }
     Ok(())
@@ -629,7 +649,7 @@ fn check_outputs(args: &SuiteConfig) -> anyhow::Result<()> {
 
 /// The embedder's image subscriptions as the suite's replay asks them, RELIABLE, as a ROS 2
 /// parameters file (a temporary file, removed when the returned handle drops).
-pub(crate) fn replay_qos_file() -> anyhow::Result<tempfile::NamedTempFile> {
+pub(crate) fn replay_qos_file() -> Result<tempfile::NamedTempFile> {
     use std::io::Write as _;
     let mut text = String::from(
         "# m2v suite: its replay is lossless, so the embedder's image subscriptions are RELIABLE\n/motion2vec/embedder:\n  ros__parameters:\n    qos_overrides:\n",
@@ -642,9 +662,11 @@ pub(crate) fn replay_qos_file() -> anyhow::Result<tempfile::NamedTempFile> {
     let mut f = tempfile::Builder::new()
         .prefix("m2v-suite-qos-")
         .suffix(".yaml")
-        .tempfile()?;
-    f.write_all(text.as_bytes())?;
-    f.flush()?;
+        .tempfile()
+        .map_err(io_err(&std::env::temp_dir()))?;
+    f.write_all(text.as_bytes())
+        .and_then(|()| f.flush())
+        .map_err(io_err(f.path()))?;
     Ok(f)
 }
 
@@ -681,7 +703,7 @@ async fn drive(
     dds: &DdsConfig,
     compressed: bool,
     nodes: &mut [NodeProc],
-) -> anyhow::Result<Summary> {
+) -> Result<Summary> {
     // the monitor: our `ros2 topic echo`, and the stamps for latency and accuracy
     let ctx = transport::context(dds)?;
     let mut node = transport::node(&ctx, "suite_monitor")?;
@@ -716,7 +738,10 @@ async fn drive(
         // the last messages reach the recorder as they reached us
         tokio::time::sleep(Duration::from_millis(500)).await;
         let _ = rec_stop_tx.send(());
-        let report = rec.await.context("the recorder")??;
+        let report = rec.await.map_err(|source| SuiteError::Task {
+            what: "recorder",
+            source,
+        })??;
         s.recorded = Some(report.out.display().to_string());
         s.recorded_counts = report.recorded;
     }
@@ -797,7 +822,7 @@ struct Monitor {
 }
 
 impl Monitor {
-    fn subscribe(node: &mut ros2_client::Node, compressed: bool) -> anyhow::Result<Self> {
+    fn subscribe(node: &mut ros2_client::Node, compressed: bool) -> Result<Self> {
         let qos = TopicQos::default();
         let (img_tx, img) = tokio::sync::mpsc::channel(256);
         let (cimg_tx, cimg) = tokio::sync::mpsc::channel(256);
@@ -844,7 +869,7 @@ impl Monitor {
         bag: &Path,
         player: &mut Player,
         t: &mut Tally,
-    ) -> anyhow::Result<bool> {
+    ) -> Result<bool> {
         let mut played: Option<Instant> = None;
         let mut last_msg = Instant::now();
         let mut stdout = std::io::stdout().lock();
@@ -874,8 +899,14 @@ impl Monitor {
                 }
                 report = &mut *player, if played.is_none() => {
                     let report = report
-                        .context("the bag player")?
-                        .with_context(|| format!("playing {}", bag.display()))?;
+                        .map_err(|source| SuiteError::Task {
+                            what: "bag player",
+                            source,
+                        })?
+                        .map_err(|source| SuiteError::Play {
+                            bag: bag.display().to_string(),
+                            source: Box::new(source),
+                        })?;
                     log::debug!("played {:?}", report.published);
                     played = Some(Instant::now());
                     false
