@@ -405,8 +405,7 @@ fn a_recording_without_metadata_is_named_and_reindexed() {
 #[test]
 fn the_default_generator_reads_as_hard_as_real_jigsaws_on_two_seeds() {
     let tmp = tempfile::tempdir().unwrap();
-    // the two seeds side by side (each mostly one core's work)
-    common::par_map(&["2020", "777"], |seed| {
+    for seed in ["2020", "777"] {
         let root = tmp.path().join(format!("k{seed}"));
         let r = root.to_str().unwrap();
         let (ok, _, err) = m2v(&["synth", "--out", r, "--seed", seed, "--no-video"]);
@@ -426,5 +425,5 @@ fn the_default_generator_reads_as_hard_as_real_jigsaws_on_two_seeds() {
         }
         let gb = v["stats"]["gradient_boosting_accuracy"].as_f64().unwrap();
         assert!((gb - 0.908).abs() <= 0.03, "seed {seed}: {gb}");
-    });
+    }
 }

@@ -42,19 +42,21 @@ impl IncrementalPca {
 
     /// Folds a batch of frames (rows) in. A batch must have at least `n_components`
     /// rows (as scikit-learn requires) and the right width; otherwise it is refused.
-    pub fn partial_fit(&mut self, x: &DMatrix<f64>) -> Result<(), String> {
+    pub fn partial_fit(&mut self, x: &DMatrix<f64>) -> Result<(), crate::EvalError> {
         let (n, d) = (x.nrows(), x.ncols());
+        let bad = |detail: String| crate::EvalError::Batch {
+            rows: n,
+            cols: d,
+            detail,
+        };
         if d != self.mean.len() {
-            return Err(format!(
-                "a batch of {d} columns, the PCA has {}",
-                self.mean.len()
-            ));
+            return Err(bad(format!("the PCA has {} columns", self.mean.len())));
         }
         if n < self.n_components || n == 0 {
-            return Err(format!(
-                "a batch of {n} frames, fewer than the {} components",
+            return Err(bad(format!(
+                "fewer frames than the {} components",
                 self.n_components
-            ));
+            )));
         }
         // running mean and variance (scikit-learn's _incremental_mean_and_var)
         let batch_mean = DVector::from_fn(d, |j, _| x.column(j).mean());
@@ -92,7 +94,7 @@ impl IncrementalPca {
             s
         };
         let svd = SVD::new(stacked, false, true);
-        let vt = svd.v_t.ok_or("the SVD did not converge")?;
+        let vt = svd.v_t.ok_or_else(|| bad("the SVD did not converge".into()))?;
         let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
         order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
         let k = self.n_components.min(order.len());

@@ -46,6 +46,16 @@ pub enum EvalError {
         /// What is wrong.
         detail: String,
     },
+    /// A batch the incremental PCA cannot fold in.
+    #[error("a batch of {rows} frames x {cols} columns: {detail}")]
+    Batch {
+        /// Its rows.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+        /// What the PCA needs.
+        detail: String,
+    },
     /// Reading the dataset failed.
     #[error(transparent)]
     Data(#[from] m2v_data::DataError),

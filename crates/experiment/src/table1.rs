@@ -207,7 +207,7 @@ pub fn pca_embed(
             }
             let m = features(&set, v, chunk)?;
             let p = pca.get_or_insert_with(|| IncrementalPca::new(COMPONENTS, m.ncols()));
-            p.partial_fit(&m).map_err(ExperimentError::Invalid)?;
+            p.partial_fit(&m)?;
         }
     }
     let pca = pca.ok_or_else(|| {

@@ -55,6 +55,14 @@ pub enum HomeError {
         /// What to pass instead.
         what: String,
     },
+    /// A binary that cannot be run, or answers another build id than this one's.
+    #[error("{exe} {detail}")]
+    OtherBuild {
+        /// The binary.
+        exe: String,
+        /// How it differs.
+        detail: String,
+    },
     /// `M2V_HOME` names a directory that does not exist.
     #[error("{HOME_VAR}={path} is not a directory")]
     BadVar {
@@ -215,26 +223,28 @@ pub fn shipped(
 }
 
 /// What a node binary at `exe` answers to [`BUILD_ID_FLAG`], compared with this binary's
-/// [`BUILD_ID`]: `Ok(())` when equal, `Err(reason)` otherwise.
-pub fn check_same_build(exe: &Path) -> Result<(), String> {
+/// [`BUILD_ID`]: `Ok(())` when equal, [`HomeError::OtherBuild`] saying how otherwise.
+pub fn check_same_build(exe: &Path) -> Result<(), HomeError> {
+    let other = |detail: String| HomeError::OtherBuild {
+        exe: exe.display().to_string(),
+        detail,
+    };
     let out = std::process::Command::new(exe)
         .arg(BUILD_ID_FLAG)
         .stdin(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .output()
-        .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+        .map_err(|e| other(format!("cannot be run: {e}")))?;
     let theirs = String::from_utf8_lossy(&out.stdout).trim().to_owned();
     if !out.status.success() || theirs.is_empty() {
-        return Err(format!(
-            "{} does not answer {BUILD_ID_FLAG} (built before build ids, or not one of ours)",
-            exe.display()
-        ));
+        return Err(other(format!(
+            "does not answer {BUILD_ID_FLAG} (built before build ids, or not one of ours)"
+        )));
     }
     if theirs != BUILD_ID {
-        return Err(format!(
-            "{} was built from other sources (build {theirs}; this m2v is build {BUILD_ID})",
-            exe.display()
-        ));
+        return Err(other(format!(
+            "was built from other sources (build {theirs}; this m2v is build {BUILD_ID})"
+        )));
     }
     Ok(())
 }

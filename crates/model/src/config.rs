@@ -846,9 +846,9 @@ impl EmbedConfig {
     fn check_batches(&self, file: &str) -> Result<()> {
         let (w, h) = (self.model.size.width, self.model.size.height);
         if let Some(c) = &self.data.crossfit
-            && let Err(detail) = parse_crossfit(c)
+            && let Err(e) = parse_crossfit(c)
         {
-            return bad(file, format!("data.crossfit = {c:?}: {detail}"));
+            return bad(file, format!("data.crossfit = {c:?}: {}", e.expected));
         }
         if self.data.eval_frames == 0 {
             return bad(
@@ -954,9 +954,9 @@ impl EmbedConfig {
                 format!("semi.min_confidence = {c}: a probability, between 0 and 1"),
             );
         }
-        parse_split(&self.data.split).map_err(|detail| ModelError::Config {
+        parse_split(&self.data.split).map_err(|e| ModelError::Config {
             file: file.into(),
-            detail,
+            detail: format!("split {e}"),
         })?;
         Ok(())
     }
@@ -1019,15 +1019,29 @@ impl Split {
     }
 }
 
+/// A `[data]` string (`split`, `crossfit`) that is not what it must be.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{value:?}: {expected}")]
+pub struct BadValue {
+    /// What was given.
+    pub value: String,
+    /// What it must be.
+    pub expected: String,
+}
+
 /// Parses `paper`, `loso:K` or `louo:K`.
-pub fn parse_split(s: &str) -> Result<Split, String> {
+pub fn parse_split(s: &str) -> std::result::Result<Split, BadValue> {
     if s == "paper" {
         return Ok(Split::Paper);
     }
-    let fold = |k: &str, max: usize, name: &str| -> Result<usize, String> {
+    let bad = |expected: String| BadValue {
+        value: s.to_owned(),
+        expected,
+    };
+    let fold = |k: &str, max: usize, name: &str| -> std::result::Result<usize, BadValue> {
         match k.parse::<usize>() {
             Ok(k) if (1..=max).contains(&k) => Ok(k),
-            _ => Err(format!("split {s:?}: {name} folds are 1..={max}")),
+            _ => Err(bad(format!("{name} folds are 1..={max}"))),
         }
     };
     if let Some(k) = s.strip_prefix("loso:") {
@@ -1036,15 +1050,18 @@ pub fn parse_split(s: &str) -> Result<Split, String> {
     if let Some(k) = s.strip_prefix("louo:") {
         return Ok(Split::Louo(fold(k, 8, "louo")?));
     }
-    Err(format!("split {s:?}: expected paper, loso:K or louo:K"))
+    Err(bad("expected paper, loso:K or louo:K".into()))
 }
 
 /// The most folds `m2v train --crossfit` splits the training trials into.
 pub const MAX_CROSSFIT_FOLDS: usize = 16;
 
 /// Reads `data.crossfit`, `"k/K"`: fold k (1-based) of K (2..=[`MAX_CROSSFIT_FOLDS`]).
-pub fn parse_crossfit(s: &str) -> std::result::Result<(usize, usize), String> {
-    let expected = format!("expected k/K, a fold k in 1..=K of K in 2..={MAX_CROSSFIT_FOLDS}");
+pub fn parse_crossfit(s: &str) -> std::result::Result<(usize, usize), BadValue> {
+    let expected = BadValue {
+        value: s.to_owned(),
+        expected: format!("expected k/K, a fold k in 1..=K of K in 2..={MAX_CROSSFIT_FOLDS}"),
+    };
     let (k, n) = s.split_once('/').ok_or_else(|| expected.clone())?;
     let (Ok(k), Ok(n)) = (k.trim().parse::<usize>(), n.trim().parse::<usize>()) else {
         return Err(expected);

@@ -53,9 +53,9 @@ fn bar(show: bool, what: &str) -> indicatif::ProgressBar {
 fn open_ctx(req: &StageRequest) -> Result<Ctx> {
     let (m, net) = checkpoint::load_embedding(&req.dir, device())?;
     let ds = Dataset::open(&req.root, "Suturing")?;
-    let split = parse_split(&m.training.split).map_err(|detail| ModelError::Config {
+    let split = parse_split(&m.training.split).map_err(|e| ModelError::Config {
         file: "model.toml".into(),
-        detail,
+        detail: format!("split {e}"),
     })?;
     let (train_trials, test_trials) = split_trials(&ds, split)?;
     let classes = m.class_map(&req.dir.join(checkpoint::MODEL_TOML))?;

@@ -486,9 +486,9 @@ fn crossfit_trials(
     let Some(c) = crossfit else {
         return Ok(trials);
     };
-    let (k, folds) = m2v_model::config::parse_crossfit(c).map_err(|detail| ModelError::Config {
-        file: "data.crossfit".into(),
-        detail,
+    let (k, folds) = m2v_model::config::parse_crossfit(c).map_err(|e| ModelError::Config {
+        file: "the training configuration".into(),
+        detail: format!("data.crossfit = {e}"),
     })?;
     let mut out = Vec::with_capacity(trials.len());
     for t in trials {
@@ -808,9 +808,9 @@ type Trials = (Dataset, Vec<String>, Vec<String>, BTreeSet<String>);
 fn trials_of(req: &TrainRequest) -> Result<Trials> {
     let cfg = &req.config;
     let ds = Dataset::open(&req.root, "Suturing")?;
-    let split = parse_split(&cfg.data.split).map_err(|detail| ModelError::Config {
-        file: "data.split".into(),
-        detail,
+    let split = parse_split(&cfg.data.split).map_err(|e| ModelError::Config {
+        file: "the training configuration".into(),
+        detail: format!("data.split = {e}"),
     })?;
     let (train_trials, test_trials) = split_trials(&ds, split)?;
     if let Labelled::Count(k) = cfg.data.labelled
