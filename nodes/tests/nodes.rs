@@ -425,6 +425,53 @@ fn bad_starts_are_refused_with_their_cause() {
     );
 }
 
+/// `<node> --params-template` writes a parameters file of every declared parameter,
+/// generated from the declarations: it reads back as the defaults, for every node.
+#[test]
+fn each_node_writes_its_params_file_template() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (bin, name, specs) in [
+        (
+            env!("CARGO_BIN_EXE_embedder"),
+            "/motion2vec/embedder",
+            m2v_nodes::specs::embedder(),
+        ),
+        (
+            env!("CARGO_BIN_EXE_segmenter"),
+            "/motion2vec/segmenter",
+            m2v_nodes::specs::segmenter(),
+        ),
+        (
+            env!("CARGO_BIN_EXE_pose"),
+            "/motion2vec/pose",
+            m2v_nodes::specs::pose(),
+        ),
+    ] {
+        let out = Command::new(bin).arg("--params-template").output().unwrap();
+        assert!(
+            out.status.success(),
+            "{bin}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let file = tmp
+            .path()
+            .join(format!("{}.yaml", name.rsplit('/').next().unwrap()));
+        std::fs::write(&file, &out.stdout).unwrap();
+        let p =
+            m2v_ros::params::Params::resolve(specs.clone(), std::slice::from_ref(&file), &[], name)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let text = String::from_utf8_lossy(&out.stdout);
+        for s in &specs {
+            assert!(
+                text.contains(&s.description),
+                "{name}: {} undocumented",
+                s.name
+            );
+        }
+        assert_eq!(p, m2v_ros::params::Params::defaults(specs), "{name}");
+    }
+}
+
 #[test]
 fn the_sample_params_file_parses_for_every_node() {
     let file = Path::new(

@@ -26,15 +26,15 @@ pub enum Compression {
 }
 
 impl std::str::FromStr for Compression {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = BagError;
+    fn from_str(s: &str) -> Result<Self, BagError> {
         match s {
             "zstd" => Ok(Self::Zstd),
             "lz4" => Ok(Self::Lz4),
             "none" => Ok(Self::None),
-            _ => Err(format!(
-                "unknown compression {s:?} (expected zstd, lz4 or none)"
-            )),
+            _ => Err(BagError::Usage {
+                detail: format!("unknown compression {s:?} (expected zstd, lz4 or none)"),
+            }),
         }
     }
 }

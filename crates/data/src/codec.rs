@@ -83,17 +83,23 @@ pub enum Compress {
 }
 
 impl std::str::FromStr for Compress {
-    type Err = String;
+    type Err = DataError;
 
-    fn from_str(s: &str) -> Result<Self, String> {
+    fn from_str(s: &str) -> Result<Self, DataError> {
         match s.split_once(':') {
             None if s == "jpeg" => Ok(Self::Jpeg { quality: 90 }),
             None if s == "png" => Ok(Self::Png),
             Some(("jpeg", q)) => match q.parse::<u8>() {
                 Ok(quality @ 1..=100) => Ok(Self::Jpeg { quality }),
-                _ => Err(format!("jpeg quality {q:?}: expected 1 to 100")),
+                _ => Err(DataError::Codec {
+                    codec: "jpeg",
+                    detail: format!("quality {q:?}: expected 1 to 100"),
+                }),
             },
-            _ => Err(format!("{s:?}: expected jpeg, jpeg:QUALITY (1-100) or png")),
+            _ => Err(DataError::Codec {
+                codec: "image",
+                detail: format!("{s:?}: expected jpeg, jpeg:QUALITY (1-100) or png"),
+            }),
         }
     }
 }
@@ -309,7 +315,10 @@ mod tests {
             let e = Codec::from_format(f).map(|_| ()).unwrap_err().to_string();
             assert!(e.contains(f), "{e}");
         }
-        assert_eq!("jpeg:75".parse(), Ok(Compress::Jpeg { quality: 75 }));
+        assert!(matches!(
+            "jpeg:75".parse(),
+            Ok(Compress::Jpeg { quality: 75 })
+        ));
         assert!("jpeg:0".parse::<Compress>().is_err());
         assert!("webp".parse::<Compress>().is_err());
     }

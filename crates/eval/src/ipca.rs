@@ -94,7 +94,9 @@ impl IncrementalPca {
             s
         };
         let svd = SVD::new(stacked, false, true);
-        let vt = svd.v_t.ok_or_else(|| bad("the SVD did not converge".into()))?;
+        let vt = svd
+            .v_t
+            .ok_or_else(|| bad("the SVD did not converge".into()))?;
         let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
         order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
         let k = self.n_components.min(order.len());

@@ -27,13 +27,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 impl std::str::FromStr for Row {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ExperimentError;
+    fn from_str(s: &str) -> Result<Self> {
         ROWS.into_iter().find(|r| r.name() == s).ok_or_else(|| {
-            format!(
+            ExperimentError::Invalid(format!(
                 "{s:?}: not a row (expected one of {})",
                 ROWS.map(Row::name).join(", ")
-            )
+            ))
         })
     }
 }

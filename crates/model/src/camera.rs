@@ -1,5 +1,6 @@
 //! Which camera's embedding stands for a frame: one of the stereo pair, or both fused.
 
+use crate::config::BadValue;
 use crate::error::Result;
 use crate::nets::head::l2_normalise;
 use serde::{Deserialize, Serialize};
@@ -18,13 +19,13 @@ pub enum CameraPolicy {
 }
 
 impl std::str::FromStr for CameraPolicy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
         match s {
             "fused" => Ok(Self::Fused),
             "left" => Ok(Self::Left),
             "right" => Ok(Self::Right),
-            _ => Err(format!("{s:?}: expected fused, left or right")),
+            _ => Err(BadValue::new(s, "expected fused, left or right")),
         }
     }
 }

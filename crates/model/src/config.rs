@@ -24,15 +24,15 @@ impl Size {
 }
 
 impl std::str::FromStr for Size {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
         let (w, h) = s
             .split_once('x')
-            .ok_or_else(|| format!("{s:?}: expected WxH, e.g. 160x120"))?;
-        let w: u32 = w.parse().map_err(|_| format!("{s:?}: bad width"))?;
-        let h: u32 = h.parse().map_err(|_| format!("{s:?}: bad height"))?;
+            .ok_or_else(|| BadValue::new(s, "expected WxH, e.g. 160x120"))?;
+        let w: u32 = w.parse().map_err(|_| BadValue::new(s, "bad width"))?;
+        let h: u32 = h.parse().map_err(|_| BadValue::new(s, "bad height"))?;
         if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) || w % 2 == 1 || h % 2 == 1 {
-            return Err(format!("{s:?}: width and height must be even, 16..4096"));
+            return Err(BadValue::new(s, "width and height must be even, 16..4096"));
         }
         Ok(Self::new(w, h))
     }
@@ -78,12 +78,12 @@ impl Backbone {
 }
 
 impl std::str::FromStr for Backbone {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
         match s {
             "small" => Ok(Backbone::Small),
             "inception-v3" => Ok(Backbone::InceptionV3),
-            _ => Err(format!("{s:?}: expected small or inception-v3")),
+            _ => Err(BadValue::new(s, "expected small or inception-v3")),
         }
     }
 }
@@ -123,8 +123,8 @@ impl LossKind {
 }
 
 impl std::str::FromStr for LossKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
         [
             LossKind::Triplet,
             LossKind::Npairs,
@@ -134,7 +134,7 @@ impl std::str::FromStr for LossKind {
         ]
         .into_iter()
         .find(|k| k.name() == s)
-        .ok_or_else(|| format!("{s:?}: expected triplet, npairs, svtcn, tcc or m2v-t"))
+        .ok_or_else(|| BadValue::new(s, "expected triplet, npairs, svtcn, tcc or m2v-t"))
     }
 }
 
@@ -171,14 +171,17 @@ impl Labelled {
 }
 
 impl std::str::FromStr for Labelled {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
         if s == "all" {
             return Ok(Labelled::All);
         }
         if let Ok(k) = s.parse::<usize>() {
             return if k == 0 {
-                Err("0 labelled trials: at least one trial must carry labels".into())
+                Err(BadValue::new(
+                    s,
+                    "0 labelled trials: at least one trial must carry labels",
+                ))
             } else {
                 Ok(Labelled::Count(k))
             };
@@ -186,8 +189,9 @@ impl std::str::FromStr for Labelled {
         match s.parse::<f64>() {
             Ok(f) if f > 0.0 && f < 1.0 => Ok(Labelled::Fraction(f)),
             Ok(1.0) => Ok(Labelled::All),
-            _ => Err(format!(
-                "{s:?}: expected all, a trial count >= 1, or a fraction in (0, 1]"
+            _ => Err(BadValue::new(
+                s,
+                "expected all, a trial count >= 1, or a fraction in (0, 1]",
             )),
         }
     }
@@ -1019,7 +1023,7 @@ impl Split {
     }
 }
 
-/// A `[data]` string (`split`, `crossfit`) that is not what it must be.
+/// A value (a flag's, or a configuration string's) that is not what it must be.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{value:?}: {expected}")]
 pub struct BadValue {
@@ -1027,6 +1031,16 @@ pub struct BadValue {
     pub value: String,
     /// What it must be.
     pub expected: String,
+}
+
+impl BadValue {
+    /// `value` is not `expected`.
+    pub fn new(value: &str, expected: impl Into<String>) -> Self {
+        Self {
+            value: value.to_owned(),
+            expected: expected.into(),
+        }
+    }
 }
 
 /// Parses `paper`, `loso:K` or `louo:K`.

@@ -6,6 +6,7 @@
 
 pub use crate::camera::{CameraPolicy, fuse};
 use crate::checkpoint;
+use crate::config::BadValue;
 use crate::data::FrameRef;
 use crate::data::{FrameSet, FrameSpec, default_cache_dir};
 use crate::device;
@@ -29,8 +30,8 @@ pub enum TrialSelection {
 }
 
 impl std::str::FromStr for TrialSelection {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
         Ok(match s {
             "test" => Self::Test,
             "all" => Self::All,
@@ -42,7 +43,10 @@ impl std::str::FromStr for TrialSelection {
                     .map(str::to_owned)
                     .collect();
                 if v.is_empty() {
-                    return Err("expected test, all or trial names separated by commas".into());
+                    return Err(BadValue::new(
+                        s,
+                        "expected test, all or trial names separated by commas",
+                    ));
                 }
                 Self::Names(v)
             }

@@ -135,9 +135,9 @@ impl EmbedDir {
         let ep = self.embedding_path(trial);
         let fp = self.frames_path(trial);
         let (rows, cols, data) = crate::npy::decode_f32(&std::fs::read(&ep).map_err(io_err(&ep))?)
-            .map_err(|e| bad(&ep, e))?;
+            .map_err(|e| bad(&ep, e.detail))?;
         let frames = crate::npy::decode_i64(&std::fs::read(&fp).map_err(io_err(&fp))?)
-            .map_err(|e| bad(&fp, e))?;
+            .map_err(|e| bad(&fp, e.detail))?;
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
             return Err(bad(
                 &ep,

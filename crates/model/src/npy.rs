@@ -1,6 +1,18 @@
 //! NumPy `.npy` (format 1.0) for the arrays `m2v embed` writes: 2-D `float32` and
 //! 1-D `int64`, little-endian, C order. Sans-io: bytes in, bytes out.
 
+/// An `.npy` file that is not one of the arrays this module reads.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{detail}")]
+pub struct NpyError {
+    /// What is wrong (magic, version, header, dtype, shape or size).
+    pub detail: String,
+}
+
+fn bad(detail: String) -> NpyError {
+    NpyError { detail }
+}
+
 /// An `.npy` file of a `rows x cols` `float32` array.
 pub fn encode_f32(rows: usize, cols: usize, data: &[f32]) -> Vec<u8> {
     let mut out = header("<f4", &format!("({rows}, {cols})"));
@@ -30,20 +42,22 @@ fn header(descr: &str, shape: &str) -> Vec<u8> {
 }
 
 /// Reads a 2-D `float32` `.npy` written by [`encode_f32`] (or NumPy): (rows, cols, data).
-pub fn decode_f32(bytes: &[u8]) -> Result<(usize, usize, Vec<f32>), String> {
+pub fn decode_f32(bytes: &[u8]) -> Result<(usize, usize, Vec<f32>), NpyError> {
     let (dict, body) = split(bytes)?;
     if !dict.contains("'descr': '<f4'") || !dict.contains("'fortran_order': False") {
-        return Err(format!("not a C-order little-endian float32 array: {dict}"));
+        return Err(bad(format!(
+            "not a C-order little-endian float32 array: {dict}"
+        )));
     }
     let shape = shape_of(&dict)?;
     let [rows, cols] = shape[..] else {
-        return Err(format!("expected a 2-D array, shape {shape:?}"));
+        return Err(bad(format!("expected a 2-D array, shape {shape:?}")));
     };
     if body.len() != rows * cols * 4 {
-        return Err(format!(
+        return Err(bad(format!(
             "{} data bytes for shape ({rows}, {cols})",
             body.len()
-        ));
+        )));
     }
     let data = body
         .chunks_exact(4)
@@ -53,17 +67,17 @@ pub fn decode_f32(bytes: &[u8]) -> Result<(usize, usize, Vec<f32>), String> {
 }
 
 /// Reads a 1-D `int64` `.npy`.
-pub fn decode_i64(bytes: &[u8]) -> Result<Vec<i64>, String> {
+pub fn decode_i64(bytes: &[u8]) -> Result<Vec<i64>, NpyError> {
     let (dict, body) = split(bytes)?;
     if !dict.contains("'descr': '<i8'") {
-        return Err(format!("not a little-endian int64 array: {dict}"));
+        return Err(bad(format!("not a little-endian int64 array: {dict}")));
     }
     let shape = shape_of(&dict)?;
     if shape.len() != 1 || body.len() != shape[0] * 8 {
-        return Err(format!(
+        return Err(bad(format!(
             "expected a 1-D array of {} bytes, shape {shape:?}",
             body.len()
-        ));
+        )));
     }
     Ok(body
         .chunks_exact(8)
@@ -71,9 +85,9 @@ pub fn decode_i64(bytes: &[u8]) -> Result<Vec<i64>, String> {
         .collect())
 }
 
-fn split(bytes: &[u8]) -> Result<(String, &[u8]), String> {
+fn split(bytes: &[u8]) -> Result<(String, &[u8]), NpyError> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
-        return Err("not an .npy file (bad magic)".into());
+        return Err(bad("not an .npy file (bad magic)".into()));
     }
     let (len, start) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
@@ -81,25 +95,30 @@ fn split(bytes: &[u8]) -> Result<(String, &[u8]), String> {
             u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
             12,
         ),
-        v => return Err(format!("unsupported .npy version {v}")),
+        v => return Err(bad(format!("unsupported .npy version {v}"))),
     };
-    let dict = bytes.get(start..start + len).ok_or("header cut short")?;
+    let dict = bytes
+        .get(start..start + len)
+        .ok_or_else(|| bad("header cut short".into()))?;
     let dict = String::from_utf8_lossy(dict).into_owned();
     Ok((dict, &bytes[start + len..]))
 }
 
-fn shape_of(dict: &str) -> Result<Vec<usize>, String> {
+fn shape_of(dict: &str) -> Result<Vec<usize>, NpyError> {
     let s = dict
         .split("'shape':")
         .nth(1)
         .and_then(|r| r.split_once('('))
         .and_then(|(_, r)| r.split_once(')'))
         .map(|(inner, _)| inner)
-        .ok_or_else(|| format!("no shape in {dict}"))?;
+        .ok_or_else(|| bad(format!("no shape in {dict}")))?;
     s.split(',')
         .map(str::trim)
         .filter(|x| !x.is_empty())
-        .map(|x| x.parse::<usize>().map_err(|_| format!("bad shape {s:?}")))
+        .map(|x| {
+            x.parse::<usize>()
+                .map_err(|_| bad(format!("bad shape {s:?}")))
+        })
         .collect()
 }
 

@@ -468,6 +468,41 @@ impl Params {
             .join("\n")
     }
 
+    /// A ROS 2 parameters file for node `full_name` (`/ns/name`) holding every declared
+    /// parameter at its current value, each under a comment with its description and
+    /// range, nested at the dots of its name as rclcpp's files are (`<node>
+    /// --params-template`): the params-file entry of each parameter, from its declaration.
+    pub fn params_file(&self, full_name: &str) -> String {
+        let mut out = format!(
+            "# {full_name}: every parameter at its default, from the node's declarations\n{full_name}:\n  ros__parameters:\n"
+        );
+        // the nesting opened so far (path segments of the previous parameter)
+        let mut open: Vec<String> = Vec::new();
+        for spec in &self.specs {
+            let parts: Vec<&str> = spec.name.split('.').collect();
+            let (leaf, path) = parts.split_last().unwrap_or((&"", &[]));
+            let common = open
+                .iter()
+                .zip(path.iter())
+                .take_while(|(a, b)| a.as_str() == **b)
+                .count();
+            open.truncate(common);
+            for seg in &path[common..] {
+                out.push_str(&format!("{}{seg}:\n", "  ".repeat(2 + open.len())));
+                open.push((*seg).to_owned());
+            }
+            let indent = "  ".repeat(2 + open.len());
+            out.push_str(&format!(
+                "{indent}# {}{}{}\n{indent}{leaf}: {}\n",
+                spec.description,
+                spec.range_text(),
+                if spec.dynamic { " (dynamic)" } else { "" },
+                self.values.get(&spec.name).unwrap_or(&spec.default)
+            ));
+        }
+        out
+    }
+
     /// What the node's `describe_parameters` service answers (`ros2 param describe`):
     /// each declared parameter's description, range, choices and whether it is read-only
     /// at run time.
@@ -827,6 +862,26 @@ mod tests {
         p.set("look_ahead", &ParamValue::Integer(8))
             .unwrap_or_default();
         assert_eq!(p.i64("look_ahead"), 8);
+    }
+
+    #[test]
+    fn the_params_file_template_reads_back_as_the_defaults() {
+        let p = Params::defaults(specs());
+        let text = p.params_file("/motion2vec/segmenter");
+        assert!(
+            text.contains("    qos_overrides:\n      /a:\n        publisher:\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("# frames [0..=63] (dynamic)\n    look_ahead: 0\n"),
+            "{text}"
+        );
+        let mut back = Params::defaults(specs());
+        back.set("look_ahead", &ParamValue::Integer(9))
+            .unwrap_or_default();
+        back.apply_yaml(Path::new("t.yaml"), &text, "/motion2vec/segmenter")
+            .unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(back, p);
     }
 
     #[test]

@@ -180,10 +180,15 @@ impl NodeSetup {
             .clone()
             .unwrap_or_else(|| default_name.to_owned());
         let full_name = format!("{}/{name}", namespace.trim_end_matches('/'));
+        if args.other.iter().any(|a| a == "--params-template") {
+            return Err(SetupError::Help(
+                Params::defaults(specs).params_file(&full_name),
+            ));
+        }
         if args.other.iter().any(|a| a == "--help" || a == "-h") {
             let p = Params::defaults(specs);
             return Err(SetupError::Help(format!(
-                "{about}\n\nUsage: {default_name} [--ros-args [-p NAME:=VALUE]... [--params-file FILE]... [-r FROM:=TO]... [-r __ns:=/NS] [-r __node:=NAME] [--log-level LEVEL]]\n\nParameters (default [range]):\n{}\n\nEnvironment: ROS_DOMAIN_ID (0..=232), ROS_AUTOMATIC_DISCOVERY_RANGE (LOCALHOST by default: loopback only; SUBNET: every interface).",
+                "{about}\n\nUsage: {default_name} [--params-template] [--ros-args [-p NAME:=VALUE]... [--params-file FILE]... [-r FROM:=TO]... [-r __ns:=/NS] [-r __node:=NAME] [--log-level LEVEL]]\n\nParameters (default [range]):\n{}\n\nEnvironment: ROS_DOMAIN_ID (0..=232), ROS_AUTOMATIC_DISCOVERY_RANGE (LOCALHOST by default: loopback only; SUBNET: every interface).",
                 p.describe()
             )));
         }
