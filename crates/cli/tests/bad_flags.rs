@@ -3,7 +3,7 @@
 //! a hang or a run on a nonsense value. The subcommands and flags are read from `--help`,
 //! so a new flag is covered the day it is added. Absurd values in a `--config` file or a
 //! model.toml end the run cleanly too, naming the key and writing nothing (one field per
-//! section here; every field in-process in `crates/learn/tests/absurd_fields.rs`).
+//! section here; every field in-process in `crates/model/tests/model/absurd_fields.rs`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -269,7 +269,7 @@ fn with_value(text: &str, i: usize, value: &str) -> String {
 const ABSURD: [&str; 5] = ["nan", "inf", "-1", "0", "1000000000"];
 
 /// The first numeric field of every section: every field at every absurd value goes
-/// through the same parser in-process (`crates/learn/tests/absurd_fields.rs`, in
+/// through the same parser in-process (`crates/model/tests/model/absurd_fields.rs`, in
 /// milliseconds); here each section's field shows the binary's side of it, a clean
 /// exit naming the key and nothing written (each `m2v` start costs libtorch's half
 /// second, and all of them took minutes).

@@ -1,4 +1,4 @@
-//! `m2v learn bench`: training and inference images/s of m2v-learn beside the same
+//! `m2v learn bench`: training and inference images/s of m2v-train beside the same
 //! network in PyTorch (`scripts/bench_torch.py`), run alternately in one process tree.
 
 use anyhow::Context as _;
@@ -74,7 +74,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "{threads} libtorch threads on both sides; python: {}",
         python.display()
     );
-    println!("| measurement | m2v-learn (tch) images/s | PyTorch images/s | ratio |");
+    println!("| measurement | m2v-train (tch) images/s | PyTorch images/s | ratio |");
     println!("|---|---|---|---|");
     let mut rows = Vec::new();
     for c in &cases {
