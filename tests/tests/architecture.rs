@@ -8,11 +8,11 @@ use std::collections::{BTreeMap, BTreeSet};
 
 type Graph = BTreeMap<String, BTreeSet<String>>;
 
-/// `cargo metadata --no-deps` of the workspace.
-fn cargo_metadata() -> serde_json::Value {
+/// What `cargo ARGS` prints, run in the checkout (the test fails with cargo's stderr).
+fn cargo_stdout(args: &[&str]) -> String {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--no-deps"])
+        .args(args)
         .current_dir(m2v_tests::root())
         .output()
         .unwrap();
@@ -21,7 +21,18 @@ fn cargo_metadata() -> serde_json::Value {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// `cargo metadata --no-deps` of the workspace.
+fn cargo_metadata() -> serde_json::Value {
+    serde_json::from_str(&cargo_stdout(&[
+        "metadata",
+        "--format-version",
+        "1",
+        "--no-deps",
+    ]))
+    .unwrap()
 }
 
 /// Each workspace crate's `src/`.
@@ -162,31 +173,21 @@ fn torch_and_ros_are_apart() {
 
 /// Every package in a crate's normal dependency tree (`cargo tree -e normal`).
 fn tree(krate: &str) -> BTreeSet<String> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = std::process::Command::new(cargo)
-        .args([
-            "tree",
-            "--offline",
-            "-p",
-            krate,
-            "-e",
-            "normal",
-            "--prefix",
-            "none",
-        ])
-        .args(["--format", "{p}"])
-        .current_dir(m2v_tests::root())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
-        .collect()
+    cargo_stdout(&[
+        "tree",
+        "--offline",
+        "-p",
+        krate,
+        "-e",
+        "normal",
+        "--prefix",
+        "none",
+        "--format",
+        "{p}",
+    ])
+    .lines()
+    .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+    .collect()
 }
 
 /// The compiler keeps the nodes' logic transport-free: no DDS crate anywhere in its
