@@ -25,53 +25,22 @@
 # every cargo command sees the same LIBTORCH, rpath and wrapper; a config.toml that this
 # script did not write is left alone and reported.
 set -euo pipefail
+# --cargo: only what cargo needs (apt, libtorch, sccache, the patched crates, the cargo
+# config); --python: only the Python venvs (venv-py, venv-ros with motion2vec_msgs), which
+# scripts/run.sh installs in the background while cargo builds; no argument: both
+part=${1:-all}
+case "$part" in all|--cargo|--python) ;; *) echo "usage: scripts/setup.sh [--cargo|--python]" >&2; exit 2;; esac
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cache=${M2V_CACHE:-$HOME/.cache/motion2vec}
 torch_version=2.13.0
 py=${M2V_PYTHON:-python3}
 log() { printf '[setup] %s\n' "$*" >&2; }
 mkdir -p "$cache"
-
-# --- apt packages -----------------------------------------------------------
-need_apt=()
-command -v ffmpeg >/dev/null 2>&1 || need_apt+=(ffmpeg)
-# the figures' text (m2v experiment): DejaVu Sans
-[ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || [ -n "${M2V_FONT:-}" ] || need_apt+=(fonts-dejavu-core)
-if [ ${#need_apt[@]} -gt 0 ]; then
-  log "installing apt packages: ${need_apt[*]}"
-  if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_apt[@]}" >/dev/null
-fi
-
-# --- libtorch from PyPI -----------------------------------------------------
-cuda=${M2V_CUDA:-0}
-if [ "$cuda" = 1 ]; then tv="$cache/venv-torch-cuda"; else tv="$cache/venv-torch"; fi
-site_torch() { echo "$tv/lib/$("$tv/bin/python" -c 'import sys;print(f"python{sys.version_info[0]}.{sys.version_info[1]}")')/site-packages/torch"; }
-torch_ok() {
-  [ -x "$tv/bin/python" ] || return 1
-  local vf; vf="$(site_torch)/version.py"
-  [ -f "$vf" ] && grep -q "__version__ = '${torch_version}" "$vf" && [ -f "$(site_torch)/lib/libtorch_cpu.so" ]
-}
-if ! torch_ok; then
-  rm -rf "$tv"
-  "$py" -m venv "$tv"
-  if [ "$cuda" = 1 ]; then
-    log "installing torch==${torch_version} with its CUDA stack (~4.7 GB) into $tv"
-    "$tv/bin/pip" install -q --disable-pip-version-check "torch==${torch_version}"
-  else
-    # libtorch_cpu itself needs libcudart and libcupti (found through the wheel's
-    # $ORIGIN/../../nvidia rpath): those two and nothing else of the CUDA stack.
-    log "installing torch==${torch_version} (libtorch only, ~1.3 GB) into $tv"
-    "$tv/bin/pip" install -q --disable-pip-version-check --no-deps \
-      "torch==${torch_version}" nvidia-cuda-runtime==13.0.96 nvidia-cuda-cupti==13.0.85
-  fi
-  torch_ok || { log "torch ${torch_version} did not install as expected in $tv"; exit 1; }
-fi
-LIBTORCH=$(site_torch)
-
-# --- Python venv for the interop and golden tests -------------------------------
 pv="$cache/venv-py"
+
+# --- the Python venvs (what the tests and some commands run; cargo needs none of it) ---
+python_venvs() {
+# --- Python venv for the interop and golden tests -------------------------------
 req="$here/scripts/requirements-py.txt"
 stamp="$pv/.requirements.sha256"
 want=$(sha256sum "$req" | cut -d' ' -f1)
@@ -132,6 +101,51 @@ if [ "${M2V_ROS:-1}" = 1 ]; then
     echo "$mwant" > "$mstamp"
   fi
 fi
+}
+
+if [ "$part" = --python ]; then
+  python_venvs
+  log "ready: the python tools in $pv and $cache/venv-ros"
+  exit 0
+fi
+
+# --- apt packages -----------------------------------------------------------
+need_apt=()
+command -v ffmpeg >/dev/null 2>&1 || need_apt+=(ffmpeg)
+# the figures' text (m2v experiment): DejaVu Sans
+[ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || [ -n "${M2V_FONT:-}" ] || need_apt+=(fonts-dejavu-core)
+if [ ${#need_apt[@]} -gt 0 ]; then
+  log "installing apt packages: ${need_apt[*]}"
+  if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_apt[@]}" >/dev/null
+fi
+
+# --- libtorch from PyPI -----------------------------------------------------
+cuda=${M2V_CUDA:-0}
+if [ "$cuda" = 1 ]; then tv="$cache/venv-torch-cuda"; else tv="$cache/venv-torch"; fi
+site_torch() { echo "$tv/lib/$("$tv/bin/python" -c 'import sys;print(f"python{sys.version_info[0]}.{sys.version_info[1]}")')/site-packages/torch"; }
+torch_ok() {
+  [ -x "$tv/bin/python" ] || return 1
+  local vf; vf="$(site_torch)/version.py"
+  [ -f "$vf" ] && grep -q "__version__ = '${torch_version}" "$vf" && [ -f "$(site_torch)/lib/libtorch_cpu.so" ]
+}
+if ! torch_ok; then
+  rm -rf "$tv"
+  "$py" -m venv "$tv"
+  if [ "$cuda" = 1 ]; then
+    log "installing torch==${torch_version} with its CUDA stack (~4.7 GB) into $tv"
+    "$tv/bin/pip" install -q --disable-pip-version-check "torch==${torch_version}"
+  else
+    # libtorch_cpu itself needs libcudart and libcupti (found through the wheel's
+    # $ORIGIN/../../nvidia rpath): those two and nothing else of the CUDA stack.
+    log "installing torch==${torch_version} (libtorch only, ~1.3 GB) into $tv"
+    "$tv/bin/pip" install -q --disable-pip-version-check --no-deps \
+      "torch==${torch_version}" nvidia-cuda-runtime==13.0.96 nvidia-cuda-cupti==13.0.85
+  fi
+  torch_ok || { log "torch ${torch_version} did not install as expected in $tv"; exit 1; }
+fi
+LIBTORCH=$(site_torch)
 
 # --- sccache: compiled dependencies shared safely between clones ----------------
 sv="$cache/venv-sccache"
@@ -202,4 +216,5 @@ elif [ "$(cat "$cfg" 2>/dev/null)" != "$(printf '%s' "$content")" ]; then
   printf '%s' "$content" > "$cfg"
   log "wrote $cfg"
 fi
+if [ "$part" = all ]; then python_venvs; fi
 log "ready: LIBTORCH=$LIBTORCH (torch ${torch_version}), python tools in $pv"
