@@ -155,6 +155,64 @@ fn every_sequence_model_on_embeddings_is_scored_by_eval() {
         let (ok, _, err) = m2v(&a);
         assert!(!ok && err.contains("already exists"), "{err}");
     }
+    // intervals from a seeded bootstrap over the trials, and a paired difference
+    let (hmm, crf) = (tmp.path().join("hmm0"), tmp.path().join("crf1"));
+    let json = tmp.path().join("boot.json");
+    let boot = [
+        "eval",
+        "--pred",
+        hmm.to_str().unwrap(),
+        "--root",
+        r,
+        "--bootstrap",
+        "200",
+        "--seed",
+        "3",
+        "--baseline",
+        crf.to_str().unwrap(),
+    ];
+    let mut with_json = boot.to_vec();
+    with_json.extend(["--json", json.to_str().unwrap()]);
+    let text = m2v_ok(&with_json);
+    assert!(
+        text.contains(
+            "95 % intervals (200 bootstrap resamples of the 2 trials, seed 3): accuracy "
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("minus {} (paired", crf.display())),
+        "{text}"
+    );
+    assert_eq!(m2v_ok(&boot), text, "the same seed, the same intervals");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let (a, lo, hi) = (
+        v["accuracy"].as_f64().unwrap(),
+        v["bootstrap"]["accuracy"]["lo"].as_f64().unwrap(),
+        v["bootstrap"]["accuracy"]["hi"].as_f64().unwrap(),
+    );
+    assert!(lo <= a && a <= hi, "{v}");
+    assert_eq!(v["bootstrap"]["accuracy"]["value"].as_f64().unwrap(), a);
+    let d = &v["paired_difference"]["accuracy"];
+    assert!(
+        d["lo"].as_f64().unwrap() <= d["value"].as_f64().unwrap(),
+        "{v}"
+    );
+    let (ok, _, err) = m2v(&[
+        "eval",
+        "--pred",
+        hmm.to_str().unwrap(),
+        "--root",
+        r,
+        "--seed",
+        "1",
+    ]);
+    assert!(
+        !ok && err.contains("--bootstrap"),
+        "--seed without --bootstrap: {err}"
+    );
+
     // the labelling policy is the biLSTM's; a look-ahead needs the online policy
     for (extra, why) in [
         (

@@ -264,6 +264,23 @@ impl Dataset {
         (train, test)
     }
 
+    /// The validation part of a split's training trials, for every recipe choice
+    /// (docs/contracts.md, "Splits"): of `train`, each surgeon's highest-numbered trial,
+    /// for every surgeon with at least two training trials (so that each keeps one to fit
+    /// on). Returns (fit, validation) trial names, each in `train`'s order; names this
+    /// dataset does not hold stay in fit.
+    pub fn validation_split(&self, train: &[String]) -> (Vec<String>, Vec<String>) {
+        let keyed: Vec<(&str, Option<(char, u32)>)> = train
+            .iter()
+            .map(|n| (n.as_str(), self.trial(n).ok().map(|t| (t.user, t.number))))
+            .collect();
+        let validation = validation_trials(&keyed);
+        train
+            .iter()
+            .cloned()
+            .partition(|n| !validation.contains(n.as_str()))
+    }
+
     /// Trials of an `Experimental_setup` fold: `scheme` is `SuperTrialOut` (LOSO, 5 folds)
     /// or `UserOut` (LOUO, 8 folds); returns (train, test) trial names.
     pub fn experimental_split(
@@ -290,5 +307,47 @@ impl Dataset {
             Ok(v)
         };
         Ok((names("Train.txt")?, names("Test.txt")?))
+    }
+}
+
+/// Of `(name, Some((surgeon, number)))` training trials, each surgeon's highest-numbered
+/// one, for every surgeon with at least two (see [`Dataset::validation_split`]).
+pub fn validation_trials<'a>(
+    train: &[(&'a str, Option<(char, u32)>)],
+) -> std::collections::BTreeSet<&'a str> {
+    let mut by_user: BTreeMap<char, Vec<(u32, &'a str)>> = BTreeMap::new();
+    for &(name, key) in train {
+        if let Some((user, number)) = key {
+            by_user.entry(user).or_default().push((number, name));
+        }
+    }
+    by_user
+        .into_values()
+        .filter(|v| v.len() >= 2)
+        .filter_map(|v| v.into_iter().max().map(|(_, name)| name))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validation_takes_each_surgeons_highest_remaining_trial() {
+        // the paper split's training trials of three surgeons: B has 1-4, C has 1, 2 and 4
+        // (3 missing), D only 1
+        let t = [
+            ("Suturing_B001", Some(('B', 1))),
+            ("Suturing_B002", Some(('B', 2))),
+            ("Suturing_B003", Some(('B', 3))),
+            ("Suturing_B004", Some(('B', 4))),
+            ("Suturing_C001", Some(('C', 1))),
+            ("Suturing_C002", Some(('C', 2))),
+            ("Suturing_C004", Some(('C', 4))),
+            ("Suturing_D001", Some(('D', 1))),
+            ("Suturing_X009", None),
+        ];
+        let v: Vec<&str> = validation_trials(&t).into_iter().collect();
+        assert_eq!(v, ["Suturing_B004", "Suturing_C004"]);
     }
 }

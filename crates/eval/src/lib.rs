@@ -12,6 +12,7 @@
 //! assert_eq!(edit_score(&["G2", "G3"], &["G2", "G6"]), 50.0);
 //! ```
 
+pub mod bootstrap;
 pub mod chain;
 pub mod crf;
 pub mod csv;
@@ -54,6 +55,12 @@ pub enum EvalError {
         /// Its columns.
         cols: usize,
         /// What the PCA needs.
+        detail: String,
+    },
+    /// Scores that cannot be resampled (no trial, or runs of different trials).
+    #[error("{detail}")]
+    Bootstrap {
+        /// What is wrong.
         detail: String,
     },
     /// Reading the dataset failed.

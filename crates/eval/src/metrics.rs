@@ -68,7 +68,7 @@ pub fn edit_score<L: PartialEq + Copy>(pred: &[L], truth: &[L]) -> f64 {
 }
 
 /// True positives, false positives and false negatives of F1@k.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct F1Counts {
     /// Matched predicted segments.
     pub tp: usize,

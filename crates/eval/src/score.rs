@@ -35,6 +35,24 @@ pub struct TrialScore {
     pub f1_50: f64,
     /// Pose errors, when the CSV has poses.
     pub pose: Option<PoseScores>,
+    /// Frames labelled right (what the bootstrap pools).
+    #[serde(default)]
+    pub correct: usize,
+    /// F1@{10,25,50}'s TP/FP/FN (what the bootstrap sums).
+    #[serde(default)]
+    pub f1_counts: [crate::metrics::F1Counts; 3],
+}
+
+impl TrialScore {
+    /// What [`crate::bootstrap`] resamples of this trial.
+    pub fn counts(&self) -> crate::bootstrap::TrialCounts {
+        crate::bootstrap::TrialCounts {
+            frames: self.frames,
+            correct: self.correct,
+            edit: self.edit,
+            f1: self.f1_counts,
+        }
+    }
 }
 
 /// What `m2v eval` reports.
@@ -65,6 +83,13 @@ pub struct EvalReport {
     pub confusion: (Vec<String>, Vec<Vec<usize>>),
     /// Pose errors over all frames of the trials whose CSVs have poses.
     pub pose: Option<PoseScores>,
+}
+
+impl EvalReport {
+    /// Each trial's counts, in trial-name order (the order of `per_trial`).
+    pub fn trial_counts(&self) -> Vec<crate::bootstrap::TrialCounts> {
+        self.per_trial.values().map(TrialScore::counts).collect()
+    }
 }
 
 /// The truth of `pred` from a loaded trial: labels (and pose targets) at its frames,
@@ -162,6 +187,8 @@ pub fn evaluate_as(
                 f1_25: counts[1].f1(),
                 f1_50: counts[2].f1(),
                 pose,
+                correct: right,
+                f1_counts: counts,
             },
         );
     }

@@ -14,11 +14,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The trials a selection names, or `None` for `present` (whatever CSVs are there):
-/// `test` (the paper split's test trials), `all`, or names separated by commas.
+/// `test` (the paper split's test trials), `validation` (its validation part:
+/// `Dataset::validation_split`), `all`, or names separated by commas.
 pub fn expected_trials(sel: &str, ds: &Dataset) -> Result<Option<Vec<String>>, EvalError> {
     Ok(match sel {
         "present" => None,
         "test" => Some(ds.paper_split().1),
+        "validation" => Some(ds.validation_split(&ds.paper_split().0).1),
         "all" => Some(ds.trials.iter().map(|t| t.name.clone()).collect()),
         names => {
             let v: Vec<String> = names

@@ -110,12 +110,17 @@ pub struct TrainingInfo {
     pub commit: String,
     /// Epochs trained.
     pub epochs: usize,
-    /// Training trials.
+    /// The training trials it fit on (without the validation part when
+    /// `config.data.holdout` is `validation`).
     pub train_trials: Vec<String>,
     /// The training trials whose labels were used.
     pub labelled_trials: Vec<String>,
-    /// Test trials.
+    /// The split's test trials.
     pub test_trials: Vec<String>,
+    /// The split's validation part (docs/contracts.md, "Splits"); absent in models
+    /// trained before it existed.
+    #[serde(default)]
+    pub validation_trials: Vec<String>,
     /// The full configuration.
     pub config: EmbedConfig,
 }

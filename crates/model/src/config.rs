@@ -88,6 +88,40 @@ impl std::str::FromStr for Backbone {
     }
 }
 
+/// What a training run scores (`[data] holdout`; docs/contracts.md, "Splits").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Holdout {
+    /// The final run: fit on every training trial (validation part included), score the
+    /// test trials once, at the end.
+    #[default]
+    Test,
+    /// A recipe choice: fit on the training trials outside the validation part and score
+    /// the validation part; the test trials are not opened.
+    Validation,
+}
+
+impl Holdout {
+    /// The name used in `model.toml`, reports and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Holdout::Test => "test",
+            Holdout::Validation => "validation",
+        }
+    }
+}
+
+impl std::str::FromStr for Holdout {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
+        match s {
+            "test" => Ok(Holdout::Test),
+            "validation" => Ok(Holdout::Validation),
+            _ => Err(BadValue::new(s, "expected test or validation")),
+        }
+    }
+}
+
 /// The metric-learning loss (paper Sec. III-A and Table I's rows).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -366,7 +400,7 @@ pub struct DataConfig {
     pub fps: f64,
     /// Where frame caches are kept (default: `$M2V_CACHE/frames/...`).
     pub cache_dir: Option<PathBuf>,
-    /// Test frames scored by 1-NN after each epoch.
+    /// Validation frames scored by 1-NN after each epoch (never test frames).
     pub eval_frames: usize,
     /// Training frames they are compared with.
     pub eval_reference_frames: usize,
@@ -374,6 +408,9 @@ pub struct DataConfig {
     /// training trials outside fold k of K, the folds by trial number
     /// ([`crossfit_fold`]); the later stages use every training trial. None: every one.
     pub crossfit: Option<String>,
+    /// `test` (the final run: every training trial, test scored once at the end) or
+    /// `validation` (a recipe choice: the validation part held out and scored).
+    pub holdout: Holdout,
 }
 
 impl Default for DataConfig {
@@ -386,6 +423,7 @@ impl Default for DataConfig {
             eval_frames: 512,
             eval_reference_frames: 4096,
             crossfit: None,
+            holdout: Holdout::Test,
         }
     }
 }
@@ -538,11 +576,12 @@ pub const DEFAULT_CONFIG_TOML: &str = r#"# m2v train --stage embed: every key, i
 
 [data]
 split = "paper"              # paper | loso:K (SuperTrialOut fold K) | louo:K (UserOut fold K)
+holdout = "test"             # test: fit on every training trial, score test once at the end | validation: hold the validation part out (each surgeon's highest training trial) and score it
 labelled = "all"             # training trials carrying labels: all | a count N | a fraction in (0, 1]
 fps = 3.0                    # frame rate the model sees (the paper: 3 fps)
 # cache_dir = "/path"        # frame caches (default: $M2V_CACHE/frames/<root>/)
-eval_frames = 512            # test frames scored by 1-NN after every epoch
-eval_reference_frames = 4096 # training frames they are compared with
+eval_frames = 512            # validation frames scored by 1-NN after every epoch (never test)
+eval_reference_frames = 4096 # training frames they are compared with (those of other trials)
 # crossfit = "1/2"           # the embedding trains outside fold k of K (trial number mod K = k mod K); m2v train --crossfit K sets it per member
 
 [model]
@@ -857,7 +896,7 @@ impl EmbedConfig {
         if self.data.eval_frames == 0 {
             return bad(
                 file,
-                "data.eval_frames = 0: at least 1 (the held-out 1-NN of every epoch)".into(),
+                "data.eval_frames = 0: at least 1 (the validation 1-NN of every epoch)".into(),
             );
         }
         // one batch of float images must fit in memory (16 GiB, far beyond a CPU run)

@@ -10,7 +10,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use tch::Tensor;
 
-pub use crate::config::{Split, parse_split};
+pub use crate::config::{Holdout, Split, parse_split};
 
 /// The (train, test) trials of `split`; a split without training or test trials is refused.
 pub fn split_trials(ds: &Dataset, split: Split) -> Result<(Vec<String>, Vec<String>)> {
@@ -35,6 +35,57 @@ pub fn split_trials(ds: &Dataset, split: Split) -> Result<(Vec<String>, Vec<Stri
         )));
     }
     Ok((train, test))
+}
+
+/// The trials of one training run of a split under a holdout (docs/contracts.md,
+/// "Splits").
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunTrials {
+    /// What the run fits on: every training trial (holdout `test`), or those outside the
+    /// validation part (holdout `validation`).
+    pub fit: Vec<String>,
+    /// The split's validation part: each training surgeon's highest-numbered training
+    /// trial (`Dataset::validation_split`); the per-epoch monitor's trials. Empty when no
+    /// surgeon has two training trials.
+    pub validation: Vec<String>,
+    /// The split's test trials (opened only by a `test` run, at its end).
+    pub test: Vec<String>,
+    /// Which of the two the run scores.
+    pub holdout: Holdout,
+}
+
+impl RunTrials {
+    /// What the run scores at its end: the test trials or the validation part.
+    pub fn scored(&self) -> &[String] {
+        match self.holdout {
+            Holdout::Test => &self.test,
+            Holdout::Validation => &self.validation,
+        }
+    }
+}
+
+/// The trials one run of `split` fits on, monitors and scores under `holdout`; a
+/// validation run of a split without a validation part is refused.
+pub fn run_trials(ds: &Dataset, split: Split, holdout: Holdout) -> Result<RunTrials> {
+    let (train, test) = split_trials(ds, split)?;
+    let (fit, validation) = ds.validation_split(&train);
+    if holdout == Holdout::Validation && validation.is_empty() {
+        return Err(ModelError::TrainingSet(format!(
+            "the {} split of {} has no validation part (each surgeon's highest training trial, for surgeons with at least two): data.holdout = \"validation\" needs one",
+            split.name(),
+            ds.root.display()
+        )));
+    }
+    let fit = match holdout {
+        Holdout::Test => train,
+        Holdout::Validation => fit,
+    };
+    Ok(RunTrials {
+        fit,
+        validation,
+        test,
+        holdout,
+    })
 }
 
 /// One video (a trial's camera) of a frame set.

@@ -23,6 +23,8 @@ use tch::{Device, Tensor};
 pub enum TrialSelection {
     /// The test trials of the model's training split.
     Test,
+    /// The validation part of the model's training split (docs/contracts.md, "Splits").
+    Validation,
     /// Every trial of the root.
     All,
     /// These trials.
@@ -34,6 +36,7 @@ impl std::str::FromStr for TrialSelection {
     fn from_str(s: &str) -> std::result::Result<Self, BadValue> {
         Ok(match s {
             "test" => Self::Test,
+            "validation" => Self::Validation,
             "all" => Self::All,
             _ => {
                 let v: Vec<String> = s
@@ -45,7 +48,7 @@ impl std::str::FromStr for TrialSelection {
                 if v.is_empty() {
                     return Err(BadValue::new(
                         s,
-                        "expected test, all or trial names separated by commas",
+                        "expected test, validation, all or trial names separated by commas",
                     ));
                 }
                 Self::Names(v)
@@ -73,27 +76,29 @@ pub struct EmbedRequest {
     pub progress: bool,
 }
 
-/// Resolves the trial names of a selection for a model trained with `split`.
+/// Resolves the trial names of a selection for a model trained as `training` records.
 pub fn resolve_trials(
     ds: &Dataset,
     sel: &TrialSelection,
-    model_test_trials: &[String],
+    training: &crate::checkpoint::TrainingInfo,
 ) -> Result<Vec<String>> {
+    // the model's own test trials or validation part (model.toml [training]), as documented
+    let recorded = |names: &[String], key: &str| -> Result<Vec<String>> {
+        if names.is_empty() {
+            return Err(ModelError::Config {
+                file: format!("model.toml [training] {key}"),
+                detail: "empty: name the trials with --trials".into(),
+            });
+        }
+        for n in names {
+            ds.trial(n)?;
+        }
+        Ok(names.to_vec())
+    };
     Ok(match sel {
         TrialSelection::All => ds.trials.iter().map(|t| t.name.clone()).collect(),
-        // the model's own test trials (model.toml [training] test_trials), as documented
-        TrialSelection::Test => {
-            if model_test_trials.is_empty() {
-                return Err(ModelError::Config {
-                    file: "model.toml [training] test_trials".into(),
-                    detail: "empty: name the trials with --trials".into(),
-                });
-            }
-            for n in model_test_trials {
-                ds.trial(n)?;
-            }
-            model_test_trials.to_vec()
-        }
+        TrialSelection::Test => recorded(&training.test_trials, "test_trials")?,
+        TrialSelection::Validation => recorded(&training.validation_trials, "validation_trials")?,
         TrialSelection::Names(v) => {
             let mut seen = BTreeSet::new();
             if let Some(d) = v.iter().find(|n| !seen.insert(n.as_str())) {
@@ -155,7 +160,7 @@ fn unreachable_none() -> Result<Tensor> {
 pub fn embed_trials(req: &EmbedRequest) -> Result<EmbedIndex> {
     let (m, net) = checkpoint::load_embedding(&req.model, device())?;
     let ds = Dataset::open(&req.root, "Suturing")?;
-    let names = resolve_trials(&ds, &req.trials, &m.training.test_trials)?;
+    let names = resolve_trials(&ds, &req.trials, &m.training)?;
     let dir = crate::embed_dir::EmbedDir::new(&req.out);
     dir.create_for(&names)?;
     let classes = m.class_map(&req.model.join(checkpoint::MODEL_TOML))?;

@@ -12,7 +12,7 @@ use m2v_data::layout::Dataset;
 use m2v_model::ModelError;
 use m2v_model::checkpoint::{self, POSE_FILE, PosePart, SEGMENTER_FILE, SegmenterPart};
 use m2v_model::config::EmbedConfig;
-use m2v_model::data::{FrameSet, FrameSpec, default_cache_dir, parse_split, split_trials};
+use m2v_model::data::{FrameSet, FrameSpec, default_cache_dir, parse_split, run_trials};
 use m2v_model::device;
 use m2v_model::embed::CameraPolicy;
 use m2v_model::error::io_err;
@@ -57,7 +57,11 @@ fn open_ctx(req: &StageRequest) -> Result<Ctx> {
         file: "model.toml".into(),
         detail: format!("split {e}"),
     })?;
-    let (train_trials, test_trials) = split_trials(&ds, split)?;
+    // the embedding's fit and scored trials: a validation run's later stages hold the
+    // validation part out as its embedding did, and never open the test trials
+    let trials = run_trials(&ds, split, m.training.config.data.holdout)?;
+    let test_trials = trials.scored().to_vec();
+    let train_trials = trials.fit;
     let classes = m.class_map(&req.dir.join(checkpoint::MODEL_TOML))?;
     let cache_root = m
         .training
@@ -312,6 +316,7 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
     let t0 = std::time::Instant::now();
     let ctx = open_ctx(req)?;
     let (supervised, semi_dir) = semi_can_start(req, &ctx)?;
+    let held = ctx.m.training.config.data.holdout.name();
     let labelled: BTreeSet<String> = ctx.m.training.labelled_trials.iter().cloned().collect();
     let (_, mut seg) = checkpoint::load_segmenter(&req.dir, device())?;
     let mut net_dir = req.dir.clone();
@@ -362,11 +367,12 @@ pub fn stage_semi(req: &StageRequest) -> Result<SemiReport> {
             .map_err(io_err(&req.dir))?;
         if req.progress {
             eprintln!(
-                "semi round {round}: pseudo-labels {:.3} right ({} kept, {:.3} right), {:.1} % changed, test accuracy {acc:.3} (online causal {final_online:.3})",
+                "semi round {round}: pseudo-labels {:.3} right ({} kept, {:.3} right), {:.1} % changed, {} accuracy {acc:.3} (online causal {final_online:.3})",
                 r.pseudo_agreement,
                 r.kept_frames,
                 r.kept_agreement,
-                100.0 * ag.changed
+                100.0 * ag.changed,
+                held
             );
         }
         rounds.push(r);

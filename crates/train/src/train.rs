@@ -14,7 +14,7 @@ use m2v_model::ModelError;
 use m2v_model::checkpoint::{self, TrainingInfo};
 use m2v_model::config::{EmbedConfig, Labelled, LossKind};
 use m2v_model::data::{
-    FrameRef, FrameSet, FrameSpec, default_cache_dir, parse_split, split_trials,
+    FrameRef, FrameSet, FrameSpec, RunTrials, default_cache_dir, parse_split, run_trials,
 };
 use m2v_model::embed::embed_frames;
 use m2v_model::error::io_err;
@@ -23,7 +23,7 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -145,6 +145,54 @@ pub fn knn1(
     let q = embed_frames(net, test, query, 64)?;
     let pred = knn::knn_predict(&r, &labels_of(train, reference), &q, 1)?;
     Ok(knn::accuracy(&pred, &labels_of(test, query)))
+}
+
+/// 1-NN accuracy of `query` frames of `test` against the `reference` frames of `train`
+/// that come from other trials than the query's own (leave-trial-out): the per-epoch
+/// monitor, whose trials may also be training trials (holdout `test`), where a frame's
+/// neighbour in its own video would make it trivial. Where no trial is shared it is
+/// [`knn1`].
+pub fn knn1_other_trials(
+    net: &EmbeddingNet,
+    train: &FrameSet,
+    reference: &[FrameRef],
+    test: &FrameSet,
+    query: &[FrameRef],
+) -> Result<f64> {
+    let r = embed_frames(net, train, reference, 64)?;
+    let q = embed_frames(net, test, query, 64)?;
+    let (r_labels, q_labels) = (labels_of(train, reference), labels_of(test, query));
+    fn trial_of<'a>(set: &'a FrameSet, &(v, _): &FrameRef) -> &'a str {
+        set.videos[v].trial.as_str()
+    }
+    let mut by_trial: BTreeMap<&str, Vec<i64>> = BTreeMap::new();
+    for (i, f) in query.iter().enumerate() {
+        by_trial
+            .entry(trial_of(test, f))
+            .or_default()
+            .push(i as i64);
+    }
+    let (mut right, mut scored) = (0usize, 0usize);
+    for (trial, rows) in by_trial {
+        let keep: Vec<i64> = (0..reference.len())
+            .filter(|&j| trial_of(train, &reference[j]) != trial)
+            .map(|j| j as i64)
+            .collect();
+        if keep.is_empty() {
+            continue;
+        }
+        let refs = r.f_index_select(0, &Tensor::from_slice(&keep))?;
+        let labels: Vec<usize> = keep.iter().map(|&j| r_labels[j as usize]).collect();
+        let qs = q.f_index_select(0, &Tensor::from_slice(&rows))?;
+        let pred = knn::knn_predict(&refs, &labels, &qs, 1)?;
+        right += pred
+            .iter()
+            .zip(&rows)
+            .filter(|(p, i)| **p == q_labels[**i as usize])
+            .count();
+        scored += rows.len();
+    }
+    Ok(right as f64 / scored.max(1) as f64)
 }
 
 /// The true label of each frame `refs` of `set`.
@@ -420,18 +468,23 @@ fn resume_point(req: &TrainRequest, config_toml: &str) -> Result<Start> {
 
 /// The frame sets a run trains and evaluates on.
 struct Sets {
-    train_trials: Vec<String>,
-    test_trials: Vec<String>,
+    /// What the run fits on, monitors and scores.
+    trials: RunTrials,
     labelled: BTreeSet<String>,
     classes: ClassMap,
     train: FrameSet,
+    /// The per-epoch monitor's frames: the validation part, or the training trials
+    /// themselves where the split has none (scored leave-trial-out either way).
+    monitor: FrameSet,
+    /// What the run scores once, at its end (the holdout: test or validation trials).
     test: FrameSet,
 }
 
 /// Opens (building the caches where needed) the training and test frames of a request.
 fn open_sets(req: &TrainRequest) -> Result<Sets> {
     let cfg = &req.config;
-    let (ds, train_trials, test_trials, labelled) = trials_of(req)?;
+    let (ds, trials, labelled) = trials_of(req)?;
+    let (train_trials, test_trials) = (&trials.fit, trials.scored());
     let classes = ClassMap::suturing();
     let cache_root = cfg
         .data
@@ -463,14 +516,25 @@ fn open_sets(req: &TrainRequest) -> Result<Sets> {
     let mut train = FrameSet::open(&ds, &used, &labelled, &spec, &pb)?;
     train.set_pseudo(&req.pseudo);
     let all: BTreeSet<String> = test_trials.iter().cloned().collect();
-    let test = FrameSet::open(&ds, &test_trials, &all, &spec, &pb)?;
+    let test = FrameSet::open(&ds, test_trials, &all, &spec, &pb)?;
+    let watched = if trials.validation.is_empty() {
+        log::info!(
+            "the {} split of {} has no validation part: the per-epoch 1-NN watches the training trials, each against the others",
+            cfg.data.split,
+            req.root.display()
+        );
+        &used
+    } else {
+        &trials.validation
+    };
+    let monitor = FrameSet::open(&ds, watched, &all, &spec, &pb)?;
     pb.finish_and_clear();
     Ok(Sets {
-        train_trials,
-        test_trials,
+        trials,
         labelled,
         classes,
         train,
+        monitor,
         test,
     })
 }
@@ -618,7 +682,7 @@ impl<'a> Run<'a> {
             cfg.train.seed,
         );
         let eval_query = seeded_subset(
-            sets.test.all_frames(),
+            sets.monitor.all_frames(),
             cfg.data.eval_frames,
             cfg.train.seed ^ 1,
         );
@@ -703,9 +767,10 @@ impl<'a> Run<'a> {
             seed: cfg.train.seed,
             commit: self.req.commit.clone(),
             epochs,
-            train_trials: self.sets.train_trials.clone(),
+            train_trials: self.sets.trials.fit.clone(),
             labelled_trials: self.sets.labelled.iter().cloned().collect(),
-            test_trials: self.sets.test_trials.clone(),
+            test_trials: self.sets.trials.test.clone(),
+            validation_trials: self.sets.trials.validation.clone(),
             config: cfg.clone(),
         }
     }
@@ -715,11 +780,11 @@ impl<'a> Run<'a> {
     fn save_epoch(&self, epoch: usize, stats: &EpochStats) -> Result<String> {
         let (cfg, out) = (&self.req.config, &self.req.out);
         let s = &self.sets;
-        let acc = knn1(
+        let acc = knn1_other_trials(
             &self.net,
             &s.train,
             &self.eval_ref,
-            &s.test,
+            &s.monitor,
             &self.eval_query,
         )?;
         checkpoint::write_model(
@@ -778,8 +843,9 @@ impl<'a> Run<'a> {
         let acc = knn1(&self.net, &s.train, &self.labelled_refs, &s.test, &query)?;
         if let Some(share) = not_learned(acc, &labels_of(&s.test, &query)) {
             log::warn!(
-                "{}: the embedding did not learn: its 1-NN test accuracy {acc:.3} is no better than always naming the commonest surgeme ({share:.3} of the test frames); train it again with another train.seed or more epochs (metrics.jsonl has the loss per epoch)",
-                out.display()
+                "{}: the embedding did not learn: its 1-NN {held} accuracy {acc:.3} is no better than always naming the commonest surgeme ({share:.3} of the {held} frames); train it again with another train.seed or more epochs (metrics.jsonl has the loss per epoch)",
+                out.display(),
+                held = s.trials.holdout.name()
             );
         }
         let report = EmbedReport {
@@ -801,9 +867,10 @@ impl<'a> Run<'a> {
     }
 }
 
-/// The dataset of a request, its split's training and test trials, and the labelled
-/// training trials (the request's, or a seeded draw of `data.labelled` of them).
-type Trials = (Dataset, Vec<String>, Vec<String>, BTreeSet<String>);
+/// The dataset of a request, the trials its run fits on, monitors and scores
+/// (`data.split` under `data.holdout`), and the labelled training trials (the request's,
+/// or a seeded draw of `data.labelled` of the fit trials).
+type Trials = (Dataset, RunTrials, BTreeSet<String>);
 
 fn trials_of(req: &TrainRequest) -> Result<Trials> {
     let cfg = &req.config;
@@ -812,17 +879,18 @@ fn trials_of(req: &TrainRequest) -> Result<Trials> {
         file: "the training configuration".into(),
         detail: format!("data.split = {e}"),
     })?;
-    let (train_trials, test_trials) = split_trials(&ds, split)?;
+    let trials = run_trials(&ds, split, cfg.data.holdout)?;
     if let Labelled::Count(k) = cfg.data.labelled
-        && k > train_trials.len()
+        && k > trials.fit.len()
         && req.labelled.is_none()
     {
         return Err(ModelError::Config {
-            file: "data.labelled".into(),
+            file: "the training configuration".into(),
             detail: format!(
-                "{k} labelled trials, but the split {:?} has only {} training trials",
+                "data.labelled = {k} labelled trials, but the split {:?} (holdout {}) has only {} training trials to fit on",
                 cfg.data.split,
-                train_trials.len()
+                cfg.data.holdout.name(),
+                trials.fit.len()
             ),
         }
         .into());
@@ -830,8 +898,8 @@ fn trials_of(req: &TrainRequest) -> Result<Trials> {
     let labelled = req
         .labelled
         .clone()
-        .unwrap_or_else(|| choose_labelled(&train_trials, cfg.data.labelled, cfg.train.seed));
-    Ok((ds, train_trials, test_trials, labelled))
+        .unwrap_or_else(|| choose_labelled(&trials.fit, cfg.data.labelled, cfg.train.seed));
+    Ok((ds, trials, labelled))
 }
 
 /// Writes a model directory with the configuration's network as initialised, before
@@ -849,7 +917,7 @@ pub fn write_untrained(req: &TrainRequest) -> Result<()> {
         }
         .into());
     }
-    let (_, train_trials, test_trials, labelled) = trials_of(req)?;
+    let (_, trials, labelled) = trials_of(req)?;
     tch::manual_seed(cfg.train.seed as i64);
     let mut net = EmbeddingNet::new(&NetSpec::from_config(&cfg.model), m2v_model::device())?;
     if let Some(w) = &cfg.model.weights {
@@ -865,9 +933,10 @@ pub fn write_untrained(req: &TrainRequest) -> Result<()> {
         seed: cfg.train.seed,
         commit: req.commit.clone(),
         epochs: 0,
-        train_trials,
+        train_trials: trials.fit,
         labelled_trials: labelled.into_iter().collect(),
-        test_trials,
+        test_trials: trials.test,
+        validation_trials: trials.validation,
         config: cfg.clone(),
     };
     checkpoint::write_model(out, &net, &ClassMap::suturing(), cfg.data.fps, info)?;

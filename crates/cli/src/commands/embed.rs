@@ -14,7 +14,8 @@ pub struct Args {
     /// Dataset root (containing Suturing/).
     #[arg(long)]
     root: PathBuf,
-    /// test (the model's test trials) | all | names separated by commas.
+    /// test (the model's test trials) | validation (its validation part) | all | names
+    /// separated by commas.
     #[arg(long, default_value = "test")]
     trials: TrialSelection,
     /// Output directory (OUT/<trial>.npy, OUT/<trial>_frames.npy, OUT/embed.json; never overwritten).

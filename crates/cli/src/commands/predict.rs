@@ -22,7 +22,8 @@ pub struct Args {
     /// Dataset root (containing Suturing/).
     #[arg(long, conflicts_with = "bag", required_unless_present = "bag")]
     root: Option<PathBuf>,
-    /// test (the model's test trials) | all | names separated by commas (with --root).
+    /// test (the model's test trials) | validation (its validation part) | all | names
+    /// separated by commas (with --root).
     #[arg(long, default_value = "test", conflicts_with = "bag")]
     trials: TrialSelection,
     /// A bag with the stereo topics instead of --root.
@@ -83,7 +84,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         bail!("--root or --bag is required")
     };
     let ds = m2v_data::layout::Dataset::open(root, "Suturing")?;
-    let names = resolve_trials(&ds, &args.trials, &p.model.training.test_trials)?;
+    let names = resolve_trials(&ds, &args.trials, &p.model.training)?;
     for n in &names {
         let csv = args.out.join(format!("{n}.csv"));
         if csv.exists() {

@@ -5,7 +5,9 @@
 //! cross-fitted members into one ensemble directory (`m2v_model::ensemble`).
 
 use anyhow::{Context as _, bail};
-use m2v_model::config::{Backbone, DEFAULT_CONFIG_TOML, EmbedConfig, Labelled, LossKind, Size};
+use m2v_model::config::{
+    Backbone, DEFAULT_CONFIG_TOML, EmbedConfig, Holdout, Labelled, LossKind, Size,
+};
 use m2v_train::pipeline::{StageRequest, stage_pose, stage_segmenter, stage_semi};
 use m2v_train::train::{TrainRequest, train_embedding};
 use std::path::PathBuf;
@@ -41,6 +43,11 @@ pub struct Args {
     /// paper | loso:K | louo:K.
     #[arg(long)]
     split: Option<String>,
+    /// test (the final run: fit on every training trial, score test once at the end) |
+    /// validation (a recipe choice: hold the split's validation part out and score it;
+    /// docs/contracts.md, "Splits").
+    #[arg(long)]
+    holdout: Option<Holdout>,
     /// triplet | npairs | svtcn | tcc | m2v-t.
     #[arg(long)]
     loss: Option<LossKind>,
@@ -90,6 +97,9 @@ fn config(args: &Args) -> anyhow::Result<EmbedConfig> {
     };
     if let Some(s) = &args.split {
         c.data.split.clone_from(s);
+    }
+    if let Some(h) = args.holdout {
+        c.data.holdout = h;
     }
     if let Some(l) = args.loss {
         c.loss.kind = l;
@@ -262,11 +272,12 @@ fn pipeline(
         let r =
             train_embedding(&req).with_context(|| format!("training into {}", out.display()))?;
         println!(
-            "embedding: model {} in {}: 1-NN frame accuracy {:.3} ({} test frames against {} labelled training frames), {} epochs in {:.0} s ({:.0} images/s)",
+            "embedding: model {} in {}: 1-NN frame accuracy {:.3} ({} {} frames against {} labelled training frames), {} epochs in {:.0} s ({:.0} images/s)",
             r.model_id,
             out.display(),
             r.knn1_accuracy,
             r.test_frames,
+            req.config.data.holdout.name(),
             r.reference_frames,
             r.epochs,
             r.seconds,
@@ -276,6 +287,13 @@ fn pipeline(
             return Ok(());
         }
     }
+    // what the model's stages score: its embedding's holdout (model.toml), not the flags'
+    let held = m2v_model::checkpoint::read_model(&out)?
+        .training
+        .config
+        .data
+        .holdout
+        .name();
     let sreq = StageRequest {
         dir: out.clone(),
         root,
@@ -287,7 +305,7 @@ fn pipeline(
         let r = stage_segmenter(&sreq)
             .with_context(|| format!("segmenter stage in {}", out.display()))?;
         println!(
-            "segmenter: test frame accuracy {:.3} (offline policy), {:.3} (online, causal), {} labelled trial{}, {:.0} s",
+            "segmenter: {held} frame accuracy {:.3} (offline policy), {:.3} (online, causal), {} labelled trial{}, {:.0} s",
             r.test_accuracy,
             r.test_accuracy_online_causal,
             r.labelled_trials,
@@ -303,7 +321,7 @@ fn pipeline(
         let r = stage_semi(&sreq)
             .with_context(|| format!("semi-supervised stage in {}", out.display()))?;
         println!(
-            "semi-supervised: test frame accuracy {:.3} -> {:.3} in {} round{}, online causal {:.3} -> {:.3} ({:.0} s)",
+            "semi-supervised: {held} frame accuracy {:.3} -> {:.3} in {} round{}, online causal {:.3} -> {:.3} ({:.0} s)",
             r.supervised_test_accuracy,
             r.final_test_accuracy,
             r.rounds.len(),
@@ -316,7 +334,7 @@ fn pipeline(
     if matches!(stage, None | Some("pose")) {
         let r = stage_pose(&sreq).with_context(|| format!("pose stage in {}", out.display()))?;
         println!(
-            "pose ({}): position RMSE PSM1 {:.2} cm, PSM2 {:.2} cm; median angle error {:.1} / {:.1} deg ({} test frames, {:.0} s)",
+            "pose ({}): position RMSE PSM1 {:.2} cm, PSM2 {:.2} cm; median angle error {:.1} / {:.1} deg ({} {held} frames, {:.0} s)",
             r.kind,
             r.test.rmse_cm[0],
             r.test.rmse_cm[1],

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use m2v_model::checkpoint::{self, load_embedding, read_model};
-use m2v_model::config::{EmbedConfig, LossKind};
+use m2v_model::config::{EmbedConfig, Holdout, LossKind};
 use m2v_train::train::{TrainRequest, train_embedding};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -425,4 +425,75 @@ fn the_pipeline_adds_segmenter_semi_and_pose_parts() {
     stage_segmenter(&r2).unwrap();
     let e = stage_semi(&r2).unwrap_err().to_string();
     assert!(e.contains("needs unlabelled trials"), "{e}");
+}
+
+/// A validation run (`data.holdout = "validation"`) fits on the training trials outside
+/// the validation part, watches and scores that part, records the split's three parts,
+/// and never opens a test trial (no frame cache of one is built); a split without a
+/// validation part is refused for it.
+#[test]
+fn a_validation_run_holds_out_the_validation_part_and_never_opens_test() {
+    let _rng = torch_rng();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("syn3");
+    let cfg = m2v_synth::SynthConfig {
+        surgeons: 2,
+        trials: 3,
+        stitches: 1,
+        width: 64,
+        height: 48,
+        ..Default::default()
+    };
+    m2v_synth::generate(&cfg, &root, |_, _| {}).unwrap();
+    let cache = tmp.path().join("cache");
+    let mut c = tiny_config(&cache);
+    c.data.holdout = Holdout::Validation;
+    c.train.epochs = 1;
+    let out = tmp.path().join("val");
+    let r = train_embedding(&TrainRequest::new(
+        root.clone(),
+        out.clone(),
+        c.clone(),
+        "test".into(),
+    ))
+    .unwrap();
+    let m = read_model(&out).unwrap();
+    let t = &m.training;
+    assert_eq!(t.train_trials, ["Suturing_B001", "Suturing_C001"]);
+    assert_eq!(t.validation_trials, ["Suturing_B002", "Suturing_C002"]);
+    assert_eq!(t.test_trials, ["Suturing_B003", "Suturing_C003"]);
+    assert_eq!(t.config.data.holdout, Holdout::Validation);
+    // the final 1-NN scored the validation frames: two trials, both cameras
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("embed_eval.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        eval["test_frames"].as_u64().unwrap() as usize,
+        r.test_frames
+    );
+    let cached: Vec<String> = walk(&cache);
+    assert!(
+        cached.iter().any(|f| f.contains("B002")),
+        "the validation trials were read: {cached:?}"
+    );
+    assert!(
+        !cached.iter().any(|f| f.contains("003")),
+        "a test trial was opened: {cached:?}"
+    );
+    // a split whose surgeons have one training trial each has no validation part
+    let e = train_embedding(&request(&tmp.path().join("none"), c)).unwrap_err();
+    assert!(e.to_string().contains("has no validation part"), "{e}");
+}
+
+fn walk(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p.display().to_string());
+        }
+    }
+    out
 }
