@@ -6,13 +6,15 @@ DDS ones spend their time waiting (on discovery, on a bag played at its own rate
 nodes in other processes), so on a 2-core machine the cores sat idle half of CI. Here
 the binaries that join DDS run one at a time in the `dds` lane, followed by the
 `--dds-cmd` commands (the Python interop checks, which join DDS too), while every other
-binary runs in the `cpu` lane, followed by the `--cpu-cmd` commands (doc tests, lints).
-Two DDS tests never overlap (each picks its domain id on its own), exactly as under
+binary runs in the `cpu` lane, followed by the `--cpu-cmd` commands (doc tests), the
+slowest known first; once the dds lane is through, it takes cpu jobs too. Two DDS tests
+never overlap (each picks its domain id on its own), exactly as under
 `cargo test`.
 
 Each binary runs as cargo runs it: in its package's directory, with CARGO_MANIFEST_DIR,
-CARGO_PKG_NAME and CARGO_CRATE_NAME set (libtorch is found through the rpath that
-scripts/setup.sh writes into .cargo/config.toml). A failing binary does not stop its
+CARGO_PKG_NAME and CARGO_CRATE_NAME set, and the `[env]` of the workspace's
+.cargo/config.toml (which scripts/setup.sh writes: LIBTORCH, M2V_PYTHON, ...) applied as
+cargo applies it (libtorch itself is found through the rpath written there). A failing binary does not stop its
 lane: every failure is reported, then the exit status is 1. At the end: each job's
 seconds, slowest first.
 
@@ -28,6 +30,7 @@ import sys
 import tempfile
 import threading
 import time
+import tomllib
 from pathlib import Path
 
 # Test targets (package, target) whose tests open DDS participants or start processes that
@@ -39,6 +42,9 @@ DDS_TARGETS = {
     ("m2v", "suite"),
     ("m2v-nodes", "nodes"),
 }
+
+# cpu jobs known to be slow (seconds on a 2-core machine), started first
+SLOW_FIRST = [" experiment", " cli_data", " bad_flags", " train", " cli_learn", " seqmodel"]
 
 print_lock = threading.Lock()
 
@@ -77,6 +83,29 @@ class Job:
             shown = out if out.endswith("\n") else out + "\n"
         verdict = "ok" if self.ok else f"FAILED (exit {rc})"
         say(f"== [{self.lane}] {self.name}: {verdict} in {self.seconds:.0f}s\n{shown}")
+
+
+def cargo_config_env(workspace: Path) -> dict:
+    """The `[env]` of `workspace`/.cargo/config.toml, as cargo applies it to what it runs:
+    a variable already set wins unless `force`; `relative` paths are under the workspace."""
+    cfg = workspace / ".cargo" / "config.toml"
+    if not cfg.is_file():
+        return {}
+    try:
+        table = tomllib.loads(cfg.read_text()).get("env", {})
+    except tomllib.TOMLDecodeError as e:
+        sys.exit(f"test_lanes: {cfg}: {e}")
+    out = {}
+    for key, v in table.items():
+        if isinstance(v, dict):
+            value, force, relative = str(v.get("value", "")), v.get("force", False), v.get("relative", False)
+        else:
+            value, force, relative = str(v), False, False
+        if relative:
+            value = str(workspace / value)
+        if force or key not in os.environ:
+            out[key] = value
+    return out
 
 
 def test_binaries(cargo_args):
@@ -124,9 +153,12 @@ def main() -> int:
     for missing in sorted(DDS_TARGETS - known):
         say(f"test_lanes: no test target {missing[1]} in {missing[0]} (DDS_TARGETS is stale)\n")
 
+    workspace = Path(__file__).resolve().parent.parent
+    config_env = cargo_config_env(workspace)
     lanes = {"dds": [], "cpu": []}
     for package, target, kind, exe, manifest_dir in sorted(binaries):
-        env = dict(os.environ, CARGO=shutil.which("cargo"), CARGO_MANIFEST_DIR=str(manifest_dir),
+        env = dict(os.environ, **config_env, CARGO=shutil.which("cargo"),
+                   CARGO_MANIFEST_DIR=str(manifest_dir),
                    CARGO_PKG_NAME=package, CARGO_CRATE_NAME=target.replace("-", "_"))
         lane = "dds" if (package, target) in DDS_TARGETS else "cpu"
         lanes[lane].append(Job(lane, f"{package} {kind} {target}", [exe], cwd=manifest_dir,
@@ -136,8 +168,28 @@ def main() -> int:
     for cmd in args.cpu_cmd:
         lanes["cpu"].append(Job("cpu", cmd, cmd, shell=True))
 
-    threads = [threading.Thread(target=lambda js=jobs: [j.run() for j in js])
-               for jobs in lanes.values()]
+    # the slowest cpu jobs first, so that the end of the run is not one long job alone;
+    # the dds lane, once its own jobs are done, takes cpu jobs too (from the queue's back)
+    lanes["cpu"].sort(key=lambda j: next((i for i, n in enumerate(SLOW_FIRST) if j.name.endswith(n)),
+                                         len(SLOW_FIRST)))
+    queue = list(lanes["cpu"])
+    queue_lock = threading.Lock()
+
+    def take(front: bool):
+        with queue_lock:
+            return queue.pop(0 if front else -1) if queue else None
+
+    def cpu_worker():
+        while (j := take(True)) is not None:
+            j.run()
+
+    def dds_worker():
+        for j in lanes["dds"]:
+            j.run()
+        while (j := take(False)) is not None:
+            j.run()
+
+    threads = [threading.Thread(target=dds_worker), threading.Thread(target=cpu_worker)]
     for t in threads:
         t.start()
     for t in threads:

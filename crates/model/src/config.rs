@@ -556,6 +556,8 @@ pub struct AugmentConfig {
     pub contrast: f64,
     /// Saturation factor drawn from 1 +- this.
     pub saturation: f64,
+    /// White balance: each colour channel's gain drawn from 1 +- this (0: off).
+    pub white_balance: f64,
 }
 
 impl Default for AugmentConfig {
@@ -566,6 +568,7 @@ impl Default for AugmentConfig {
             brightness: 0.2,
             contrast: 0.2,
             saturation: 0.2,
+            white_balance: 0.0,
         }
     }
 }
@@ -621,6 +624,7 @@ crop_scale_min = 0.8         # random crop keeps at least this fraction of each 
 brightness = 0.2             # factor in 1 +- this
 contrast = 0.2
 saturation = 0.2
+white_balance = 0.0          # each colour channel's gain in 1 +- this (another light or camera); 0: off
 
 [segmenter]                  # the biLSTM stage (m2v train --stage segmenter)
 hidden = 256                 # LSTM units per direction (the paper: 256)
@@ -780,6 +784,7 @@ impl EmbedConfig {
         nonneg(file, "augment.brightness", self.augment.brightness)?;
         nonneg(file, "augment.contrast", self.augment.contrast)?;
         nonneg(file, "augment.saturation", self.augment.saturation)?;
+        nonneg(file, "augment.white_balance", self.augment.white_balance)?;
         if self.loss.tcn_negative_s <= self.loss.tcn_positive_s {
             return bad(
                 file,
@@ -818,6 +823,7 @@ impl EmbedConfig {
             ("augment.brightness", self.augment.brightness),
             ("augment.contrast", self.augment.contrast),
             ("augment.saturation", self.augment.saturation),
+            ("augment.white_balance", self.augment.white_balance),
         ] {
             at_most(
                 file,

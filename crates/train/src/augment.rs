@@ -1,8 +1,10 @@
 //! Train-time augmentation of `[0, 1]` float batches `(N, 3, H, W)`: a random crop
 //! keeping at least `crop_scale_min` of each side, scaled back to the input size
 //! (bilinear), then colour jitter (brightness, contrast, saturation factors in
-//! `1 +- x`). Every draw comes from the caller's seeded generator. Evaluation never
-//! augments.
+//! `1 +- x`) and a white-balance shift (a gain in `1 +- x` per colour channel, as another
+//! light or camera would give; off unless `white_balance > 0`, which draws nothing
+//! when 0, so earlier recipes repeat exactly). Every draw comes from the caller's seeded
+//! generator. Evaluation never augments.
 
 use m2v_model::config::AugmentConfig;
 use rand::Rng;
@@ -52,6 +54,15 @@ pub fn augment(
         img = img.f_sub(&mean)?.f_mul_scalar(c)?.f_add(&mean)?;
         let grey = img.f_mean_dim([1i64].as_slice(), true, Kind::Float)?;
         img = img.f_sub(&grey)?.f_mul_scalar(sat)?.f_add(&grey)?;
+        if cfg.white_balance > 0.0 {
+            let gains: Vec<f32> = (0..3)
+                .map(|_| factor(rng, cfg.white_balance) as f32)
+                .collect();
+            let gains = Tensor::from_slice(&gains)
+                .f_view([1, 3, 1, 1])?
+                .f_to_device(img.device())?;
+            img = img.f_mul(&gains)?;
+        }
         out.push(img);
     }
     Tensor::f_cat(&out, 0)?.f_clamp(0.0, 1.0)

@@ -451,7 +451,7 @@ fn a_validation_run_holds_out_the_validation_part_and_never_opens_test() {
     c.train.epochs = 1;
     let out = tmp.path().join("val");
     let r = train_embedding(&TrainRequest::new(
-        root.clone(),
+        root,
         out.clone(),
         c.clone(),
         "test".into(),
