@@ -216,5 +216,9 @@ elif [ "$(cat "$cfg" 2>/dev/null)" != "$(printf '%s' "$content")" ]; then
   printf '%s' "$content" > "$cfg"
   log "wrote $cfg"
 fi
-if [ "$part" = all ]; then python_venvs; fi
-log "ready: LIBTORCH=$LIBTORCH (torch ${torch_version}), python tools in $pv"
+if [ "$part" = all ]; then
+  python_venvs
+  log "ready: LIBTORCH=$LIBTORCH (torch ${torch_version}), python tools in $pv"
+else
+  log "ready for cargo: LIBTORCH=$LIBTORCH (torch ${torch_version})"
+fi

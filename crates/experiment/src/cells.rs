@@ -444,14 +444,14 @@ pub fn cells_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     pb
 }
 
-/// Mean and (population) standard deviation.
+/// Mean and sample standard deviation (n - 1: the one convention of every table,
+/// [`m2v_eval::bootstrap::sample_std`]; 0 for one value).
 pub fn mean_std(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
         return (f64::NAN, f64::NAN);
     }
     let m = v.iter().sum::<f64>() / v.len() as f64;
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64;
-    (m, var.sqrt())
+    (m, m2v_eval::bootstrap::sample_std(v))
 }
 
 #[cfg(test)]
@@ -476,6 +476,15 @@ mod tests {
             split: Split::Paper,
             pose_steps: None,
         }
+    }
+
+    #[test]
+    fn spreads_are_sample_standard_deviations() {
+        // numpy.std([0.80, 0.82, 0.84, 0.86], ddof=1) = 0.025819888974716
+        let (m, s) = mean_std(&[0.80, 0.82, 0.84, 0.86]);
+        assert!((m - 0.83).abs() < 1e-12);
+        assert!((s - 0.025_819_888_974_716).abs() < 1e-12, "{s}");
+        assert_eq!(mean_std(&[0.8]), (0.8, 0.0));
     }
 
     #[test]

@@ -518,7 +518,7 @@ pub fn markdown(f: &Fig5) -> String {
         return String::new();
     };
     let mut s = format!(
-        "Fig. 5: test frame accuracy against labelled training trials (of {}), mean over {} seed(s){}{}.\n\n| method |",
+        "Fig. 5: test frame accuracy against labelled training trials (of {}), mean ± sample std over {} seed(s){}{}.\n\n| method |",
         f.train_trials,
         f.seeds.len(),
         if f.quick { ", --quick" } else { "" },

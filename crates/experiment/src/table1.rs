@@ -130,8 +130,12 @@ pub struct CellScore {
     pub accuracy: Vec<f64>,
     /// Mean accuracy.
     pub mean: f64,
-    /// Standard deviation over seeds.
+    /// Sample standard deviation over seeds.
     pub std: f64,
+    /// The mean accuracy's 95 % interval: a bootstrap over the test trials and the seeds
+    /// ([`accuracy_interval`]); absent in tables written before it.
+    #[serde(default)]
+    pub accuracy_ci: Option<[f64; 2]>,
     /// Mean edit (0..100).
     pub edit: f64,
     /// Mean F1@25.
@@ -511,6 +515,7 @@ fn cells_table(c: &Common, ds: &Dataset, rows: &[Row], columns: &[Kind]) -> Resu
                 accuracy: acc,
                 mean,
                 std,
+                accuracy_ci: accuracy_interval(rs),
                 edit: mean_std(&rs.iter().map(|r| r.edit).collect::<Vec<_>>()).0,
                 f1_25: mean_std(&rs.iter().map(|r| r.f1_25).collect::<Vec<_>>()).0,
                 f1_10: mean_std(&rs.iter().map(|r| r.f1_10).collect::<Vec<_>>()).0,
@@ -672,7 +677,7 @@ pub fn run_louo(
 pub fn markdown_louo(t: &Louo) -> String {
     let (name, acc, edit, f1) = PUBLISHED_LOUO;
     let mut s = format!(
-        "Table I under LOUO: {} folds (one surgeon held out each), test frame accuracy mean ± std over folds (each fold: mean over {} seed(s)){}; edit and F1@10 mean over folds.\n\n| cell | accuracy | edit | F1@10 |\n|---|---|---|---|\n",
+        "Table I under LOUO: {} folds (one surgeon held out each), test frame accuracy mean ± sample std over folds (each fold: mean over {} seed(s)){}; edit and F1@10 mean over folds.\n\n| cell | accuracy | edit | F1@10 |\n|---|---|---|---|\n",
         t.folds.len(),
         t.seeds.len(),
         if t.quick { ", --quick" } else { "" }
@@ -698,10 +703,43 @@ pub fn markdown_louo(t: &Louo) -> String {
     s
 }
 
+/// Resamples of [`accuracy_interval`], and their seed (fixed: a table's interval repeats).
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+const BOOTSTRAP_SEED: u64 = 46;
+
+/// The 95 % interval of the mean accuracy of `runs` (one per seed, the same test trials):
+/// a bootstrap over seeds and test trials (`m2v_eval::bootstrap`); none when the runs do
+/// not score the same trials.
+pub fn accuracy_interval(runs: &[EvalReport]) -> Option<[f64; 2]> {
+    let names: Vec<&String> = runs.first()?.per_trial.keys().collect();
+    if runs
+        .iter()
+        .any(|r| r.per_trial.keys().collect::<Vec<_>>() != names)
+    {
+        return None;
+    }
+    // the frames right from each trial's accuracy (exact; and tables written before the
+    // counts were kept have them this way too)
+    let counts: Vec<Vec<m2v_eval::bootstrap::TrialCounts>> = runs
+        .iter()
+        .map(|r| {
+            r.per_trial
+                .values()
+                .map(|t| m2v_eval::bootstrap::TrialCounts {
+                    correct: (t.accuracy * t.frames as f64).round() as usize,
+                    ..t.counts()
+                })
+                .collect()
+        })
+        .collect();
+    let iv = m2v_eval::bootstrap::intervals(&counts, BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED).ok()?;
+    Some([iv.accuracy.lo, iv.accuracy.hi])
+}
+
 /// The markdown table: ours (mean +- std over seeds) with the paper's in parentheses.
 pub fn markdown(t: &Table1) -> String {
     let mut s = format!(
-        "Table I: test frame accuracy, {} test trials ({} frames), mean over {} seed(s){}; the paper's in parentheses.\n\n| | KNN | HMM | HSMM | CRF | RNN |\n|---|---|---|---|---|---|\n",
+        "Table I: test frame accuracy, {} test trials ({} frames), mean ± sample std over {} seed(s) [95 % interval, a bootstrap over test trials and seeds]{}; the paper's in parentheses.\n\n| | KNN | HMM | HSMM | CRF | RNN |\n|---|---|---|---|---|---|\n",
         t.test_trials,
         t.test_frames,
         t.seeds.len(),
@@ -712,7 +750,14 @@ pub fn markdown(t: &Table1) -> String {
         for col in COLUMNS {
             match t.cells.get(row.name()).and_then(|r| r.get(col.name())) {
                 Some(c) if t.seeds.len() > 1 => {
-                    s.push_str(&format!(" {:.3} ± {:.3} ({:.3}) |", c.mean, c.std, c.paper));
+                    let ci = c
+                        .accuracy_ci
+                        .map(|[lo, hi]| format!(" [{lo:.3}, {hi:.3}]"))
+                        .unwrap_or_default();
+                    s.push_str(&format!(
+                        " {:.3} ± {:.3}{ci} ({:.3}) |",
+                        c.mean, c.std, c.paper
+                    ));
                 }
                 Some(c) => s.push_str(&format!(" {:.3} ({:.3}) |", c.mean, c.paper)),
                 None => s.push_str(" - |"),

@@ -88,6 +88,39 @@ impl std::str::FromStr for Backbone {
     }
 }
 
+/// Which way the LSTM reads: both (the paper's biLSTM, over windows) or forward only
+/// (streaming, state carried across frames).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Direction {
+    /// The paper's biLSTM.
+    #[default]
+    Bidirectional,
+    /// A unidirectional LSTM, stepped frame by frame.
+    Forward,
+}
+
+impl Direction {
+    /// The name used in configurations and `model.toml`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Bidirectional => "bidirectional",
+            Direction::Forward => "forward",
+        }
+    }
+}
+
+impl std::str::FromStr for Direction {
+    type Err = BadValue;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s {
+            "bidirectional" => Ok(Direction::Bidirectional),
+            "forward" => Ok(Direction::Forward),
+            _ => Err(BadValue::new(s, "expected bidirectional or forward")),
+        }
+    }
+}
+
 /// What a training run scores (`[data] holdout`; docs/contracts.md, "Splits").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -306,6 +339,11 @@ pub struct SegmenterConfig {
     /// raised online causal accuracy on each of 3 seeds by 0.5-0.8 points (shipped
     /// model's embedding, RESULTS.md) and moved the offline policy's by +0.3 to -0.9.
     pub causal_weight: f64,
+    /// `bidirectional` (the paper's biLSTM over windows) or `forward` (a streaming LSTM,
+    /// its state carried across frames: one step per label, causal only; train it with
+    /// a `window` longer than the longest trial, e.g. 512 at 3 fps, so that every
+    /// training window starts at frame 0 as the stream does).
+    pub direction: Direction,
 }
 
 impl Default for SegmenterConfig {
@@ -318,6 +356,7 @@ impl Default for SegmenterConfig {
             lr: 1e-3,
             input_noise: 0.2,
             causal_weight: 1.0,
+            direction: Direction::Bidirectional,
         }
     }
 }
@@ -634,6 +673,7 @@ steps = 1000                 # Adam steps
 lr = 0.001
 input_noise = 0.2            # Gaussian noise (std per coordinate) on the training embeddings (the paper: 0)
 causal_weight = 1.0          # extra loss weight on each window's last frame (online causal's); the paper: 0
+direction = "bidirectional"  # bidirectional (the paper's, windows) | forward (streaming: state carried frame to frame, causal; use window = 512)
 
 [semi]                       # the semi-supervised rounds (m2v train --stage semi)
 max_rounds = 3               # most rounds of pseudo-labelling + retraining

@@ -180,11 +180,20 @@ impl ModelInfo {
         match (&m.segmenter, &self.segmenter) {
             (Some(p), Some(c)) => writeln!(
                 f,
-                "              segmenter {} (biLSTM {} per direction, {}-frame windows, {} classes; test accuracy {:.3}: {})",
+                "              segmenter {} ({}, {} classes; {} accuracy {:.3}: {})",
                 p.file,
-                p.net.hidden,
-                p.net.window,
+                match p.net.direction {
+                    crate::segmenter::Direction::Bidirectional => format!(
+                        "biLSTM {} per direction, {}-frame windows",
+                        p.net.hidden, p.net.window
+                    ),
+                    crate::segmenter::Direction::Forward => format!(
+                        "forward LSTM {}, streaming: state carried frame to frame",
+                        p.net.hidden
+                    ),
+                },
                 p.net.classes,
+                m.training.config.data.holdout.name(),
                 p.test_accuracy,
                 short(c)
             )?,

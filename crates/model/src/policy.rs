@@ -10,9 +10,13 @@
 //! - **Offline** (the paper's evaluation): every frame is labelled from the 64-frame
 //!   window centred on it (`t - 32 ..= t + 31`), shifted to stay inside the sequence
 //!   (the whole sequence when it is shorter).
+//! - **A forward (streaming) segmenter** ([`crate::segmenter::Direction::Forward`]) reads
+//!   no window: online, each pushed frame is labelled at once from the LSTM state carried
+//!   since the stream began (look-ahead 0 only; one LSTM step per frame), and offline the
+//!   whole sequence is read once from its start, which gives the same labels.
 
 use crate::error::{ModelError, Result};
-use crate::segmenter::Segmenter;
+use crate::segmenter::{Segmenter, StreamState};
 use std::collections::VecDeque;
 use tch::{Kind, Tensor};
 
@@ -35,6 +39,10 @@ pub struct FrameLabel {
 
 fn label_at(probs: &Tensor, pos: usize, index: usize, future: usize) -> Result<FrameLabel> {
     let row: Vec<f32> = Vec::<f32>::try_from(probs.f_get(pos as i64)?)?;
+    Ok(label_row(row, index, future))
+}
+
+fn label_row(row: Vec<f32>, index: usize, future: usize) -> FrameLabel {
     let (class, confidence) =
         row.iter()
             .copied()
@@ -43,13 +51,13 @@ fn label_at(probs: &Tensor, pos: usize, index: usize, future: usize) -> Result<F
                 (0, f32::NEG_INFINITY),
                 |b, (i, p)| if p > b.1 { (i, p) } else { b },
             );
-    Ok(FrameLabel {
+    FrameLabel {
         index,
         class,
         confidence,
         probs: row,
         future_frames: future,
-    })
+    }
 }
 
 /// The online segmenter: a step-wise state machine, `push(embedding) -> Option<label>`.
@@ -58,21 +66,28 @@ pub struct Online<'a> {
     seg: &'a Segmenter,
     look_ahead: usize,
     window: VecDeque<Vec<f32>>,
+    /// A forward segmenter's state after the frames pushed (none before the first).
+    state: Option<StreamState>,
     pushed: usize,
     emitted: usize,
 }
 
 impl<'a> Online<'a> {
-    /// A segmenter with look-ahead `look_ahead` (`0..=63`).
+    /// A segmenter with look-ahead `look_ahead` (`0..=63`; 0 for a forward segmenter).
     pub fn new(seg: &'a Segmenter, look_ahead: usize) -> Result<Self> {
-        let max = seg.spec.window.saturating_sub(1).min(MAX_LOOK_AHEAD);
+        let max = if seg.streams() {
+            0
+        } else {
+            seg.spec.window.saturating_sub(1).min(MAX_LOOK_AHEAD)
+        };
         if look_ahead > max {
             return Err(ModelError::LookAhead { look_ahead, max });
         }
         Ok(Self {
             seg,
             look_ahead,
-            window: VecDeque::with_capacity(seg.spec.window),
+            window: VecDeque::with_capacity(if seg.streams() { 0 } else { seg.spec.window }),
+            state: None,
             pushed: 0,
             emitted: 0,
         })
@@ -96,6 +111,7 @@ impl<'a> Online<'a> {
     /// Forgets the stream (a gap, a stamp going backwards): the next push is frame 0.
     pub fn reset(&mut self) {
         self.window.clear();
+        self.state = None;
         self.pushed = 0;
         self.emitted = 0;
     }
@@ -117,6 +133,14 @@ impl<'a> Online<'a> {
                 expected: format!("{d} finite values"),
                 got: format!("{} values", embedding.len()),
             });
+        }
+        if self.seg.streams() {
+            let (probs, state) = self.seg.step(embedding, self.state.as_ref())?;
+            self.state = Some(state);
+            let t = self.pushed;
+            self.pushed += 1;
+            self.emitted = self.pushed;
+            return Ok(Some(label_row(probs, t, 0)));
         }
         if self.window.len() == self.seg.spec.window {
             self.window.pop_front();
@@ -180,6 +204,17 @@ pub fn label_offline(seg: &Segmenter, seq: &Tensor) -> Result<Vec<FrameLabel>> {
     let n = n as usize;
     if n == 0 {
         return Ok(Vec::new());
+    }
+    if seg.streams() {
+        // the whole sequence from its start: what the stream's steps compute
+        let probs = tch::no_grad(|| -> Result<Tensor> {
+            Ok(seg
+                .logits(&seq.f_unsqueeze(0)?)?
+                .f_squeeze_dim(0)?
+                .f_softmax(-1, Kind::Float)?
+                .f_to_device(tch::Device::Cpu)?)
+        })?;
+        return (0..n).map(|t| label_at(&probs, t, t, 0)).collect();
     }
     let w = seg.spec.window;
     let starts: Vec<(usize, usize)> = (0..n).map(|t| offline_window(t, n, w)).collect();

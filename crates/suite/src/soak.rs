@@ -252,8 +252,10 @@ async fn soak_loop(
     loop {
         let publishing = tokio::time::Instant::now() < end;
         if !publishing {
+            // every label in and 1 s for the pairs still in flight (the intake is counted at stop)
             let q = *quiet_since.get_or_insert_with(Instant::now);
-            if q.elapsed() > Duration::from_secs(5) || labels >= expected_total {
+            let drained = labels >= expected_total && q.elapsed() > Duration::from_secs(1);
+            if q.elapsed() > Duration::from_secs(5) || drained {
                 break;
             }
         }

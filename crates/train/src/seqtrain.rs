@@ -44,6 +44,7 @@ pub fn train_segmenter(
         hidden: cfg.hidden,
         classes: classes as i64,
         window: cfg.window,
+        direction: cfg.direction,
     };
     let seg = Segmenter::new(&spec, m2v_model::device())?;
     let mut opt = AdamW::new(&seg.vs, 0.0)?;
@@ -207,6 +208,7 @@ mod tests {
             lr: 1e-2,
             input_noise: noise,
             causal_weight: 0.0,
+            ..SegmenterConfig::default()
         };
         let train = |noise: f64| {
             let seg = train_segmenter(&targets, 2, &cfg(noise), 7, &pb).expect("trains");
@@ -246,6 +248,7 @@ mod tests {
                 lr: 1e-2,
                 input_noise: 0.0,
                 causal_weight: w,
+                ..SegmenterConfig::default()
             };
             weights(&train_segmenter(targets, 2, &cfg, 7, &pb).expect("trains"))
         };
@@ -305,6 +308,7 @@ mod tests {
             lr: 1e-2,
             input_noise: 0.0,
             causal_weight: 1.0,
+            ..SegmenterConfig::default()
         };
         let pb = indicatif::ProgressBar::hidden();
         let seg = train_segmenter(&sparse, 2, &cfg, 7, &pb).expect("trains on sparse targets");

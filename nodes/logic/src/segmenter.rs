@@ -250,10 +250,12 @@ impl<'a> SegmentCore<'a> {
         Ok(rest.iter().map(|l| self.segment(l)).collect())
     }
 
-    /// Changes the look-ahead: the stream is flushed first (its labels returned).
+    /// Changes the look-ahead: the stream is flushed first (its labels returned). A
+    /// look-ahead the model cannot take is refused before anything changes.
     pub fn set_look_ahead(&mut self, look_ahead: usize) -> Result<Vec<Segment>, CoreError> {
+        let next = Online::new(&self.model.seg, look_ahead)?;
         let out = self.flush()?;
-        self.online = Online::new(&self.model.seg, look_ahead)?;
+        self.online = next;
         Ok(out)
     }
 }

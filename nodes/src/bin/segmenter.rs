@@ -26,19 +26,34 @@ struct Outputs {
 }
 
 /// A `look_ahead` set through the parameter services (`ros2 param set`): flushes the
-/// stream under the old value and continues with the new one.
+/// stream under the old value and continues with the new one. A value the model cannot
+/// take (a forward, streaming segmenter labels causally only) is logged once and the
+/// stream goes on as it was.
 fn apply_look_ahead(
     s: &NodeSetup,
     start: &SegmenterParams,
     core: &mut SegmentCore,
     out: &mut Outputs,
+    refused: &mut Option<i64>,
 ) -> anyhow::Result<()> {
     let l = start.with_current(|name| s.current(name)).look_ahead;
-    if l as usize != core.look_ahead() {
-        let flushed = core.set_look_ahead(l as usize)?;
-        out.send(flushed, s);
-        s.log
-            .info(&format!("look-ahead now {l} frames (stream flushed)"));
+    if l as usize == core.look_ahead() || *refused == Some(l) {
+        return Ok(());
+    }
+    match core.set_look_ahead(l as usize) {
+        Ok(flushed) => {
+            out.send(flushed, s);
+            *refused = None;
+            s.log
+                .info(&format!("look-ahead now {l} frames (stream flushed)"));
+        }
+        Err(e) => {
+            *refused = Some(l);
+            s.log.warn(&format!(
+                "look_ahead {l} refused ({e}): labelling goes on with look-ahead {}",
+                core.look_ahead()
+            ));
+        }
     }
     Ok(())
 }
@@ -91,6 +106,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         out.name.topic()
     ));
     let mut faults = Faults::default();
+    let mut refused: Option<i64> = None;
     let mut received = 0u64;
     let mut last_msg = Instant::now();
     let mut tick = tokio::time::interval(Duration::from_millis(50));
@@ -99,7 +115,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
         tokio::select! {
             _ = &mut stop => break,
             _ = tick.tick() => {
-                apply_look_ahead(&s, &params, &mut core, &mut out)?;
+                apply_look_ahead(&s, &params, &mut core, &mut out, &mut refused)?;
                 if core.waiting() > 0 && last_msg.elapsed() >= flush_after {
                     let flushed = core.flush_pending()?;
                     out.send(flushed, &s);
@@ -117,7 +133,7 @@ async fn serve(mut s: NodeSetup) -> anyhow::Result<()> {
                     continue;
                 }
                 // a look-ahead set through the parameter services applies from the next label on
-                apply_look_ahead(&s, &params, &mut core, &mut out)?;
+                apply_look_ahead(&s, &params, &mut core, &mut out, &mut refused)?;
                 match core.push(&e) {
                     Ok(pushed) => {
                         if let Some(why) = pushed.reset {

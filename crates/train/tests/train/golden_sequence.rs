@@ -30,6 +30,7 @@ fn fixture_segmenter(f: &BTreeMap<String, Tensor>) -> Segmenter {
         hidden: 16,
         classes: 11,
         window: 64,
+        ..SegmenterSpec::default()
     };
     let mut seg = Segmenter::new(&spec, Device::Cpu).unwrap();
     let dir = tempfile::tempdir().unwrap();
