@@ -22,14 +22,15 @@ if [[ "$linked" != *libtorch* ]]; then
 fi
 step "the tests, in two lanes side by side (scripts/test_lanes.py)"
 # cargo builds every test binary; then the ones that join DDS run one at a time, then the
-# Python interop checks, clippy and the torch-free check (dds lane), beside every other
-# binary and the doc tests (cpu lane): the DDS tests mostly wait, so the cores stay busy
+# Python interop checks, clippy and the torch-free check (dds lane; that build's dependency
+# tree is checked in tests/tests/architecture.rs), beside every other binary and the doc
+# tests (cpu lane): the DDS tests mostly wait, so the cores stay busy
 [ -x "$cache/venv-ros/bin/python" ] || { echo "no rclpy venv in $cache/venv-ros (M2V_ROS=0?): scripts/setup.sh installs it" >&2; exit 1; }
 export M2V_BIN="$debug/m2v"
 "$cache/venv-py/bin/python" scripts/test_lanes.py \
   --dds-cmd "'$cache/venv-py/bin/python' -m pytest -q -p no:cacheprovider tests/python" \
   --dds-cmd "'$cache/venv-ros/bin/python' -m pytest -q -p no:cacheprovider -W 'ignore::DeprecationWarning:lark.utils' tests/rclpy" \
   --dds-cmd "cargo clippy --workspace --all-targets --quiet -- -D warnings" \
-  --dds-cmd "scripts/check_torch_free.sh" \
+  --dds-cmd "cargo check -p m2v --no-default-features --quiet" \
   --cpu-cmd "cargo test --workspace --doc"
 step "all tests done"

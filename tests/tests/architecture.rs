@@ -171,9 +171,33 @@ fn torch_and_ros_are_apart() {
     );
 }
 
+/// `cargo build -p m2v --no-default-features` (bag, kin, msgs, data, synth, eval) links
+/// no libtorch: neither tch nor torch-sys is in that build's tree (`scripts/test.sh`
+/// checks that it compiles).
+#[test]
+fn the_m2v_without_learn_has_no_libtorch_in_its_tree() {
+    let t = tree_with("m2v", &["--no-default-features"]);
+    assert!(t.contains("m2v-data"), "{t:?}");
+    for torch in ["tch", "torch-sys"] {
+        assert!(
+            !t.contains(torch),
+            "m2v --no-default-features depends on {torch}"
+        );
+    }
+    assert!(
+        tree("m2v").contains("tch"),
+        "the default m2v lost its libtorch"
+    );
+}
+
 /// Every package in a crate's normal dependency tree (`cargo tree -e normal`).
 fn tree(krate: &str) -> BTreeSet<String> {
-    cargo_stdout(&[
+    tree_with(krate, &[])
+}
+
+/// [`tree`] with more `cargo tree` flags (`--no-default-features`).
+fn tree_with(krate: &str, flags: &[&str]) -> BTreeSet<String> {
+    let mut args = vec![
         "tree",
         "--offline",
         "-p",
@@ -184,10 +208,12 @@ fn tree(krate: &str) -> BTreeSet<String> {
         "none",
         "--format",
         "{p}",
-    ])
-    .lines()
-    .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
-    .collect()
+    ];
+    args.extend_from_slice(flags);
+    cargo_stdout(&args)
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+        .collect()
 }
 
 /// The compiler keeps the nodes' logic transport-free: no DDS crate anywhere in its

@@ -10,7 +10,6 @@ use m2v_train::train::{TrainRequest, train_embedding};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// A tiny synthetic set (2 surgeons x 2 trials, 1 stitch, 64x48), written once.
 /// libtorch's random generator is one per process, and `tch::manual_seed` seeds it for
 /// everyone: a test that trains in another thread at the same time draws from it too,
 /// so a seeded run would not repeat. Every test here that seeds or trains holds this.
@@ -19,22 +18,28 @@ fn torch_rng() -> std::sync::MutexGuard<'static, ()> {
     RNG.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
+/// A tiny synthetic set (2 surgeons x 2 trials, 1 stitch, 64x48: [`synth`]), written once.
 fn tiny_root() -> &'static Path {
     static ROOT: OnceLock<PathBuf> = OnceLock::new();
     ROOT.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap().keep();
         let root = dir.join("syn");
-        let cfg = m2v_synth::SynthConfig {
-            surgeons: 2,
-            trials: 2,
-            stitches: 1,
-            width: 64,
-            height: 48,
-            ..Default::default()
-        };
-        m2v_synth::generate(&cfg, &root, |_, _| {}).unwrap();
+        synth(&root, 2);
         root
     })
+}
+
+/// Writes a synthetic set of 2 surgeons x `trials` one-stitch trials at 64x48 to `root`.
+fn synth(root: &Path, trials: usize) {
+    let cfg = m2v_synth::SynthConfig {
+        surgeons: 2,
+        trials,
+        stitches: 1,
+        width: 64,
+        height: 48,
+        ..Default::default()
+    };
+    m2v_synth::generate(&cfg, root, |_, _| {}).unwrap();
 }
 
 /// A tiny network and schedule: 2 epochs of 3 batches of 16 frames at 32x24.
@@ -207,15 +212,7 @@ fn sets_that_cannot_train_are_refused_with_the_reason() {
     assert!(e.contains("1 surgeme") && e.contains("at least two"), "{e}");
     // one trial per surgeon: the paper split holds every trial out
     let root = tmp.path().join("one-trial");
-    let cfg = m2v_synth::SynthConfig {
-        surgeons: 2,
-        trials: 1,
-        stitches: 1,
-        width: 64,
-        height: 48,
-        ..Default::default()
-    };
-    m2v_synth::generate(&cfg, &root, |_, _| {}).unwrap();
+    synth(&root, 1);
     let mut req = request(&tmp.path().join("m2"), tiny_config(&tmp.path().join("c2")));
     req.root = root;
     let e = train_embedding(&req).unwrap_err().to_string();
@@ -436,15 +433,7 @@ fn a_validation_run_holds_out_the_validation_part_and_never_opens_test() {
     let _rng = torch_rng();
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("syn3");
-    let cfg = m2v_synth::SynthConfig {
-        surgeons: 2,
-        trials: 3,
-        stitches: 1,
-        width: 64,
-        height: 48,
-        ..Default::default()
-    };
-    m2v_synth::generate(&cfg, &root, |_, _| {}).unwrap();
+    synth(&root, 3);
     let cache = tmp.path().join("cache");
     let mut c = tiny_config(&cache);
     c.data.holdout = Holdout::Validation;
