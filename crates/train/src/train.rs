@@ -12,7 +12,7 @@ use m2v_data::classes::ClassMap;
 use m2v_data::layout::Dataset;
 use m2v_model::ModelError;
 use m2v_model::checkpoint::{self, TrainingInfo};
-use m2v_model::config::{EmbedConfig, Labelled, LossKind};
+use m2v_model::config::{EmbedConfig, Holdout, Labelled, LossKind};
 use m2v_model::data::{
     FrameRef, FrameSet, FrameSpec, RunTrials, default_cache_dir, parse_split, run_trials,
 };
@@ -474,10 +474,18 @@ struct Sets {
     classes: ClassMap,
     train: FrameSet,
     /// The per-epoch monitor's frames: the validation part, or the training trials
-    /// themselves where the split has none (scored leave-trial-out either way).
-    monitor: FrameSet,
+    /// themselves where the split has none (scored leave-trial-out either way); `None`
+    /// when they are `test`'s (a validation run watches what it scores).
+    monitor: Option<FrameSet>,
     /// What the run scores once, at its end (the holdout: test or validation trials).
     test: FrameSet,
+}
+
+impl Sets {
+    /// The per-epoch monitor's frames.
+    fn monitor(&self) -> &FrameSet {
+        self.monitor.as_ref().unwrap_or(&self.test)
+    }
 }
 
 /// Opens (building the caches where needed) the training and test frames of a request.
@@ -491,9 +499,15 @@ fn open_sets(req: &TrainRequest) -> Result<Sets> {
         .cache_dir
         .clone()
         .unwrap_or_else(|| default_cache_dir(&req.root));
+    // both cameras of the fit, scored and (under holdout test) watched trials
+    let watched = match trials.holdout {
+        Holdout::Validation => 0,
+        Holdout::Test if trials.validation.is_empty() => train_trials.len(),
+        Holdout::Test => trials.validation.len(),
+    };
     let pb = progress_bar(
         req.progress,
-        2 * (train_trials.len() + test_trials.len()) as u64,
+        2 * (train_trials.len() + test_trials.len() + watched) as u64,
         "frames  ",
     );
     // label-reading losses train on the labelled trials only
@@ -517,17 +531,18 @@ fn open_sets(req: &TrainRequest) -> Result<Sets> {
     train.set_pseudo(&req.pseudo);
     let all: BTreeSet<String> = test_trials.iter().cloned().collect();
     let test = FrameSet::open(&ds, test_trials, &all, &spec, &pb)?;
-    let watched = if trials.validation.is_empty() {
-        log::info!(
-            "the {} split of {} has no validation part: the per-epoch 1-NN watches the training trials, each against the others",
-            cfg.data.split,
-            req.root.display()
-        );
-        &used
-    } else {
-        &trials.validation
+    let monitor = match trials.holdout {
+        Holdout::Validation => None,
+        Holdout::Test if trials.validation.is_empty() => {
+            log::info!(
+                "the {} split of {} has no validation part: the per-epoch 1-NN watches the training trials, each against the others",
+                cfg.data.split,
+                req.root.display()
+            );
+            Some(FrameSet::open(&ds, &used, &all, &spec, &pb)?)
+        }
+        Holdout::Test => Some(FrameSet::open(&ds, &trials.validation, &all, &spec, &pb)?),
     };
-    let monitor = FrameSet::open(&ds, watched, &all, &spec, &pb)?;
     pb.finish_and_clear();
     Ok(Sets {
         trials,
@@ -682,7 +697,7 @@ impl<'a> Run<'a> {
             cfg.train.seed,
         );
         let eval_query = seeded_subset(
-            sets.monitor.all_frames(),
+            sets.monitor().all_frames(),
             cfg.data.eval_frames,
             cfg.train.seed ^ 1,
         );
@@ -784,7 +799,7 @@ impl<'a> Run<'a> {
             &self.net,
             &s.train,
             &self.eval_ref,
-            &s.monitor,
+            s.monitor(),
             &self.eval_query,
         )?;
         checkpoint::write_model(
